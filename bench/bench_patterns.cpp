@@ -12,6 +12,7 @@
 
 #include "core/parallel.h"
 #include "core/test_patterns.h"
+#include "displays/bitdepth/error_diffusion.h"
 #include "displays/bitdepth/patterns.h"
 
 using namespace compdisp;

@@ -1,5 +1,6 @@
 // Threshold patterns and error diffusion: permutations, spectra (computed here
 // with a naive DFT), cache behaviour, and the properties error diffusion must have.
+#include "displays/bitdepth/error_diffusion.h"
 #include "displays/bitdepth/patterns.h"
 
 #include <gtest/gtest.h>

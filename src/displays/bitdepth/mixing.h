@@ -13,6 +13,7 @@
 #include "core/memory.h"
 #include "core/quantize.h"
 #include "displays/bitdepth/params.h"
+#include "displays/bitdepth/error_diffusion.h"
 #include "displays/bitdepth/patterns.h"
 
 namespace compdisp::bitdepth {

@@ -1,5 +1,5 @@
-// Threshold patterns for ordered and noise dithering, and error diffusion: the
-// rivals of spatio-temporal mixing (docs/bitdepth.md). Every ordered method is
+// Threshold patterns for ordered and noise dithering: rivals of spatio-temporal
+// mixing (docs/bitdepth.md; error diffusion is in error_diffusion.h). Every ordered method is
 // "show code b+1 where the fraction f > threshold(x, y, phase)", so a pattern is
 // a small periodic volume of thresholds in (0, 1).
 #pragma once
@@ -72,41 +72,6 @@ ThresholdMap temporal_blue_noise_map(const ThresholdMap& mask, int phases = 8);
 // ranks are then renumbered within each phase. Cached like blue_noise_map.
 ThresholdMap spatiotemporal_blue_noise_map(int size = 64, int depth = 16, unsigned seed = 1,
                                            std::optional<std::filesystem::path> cache_dir = std::nullopt);
-
-// --- error diffusion ---
-enum class DiffusionKernel { floyd_steinberg, sierra_lite, jarvis_judice_ninke, stucki, atkinson };
-DiffusionKernel diffusion_kernel_from_name(const std::string& name);  // throws UserError listing names
-std::vector<std::string> diffusion_kernel_names();
-
-// The kernel for a left-to-right row: `weight` of a pixel's error goes to (x + dx, y + dy)
-// (mirrored in dx on right-to-left rows). Weights sum to 1, except Atkinson's 6/8.
-struct DiffusionTap {
-    int dx, dy;
-    float weight;
-};
-std::vector<DiffusionTap> diffusion_kernel_taps(DiffusionKernel kernel);
-
-struct ErrorDiffusionParams {
-    DiffusionKernel kernel = DiffusionKernel::floyd_steinberg;
-    bool serpentine = true;  // alternate scan direction per row
-};
-
-// Quantizes `target` (linear light, relative: 0 = the panel's black, 1 = its
-// white, per channel) to panel codes by error diffusion in linear light: each
-// value takes the code whose level (levels[c], ascending, levels.front() = 0,
-// levels.back() = 1) is nearest to target + diffused error (a tie takes the lower
-// code), and the difference is spread to unvisited neighbours with the kernel's
-// weights; error that would leave the image is dropped. Target values are clamped
-// to [levels.front(), levels.back()] first (NaN counts as levels.front()), which
-// keeps the diffused error bounded. Channels are independent. out must have
-// target's shape and bits with 2^bits == levels.size(); an empty out is allocated.
-// Levels that are not ascending and finite, with levels.front() >= 0 and
-// levels.back() > levels.front(), throw UserError (field "levels").
-// Deterministic: the result does not depend on the thread count. Raster order runs
-// rows as a multi-threaded wavefront; serpentine order is one sequential chain per
-// channel (row y+1 starts where row y ends), so it parallelises over channels only.
-void error_diffuse(const Image& target, std::span<const float> levels, const ErrorDiffusionParams& params,
-                   CodeImage& out);
 
 // Drops the in-memory cache of blue_noise_map / spatiotemporal_blue_noise_map (the disk
 // cache stays), so that the next call reads the disk cache or regenerates.

@@ -1,0 +1,849 @@
+// Error diffusion (see error_diffusion.h).
+//
+// Error diffusion is sequential along its scan, so parallelism comes from the
+// structure. In raster order every row scans left to right, so row y can run
+// while row y-1 is a block ahead: stripes of rows form a wavefront over the
+// threads (per-stripe progress counters), and within a stripe the chains of
+// several rows and all channels are interleaved pixel by pixel, because one
+// chain step (cell lookup, compare, level lookup, subtraction, multiply) has a
+// latency of ~40 cycles while a dozen interleaved chains keep the core busy. In
+// serpentine order row y+1 starts where row y ends, so each channel is a single
+// chain over the whole image and only the channels run in parallel; that chain
+// is shortened by finding the nearest level of the value without the carried
+// error ahead of time (software-pipelined) and then moving by at most one code.
+// Measured on the project's 2-vCPU machine (3840x2160 RGB, 8-bit gamma-2.2 panel,
+// Floyd-Steinberg): raster 27-39 ms (1 thread 40-43 ms), serpentine 60-64 ms;
+// see bench/bench_patterns.cpp. The nearest level is exact (no approximation):
+// cells over the float's bit pattern bracket the midpoints.
+#include "displays/bitdepth/error_diffusion.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <thread>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/parallel.h"
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define COMPDISP_PATTERNS_X86 1
+#endif
+
+// Sanitizer builds compile the error-diffusion kernels once (baseline instruction
+// set) and without interleaving rows: the results are the same (interleaving only
+// reorders independent chains), and the compile stays short.
+#if defined(__SANITIZE_ADDRESS__)
+#define COMPDISP_PATTERNS_LEAN 1
+#endif
+
+namespace compdisp::bitdepth {
+
+
+namespace {
+
+struct TapI {
+    int dx, dy, num;
+};
+
+// Left-to-right kernels (numerators over den).
+struct FloydSteinberg {
+    static constexpr int den = 16;
+    static constexpr std::array<TapI, 4> taps{{{1, 0, 7}, {-1, 1, 3}, {0, 1, 5}, {1, 1, 1}}};
+};
+struct SierraLite {
+    static constexpr int den = 4;
+    static constexpr std::array<TapI, 3> taps{{{1, 0, 2}, {-1, 1, 1}, {0, 1, 1}}};
+};
+struct JarvisJudiceNinke {
+    static constexpr int den = 48;
+    static constexpr std::array<TapI, 12> taps{{{1, 0, 7},
+                                                {2, 0, 5},
+                                                {-2, 1, 3},
+                                                {-1, 1, 5},
+                                                {0, 1, 7},
+                                                {1, 1, 5},
+                                                {2, 1, 3},
+                                                {-2, 2, 1},
+                                                {-1, 2, 3},
+                                                {0, 2, 5},
+                                                {1, 2, 3},
+                                                {2, 2, 1}}};
+};
+struct Stucki {
+    static constexpr int den = 42;
+    static constexpr std::array<TapI, 12> taps{{{1, 0, 8},
+                                                {2, 0, 4},
+                                                {-2, 1, 2},
+                                                {-1, 1, 4},
+                                                {0, 1, 8},
+                                                {1, 1, 4},
+                                                {2, 1, 2},
+                                                {-2, 2, 1},
+                                                {-1, 2, 2},
+                                                {0, 2, 4},
+                                                {1, 2, 2},
+                                                {2, 2, 1}}};
+};
+// Atkinson spreads 6/8 of the error; the remaining 2/8 is dropped by design.
+struct Atkinson {
+    static constexpr int den = 8;
+    static constexpr std::array<TapI, 6> taps{{{1, 0, 1}, {2, 0, 1}, {-1, 1, 1}, {0, 1, 1}, {1, 1, 1}, {0, 2, 1}}};
+};
+
+template <class K>
+constexpr float same_row_weight(int dx) {
+    for (const TapI& t : K::taps)
+        if (t.dy == 0 && t.dx == dx) return static_cast<float>(t.num) / static_cast<float>(K::den);
+    return 0.0f;
+}
+template <class K>
+std::vector<DiffusionTap> taps_of() {
+    std::vector<DiffusionTap> v;
+    for (const TapI& t : K::taps) v.push_back({t.dx, t.dy, static_cast<float>(t.num) / static_cast<float>(K::den)});
+    return v;
+}
+
+constexpr int kPad = 2;     // zero pixels on both sides of an error row (largest |dx|)
+constexpr int kBlock = 32;  // pixels per block; rows of a stripe run two blocks apart
+constexpr int kPrefetchBlocks = 4;
+// Raster stripes keep this many block steps more than they need between them, so
+// that the follower can prefetch the leader's finished error rows (a cache line
+// written by the other core costs ~250 ns on this kind of machine) and re-reads
+// the leader's progress counter only every few steps.
+constexpr int kSlack = 3;
+constexpr int kStripeGroups = 4;
+// Rows whose chains run interleaved in a raster stripe: about a dozen chains
+// hide the latency of a chain step (two dependent loads) without spilling.
+template <int NC>
+constexpr int interleave_rows() {
+#ifdef COMPDISP_PATTERNS_LEAN
+    return 1;
+#else
+    return NC == 1 ? 12 : NC == 3 ? 4 : 3;
+#endif
+}
+
+// Nearest level in linear light. Cells index the float's bit pattern (monotone
+// for non-negative floats) with kCellBits mantissa bits per octave over [lo, hi],
+// lo a power of two at most half the smallest positive midpoint. A cell stores the
+// number of midpoints below it (b0) and the first midpoint inside it (th), so a
+// value's code is b0 + (v > th) when the cell holds at most one midpoint; cells
+// holding more have b0 stored negated (-b0 - 1) and take the slow path, which
+// compares the remaining midpoints in turn. Exact for every value, including
+// values outside [lo, hi] (their cell is the end cell, and the comparison uses v).
+struct Quantizer {
+    struct Cell {
+        float th;
+        std::int32_t b0;
+    };
+    static constexpr int kCellBits = 9;
+    static constexpr int kShift = 23 - kCellBits;
+
+    // Per code b, for the serpentine chain that starts from b = nearest(c) and
+    // moves at most one code: v <= down -> b-1, v > up -> b+1, and either of
+    // v <= down2 or v > up2 (two codes away) sends it to the slow path.
+    struct alignas(32) Level {
+        float down2, down, up, up2;
+        float below, at, above, pad;  // level[b-1], level[b], level[b+1] (clamped)
+    };
+
+    std::vector<float> level;  // codes' levels
+    std::vector<float> mid;    // mid[j] = (level[j] + level[j+1]) / 2
+    std::vector<Level> level_info;
+    std::vector<Cell> cells;
+    std::vector<std::int32_t> cell_end;  // one past the last midpoint index of each cell
+    float lo = 0, hi = 1;
+    std::uint32_t lo_bits = 0;
+
+    [[gnu::always_inline]] std::uint32_t cell_of(float v) const {
+        float c = v > lo ? v : lo;
+        c = c < hi ? c : hi;
+        return (std::bit_cast<std::uint32_t>(c) - lo_bits) >> kShift;
+    }
+
+    // Number of midpoints below v (the code of the nearest level; ties go down).
+    [[gnu::noinline]] std::uint32_t nearest_slow(float v) const {
+        const std::uint32_t k = cell_of(v);
+        const std::int32_t b0 = cells[k].b0;
+        auto b = static_cast<std::uint32_t>(b0 < 0 ? -b0 - 1 : b0);
+        const auto end = static_cast<std::uint32_t>(cell_end[k]);
+        while (b < end && v > mid[b]) ++b;
+        return b;
+    }
+
+    explicit Quantizer(std::span<const float> levels) : level(levels.begin(), levels.end()) {
+        const auto nl = level.size();
+        mid.resize(nl - 1);
+        float min_pos = std::numeric_limits<float>::max();
+        for (std::size_t j = 0; j + 1 < nl; ++j) {
+            mid[j] = 0.5f * (level[j] + level[j + 1]);
+            if (mid[j] > 0) min_pos = std::min(min_pos, mid[j]);
+        }
+        lo = std::max(std::ldexp(1.0f, -126), std::exp2(std::floor(std::log2(min_pos)) - 1.0f));
+        hi = level.back();
+        lo_bits = std::bit_cast<std::uint32_t>(lo);
+        const std::size_t ncells = cell_of(hi) + 1;
+        std::vector<std::int32_t> count(ncells, 0);
+        for (const float m : mid) ++count[cell_of(m)];
+        cells.assign(ncells, Cell{std::numeric_limits<float>::infinity(), 0});
+        cell_end.assign(ncells, 0);
+        std::int32_t below = 0;
+        for (std::size_t k = 0; k < ncells; ++k) {
+            Cell& cl = cells[k];
+            if (count[k] > 0) cl.th = mid[static_cast<std::size_t>(below)];
+            cl.b0 = count[k] > 1 ? -below - 1 : below;
+            below += count[k];
+            cell_end[k] = below;
+        }
+        const float inf = std::numeric_limits<float>::infinity();
+        level_info.resize(nl);
+        for (std::size_t b = 0; b < nl; ++b) {
+            Level& l = level_info[b];
+            l.down2 = b >= 2 ? mid[b - 2] : -inf;
+            l.down = b >= 1 ? mid[b - 1] : -inf;
+            l.up = b + 1 < nl ? mid[b] : inf;
+            l.up2 = b + 2 < nl ? mid[b + 1] : inf;
+            l.below = level[b >= 1 ? b - 1 : 0];
+            l.at = level[b];
+            l.above = level[std::min(b + 1, nl - 1)];
+            l.pad = 0;
+        }
+    }
+
+    [[gnu::always_inline]] std::uint32_t nearest(float v) const {
+        const Cell& cl = cells[cell_of(v)];
+        if (cl.b0 < 0) [[unlikely]]
+            return nearest_slow(v);
+        return static_cast<std::uint32_t>(cl.b0) + (v > cl.th ? 1u : 0u);
+    }
+};
+
+struct EdImage {
+    int w = 0, h = 0, c = 0;
+    const float* target = nullptr;  // interleaved, row stride w * c
+    std::uint16_t* out = nullptr;   // interleaved, row stride w * c
+    const Quantizer* q = nullptr;
+    float tlo = 0, thi = 1;  // target clamp
+};
+
+// A ring of error rows for `nc` interleaved channels, with kPad zero pixels at
+// both ends, plus a zero row standing for the rows above the image. A row is
+// always written before it is read, so only the pads and the zero row are
+// cleared; the storage is kept per calling thread and reused by the next call
+// (no allocation, page faults or clearing of megabytes per frame).
+class ErrorRing {
+public:
+    ErrorRing(int w, int nc, int rows) : nc_(nc), ring_(rows), stride_((w + 2 * kPad) * nc) {
+        CD_ASSERT(std::has_single_bit(static_cast<unsigned>(rows)), "ring of {} rows", rows);
+        const std::size_t n = static_cast<std::size_t>(ring_ + 1) * stride_;
+        if (rows <= 4) {  // small (serpentine groups, each in its own thread): a private buffer
+            own_.assign(n, 0.0f);
+            data_ = own_.data();
+            return;
+        }
+        thread_local std::vector<float> storage;
+        if (storage.size() < n) storage.assign(n, 0.0f);
+        data_ = storage.data();
+        for (int r = 0; r <= ring_; ++r) {
+            float* row_start = data_ + static_cast<std::size_t>(r) * stride_;
+            std::fill_n(row_start, kPad * nc_, 0.0f);
+            std::fill_n(row_start + stride_ - kPad * nc_, kPad * nc_, 0.0f);
+        }
+        std::fill_n(data_ + static_cast<std::size_t>(ring_) * stride_, stride_, 0.0f);
+    }
+    float* row(int y) { return data_ + static_cast<std::size_t>(y & (ring_ - 1)) * stride_ + kPad * nc_; }
+    const float* row_in(int y) { return y < 0 ? data_ + static_cast<std::size_t>(ring_) * stride_ + kPad * nc_ : row(y); }
+
+private:
+    int nc_, ring_, stride_;
+    float* data_ = nullptr;
+    std::vector<float> own_;
+};
+
+// Progress of one stripe: the number of block steps it has completed.
+struct alignas(64) Progress {
+    std::atomic<int> steps{0};
+};
+
+inline void spin_pause() {
+#ifdef COMPDISP_PATTERNS_X86
+    _mm_pause();
+#endif
+}
+
+// Waits until p has completed `need` steps; returns the count seen (>= need).
+[[gnu::noinline]] int wait_for(const Progress& p, int need) {
+    int seen = p.steps.load(std::memory_order_acquire);
+    for (int spins = 0; seen < need; ++spins) {
+        if (spins < 512)
+            spin_pause();
+        else
+            std::this_thread::yield();
+        seen = p.steps.load(std::memory_order_acquire);
+    }
+    return seen;
+}
+
+template <bool Fma>
+[[gnu::always_inline]] inline float madd(float a, float b, float c) {
+    if constexpr (Fma)
+        return __builtin_fmaf(a, b, c);
+    else
+        return a * b + c;
+}
+
+template <class K, std::size_t... I>
+constexpr auto taps_below(std::index_sequence<I...>) {  // the taps onto later rows
+    constexpr std::size_t n = ((K::taps[I].dy > 0 ? 1 : 0) + ... + 0);
+    std::array<TapI, n> out{};
+    std::size_t k = 0;
+    ((K::taps[I].dy > 0 ? (out[k++] = K::taps[I], 0) : 0), ...);
+    return out;
+}
+template <class K>
+inline constexpr auto kTapsBelow = taps_below<K>(std::make_index_sequence<K::taps.size()>{});
+
+// Lambdas in the hot loops must be inlined too: a lambda left out of line would be
+// compiled for the baseline instruction set, not for its caller's target.
+#define HOT_LAMBDA __attribute__((always_inline))
+
+template <int N, class F>
+[[gnu::always_inline]] inline void unroll(F&& f) {
+    [&]<int... I>(std::integer_sequence<int, I...>) HOT_LAMBDA { (f(std::integral_constant<int, I>{}), ...); }(
+        std::make_integer_sequence<int, N>{});
+}
+
+// Raster pre-pass for one row's block [p0, p0 + len): the clamped target plus the
+// error diffused from the two rows above (all scanning left to right: pixel x
+// receives e_{y-dy}[x - dx] through tap (dx, dy)). One flat, vectorizable loop
+// over the block's interleaved values.
+template <class K, int NC, bool Fma>
+[[gnu::always_inline]] inline void prepass(const EdImage& im, const float* trow, const float* e1, const float* e2,
+                                           int p0, int len, float* base) {
+    constexpr auto taps = kTapsBelow<K>;
+    constexpr float inv = 1.0f / static_cast<float>(K::den);
+    const float tlo = im.tlo, thi = im.thi;
+    const float* t1 = e1 + static_cast<std::ptrdiff_t>(p0) * NC;
+    const float* t2 = e2 + static_cast<std::ptrdiff_t>(p0) * NC;
+    const float* tp = trow + static_cast<std::ptrdiff_t>(p0) * NC;
+    const int n = len * NC;
+    for (int q = 0; q < n; ++q) {
+        float t = tp[q];
+        t = t > tlo ? t : tlo;  // NaN -> tlo
+        t = t < thi ? t : thi;
+        float in = t;
+        unroll<static_cast<int>(taps.size())>([&](auto ti) HOT_LAMBDA {
+            constexpr TapI tap = taps[ti.value];
+            constexpr float wt = static_cast<float>(tap.num) * inv;
+            if constexpr (tap.dy == 1)
+                in = madd<Fma>(wt, t1[q - tap.dx * NC], in);
+            else
+                in = madd<Fma>(wt, t2[q - tap.dx * NC], in);
+        });
+        base[q] = in;
+    }
+}
+
+// b0 + (v > th): a compare and an add-with-carry on x86 (v is never NaN here).
+template <bool Vex>
+[[gnu::always_inline]] inline std::uint32_t add_if_greater(std::uint32_t b0, float v, float th) {
+#ifdef COMPDISP_PATTERNS_X86
+    if constexpr (Vex)
+        asm("vcomiss %[v], %[th]\n\tadc $0, %[b]" : [b] "+r"(b0) : [v] "x"(v), [th] "x"(th) : "cc");
+    else
+        asm("comiss %[v], %[th]\n\tadc $0, %[b]" : [b] "+r"(b0) : [v] "x"(v), [th] "x"(th) : "cc");
+    return b0;
+#else
+    return b0 + (v > th ? 1u : 0u);
+#endif
+}
+
+// One step of one chain: quantize base + carried error, keep the error and code,
+// carry the same-row share of the error to the next pixel(s).
+template <class K, bool Fma>
+[[gnu::always_inline]] inline void chain_value(const Quantizer& q, const float* lv, const Quantizer::Cell* cells,
+                                               float base, float& e_out, std::uint16_t& code_out, float& a,
+                                               float& bcarry) {
+    constexpr float w1 = same_row_weight<K>(1);
+    constexpr float w2 = same_row_weight<K>(2);
+    const float v = base + a;
+    const Quantizer::Cell& cl = cells[q.cell_of(v)];
+    const std::int32_t b0 = cl.b0;
+    std::uint32_t b = add_if_greater<Fma>(static_cast<std::uint32_t>(b0), v, cl.th);
+    if (b0 < 0) [[unlikely]]
+        b = q.nearest_slow(v);
+    const float e = v - lv[b];
+    e_out = e;
+    code_out = static_cast<std::uint16_t>(b);
+    if constexpr (w2 != 0.0f) {
+        a = madd<Fma>(w1, e, bcarry);
+        bcarry = w2 * e;
+    } else {
+        a = w1 * e;
+    }
+}
+
+// The serpentine chain: one chain per channel, so its latency is the speed
+// limit. The pre-pass already found bc = nearest(c) for c, the pixel's value
+// without the error carried along the row; the carried error is small, so the
+// chain only decides between bc-1, bc and bc+1 (two compares and two selects, no
+// table lookup on the chain) and falls back to the full search when the value
+// moved by two codes or more.
+template <class K, bool Fma>
+[[gnu::always_inline]] inline void chain_value_spec(const Quantizer& q, float c, std::uint32_t bc, float& e_out,
+                                                    std::uint16_t& code_out, float& a, float& bcarry) {
+    constexpr float w1 = same_row_weight<K>(1);
+    constexpr float w2 = same_row_weight<K>(2);
+    const Quantizer::Level& l = q.level_info[bc];
+    const float v = c + a;
+#ifdef COMPDISP_PATTERNS_X86
+    const __m128 vv = _mm_set_ss(v);
+    const __m128 up = _mm_cmpgt_ss(vv, _mm_load_ss(&l.up));
+    const __m128 down = _mm_cmple_ss(vv, _mm_load_ss(&l.down));
+    const __m128 e_at = _mm_sub_ss(vv, _mm_load_ss(&l.at));
+    const __m128 e_up = _mm_sub_ss(vv, _mm_load_ss(&l.above));
+    const __m128 e_down = _mm_sub_ss(vv, _mm_load_ss(&l.below));
+    __m128 ev = _mm_or_ps(_mm_and_ps(up, e_up), _mm_andnot_ps(up, e_at));
+    ev = _mm_or_ps(_mm_and_ps(down, e_down), _mm_andnot_ps(down, ev));
+    float e = _mm_cvtss_f32(ev);
+    std::uint32_t b = bc - static_cast<std::uint32_t>(_mm_cvtsi128_si32(_mm_castps_si128(up))) +
+                      static_cast<std::uint32_t>(_mm_cvtsi128_si32(_mm_castps_si128(down)));
+#else
+    const bool up = v > l.up, down = v <= l.down;
+    float e = v - (up ? l.above : down ? l.below : l.at);
+    std::uint32_t b = bc + (up ? 1u : 0u) - (down ? 1u : 0u);
+#endif
+    if (v > l.up2 || v <= l.down2) [[unlikely]] {
+        b = q.nearest_slow(v);
+        e = v - q.level[b];
+    }
+    e_out = e;
+    code_out = static_cast<std::uint16_t>(b);
+    if constexpr (w2 != 0.0f) {
+        a = madd<Fma>(w1, e, bcarry);
+        bcarry = w2 * e;
+    } else {
+        a = w1 * e;
+    }
+}
+
+// Raster order: rows y0 .. y0+R-1, left to right, channels 0 .. NC-1 (all of
+// them). Row r runs block j - 2r at block step j, so it reads only finished
+// errors of the rows above; within a block step the R x NC chains are interleaved
+// pixel by pixel for instruction-level parallelism (a chain step is a table
+// lookup and a subtraction away from the next). Per block and row, a pre-pass
+// gathers target and diffused error into `base`, the chains write errors and codes
+// into staging arrays (one index for all rows), and a post-pass copies them out.
+// `prev` (may be null) is the preceding stripe with `prev_rows` rows; `mine` is
+// published after every block step.
+template <class K, int NC, int R, bool Fma>
+[[gnu::always_inline]] inline void stripe_impl(const EdImage& im, ErrorRing& ring, int y0, const Progress* prev,
+                                               int prev_rows, Progress* mine) {
+    const int w = im.w;
+    const int nblocks = (w + kBlock - 1) / kBlock;
+    const int nsteps = nblocks + 2 * (R - 1);
+    const int prev_total = nblocks + 2 * (prev_rows - 1);
+    const Quantizer& q = *im.q;
+    const float* const lv = q.level.data();
+    const Quantizer::Cell* const cells = q.cells.data();
+    constexpr int kVals = kBlock * NC;
+    constexpr int RI = R < interleave_rows<NC>() ? R : interleave_rows<NC>();
+    static_assert(R % RI == 0);
+
+    alignas(64) float base[R][kVals];
+    alignas(64) float est[R][kVals];
+    alignas(64) std::uint16_t cst[R][kVals];
+    float carry_a[R * NC] = {}, carry_b[R * NC] = {};
+    const float* trow[R];
+    float* erow[R];
+    std::uint16_t* orow[R];
+    const float* e1[R];
+    const float* e2[R];
+    for (int r = 0; r < R; ++r) {
+        const int y = y0 + r;
+        trow[r] = im.target + static_cast<std::size_t>(y) * w * NC;
+        orow[r] = im.out + static_cast<std::size_t>(y) * w * NC;
+        erow[r] = ring.row(y);
+        e1[r] = ring.row_in(y - 1);
+        e2[r] = ring.row_in(y - 2);
+    }
+
+    int known = 0;  // steps of `prev` known to be complete
+    for (int j = 0; j < nsteps; ++j) {
+        if (prev) {
+            const int need = std::min(j + 2 * prev_rows + kSlack, prev_total);
+            if (known < need) known = wait_for(*prev, need);
+            // The leader's last rows are complete up to block j + kSlack + 1: prefetch
+            // the block that row 0 (and row 1, for two-row kernels) reads in kSlack steps.
+            const int blk = j + kSlack + 1;
+            if (blk < nblocks) {
+                const char* a = reinterpret_cast<const char*>(e1[0] + static_cast<std::ptrdiff_t>(blk) * kVals);
+                const char* b = reinterpret_cast<const char*>(e2[0] + static_cast<std::ptrdiff_t>(blk) * kVals);
+                for (int o = 0; o < kVals * 4; o += 64) {
+                    __builtin_prefetch(a + o, 0, 3);
+                    __builtin_prefetch(b + o, 0, 3);
+                }
+            }
+        }
+        int len[R], p0[R];
+        for (int r = 0; r < R; ++r) {
+            const int blk = j - 2 * r;
+            len[r] = 0;
+            p0[r] = 0;
+            if (blk < 0 || blk >= nblocks) continue;
+            p0[r] = blk * kBlock;
+            len[r] = std::min(kBlock, w - p0[r]);
+            // Software prefetch: every row streams its own target and output, more
+            // streams than the hardware prefetchers follow.
+            const int ahead = std::min(p0[r] + kPrefetchBlocks * kBlock, w - 1);
+            const char* tp = reinterpret_cast<const char*>(trow[r] + static_cast<std::ptrdiff_t>(ahead) * NC);
+            const char* opf = reinterpret_cast<const char*>(orow[r] + static_cast<std::ptrdiff_t>(ahead) * NC);
+            for (int b = 0; b < kVals * 4; b += 64) __builtin_prefetch(tp + b, 0, 3);
+            for (int b = 0; b < kVals * 2; b += 64) __builtin_prefetch(opf + b, 1, 3);
+            prepass<K, NC, Fma>(im, trow[r], e1[r], e2[r], p0[r], len[r], base[r]);
+        }
+        // The chains, pixel by pixel, in groups of RI interleaved rows (more chains
+        // than that run out of registers); full blocks skip the per-row guards. A
+        // group's carries live in registers while it runs.
+        for (int g = 0; g < R / RI; ++g) {
+            float ca[RI * NC], cb[RI * NC];
+            std::copy_n(carry_a + g * RI * NC, RI * NC, ca);
+            std::copy_n(carry_b + g * RI * NC, RI * NC, cb);
+            const int* glen = len + g * RI;
+            float(*gbase)[kVals] = base + g * RI;
+            float(*gest)[kVals] = est + g * RI;
+            std::uint16_t(*gcst)[kVals] = cst + g * RI;
+            int gmax = 0;
+            bool gfull = true;
+            for (int r = 0; r < RI; ++r) gmax = std::max(gmax, glen[r]), gfull = gfull && glen[r] == kBlock;
+            auto chains = [&](auto guarded) HOT_LAMBDA {
+                for (int i = 0, m = 0; i < gmax; ++i, m += NC) {
+                    unroll<RI>([&](auto rc) HOT_LAMBDA {
+                        constexpr int r = decltype(rc)::value;
+                        if (decltype(guarded)::value && i >= glen[r]) return;
+                        unroll<NC>([&](auto ch) HOT_LAMBDA {
+                            constexpr int c = decltype(ch)::value;
+                            chain_value<K, Fma>(q, lv, cells, gbase[r][m + c], gest[r][m + c], gcst[r][m + c],
+                                                ca[r * NC + c], cb[r * NC + c]);
+                        });
+                    });
+                }
+            };
+            if (gfull)
+                chains(std::false_type{});
+            else if (gmax > 0)
+                chains(std::true_type{});
+            std::copy_n(ca, RI * NC, carry_a + g * RI * NC);
+            std::copy_n(cb, RI * NC, carry_b + g * RI * NC);
+        }
+        // Post-pass: errors into the ring, codes into the output.
+        for (int r = 0; r < R; ++r) {
+            if (len[r] <= 0) continue;
+            float* ed = erow[r] + static_cast<std::ptrdiff_t>(p0[r]) * NC;
+            std::uint16_t* od = orow[r] + static_cast<std::ptrdiff_t>(p0[r]) * NC;
+            if (len[r] == kBlock) {  // constant size: inlined vector moves, no library call
+                std::memcpy(ed, est[r], sizeof(est[r]));
+                std::memcpy(od, cst[r], sizeof(cst[r]));
+            } else {
+                const std::size_t n = static_cast<std::size_t>(static_cast<unsigned>(len[r])) * NC;
+                std::copy_n(est[r], n, ed);
+                std::copy_n(cst[r], n, od);
+            }
+        }
+        if (mine) mine->steps.store(j + 1, std::memory_order_release);
+    }
+}
+
+// One serpentine row (scan direction S; the row above scans the other way),
+// software-pipelined: iteration i computes the input (target plus the error from
+// the rows above) and its nearest level for pixel i + kLead, and runs the chain
+// step of pixel i, so the chain never waits for its inputs and the out-of-order
+// core overlaps their latency with the chain's.
+constexpr int kLead = 32;
+template <class K, int NC, int S, bool Fma>
+[[gnu::always_inline]] inline void serpentine_row_impl(const EdImage& im, ErrorRing& ring, int y, int c0) {
+    constexpr auto taps = kTapsBelow<K>;
+    constexpr float inv = 1.0f / static_cast<float>(K::den);
+    constexpr int kSlots = 2 * kLead;  // a power of two
+    const int w = im.w;
+    const std::ptrdiff_t cs = im.c;
+    const Quantizer& q = *im.q;
+    const float tlo = im.tlo, thi = im.thi;
+    const float* trow = im.target + static_cast<std::size_t>(y) * w * im.c + c0;
+    std::uint16_t* orow = im.out + static_cast<std::size_t>(y) * w * im.c + c0;
+    float* erow = ring.row(y);
+    const float* e1 = ring.row_in(y - 1);  // scans -S
+    const float* e2 = ring.row_in(y - 2);  // scans S
+    alignas(64) float cbuf[kSlots][NC];
+    alignas(64) std::uint32_t bbuf[kSlots][NC];
+    auto input = [&](int i) HOT_LAMBDA {  // pixel i in scan order -> slot i
+        const int px = S > 0 ? i : w - 1 - i;
+        const int slot = i & (kSlots - 1);
+        unroll<NC>([&](auto ch) HOT_LAMBDA {
+            constexpr int c = decltype(ch)::value;
+            float t = trow[px * cs + c];
+            t = t > tlo ? t : tlo;  // NaN -> tlo
+            t = t < thi ? t : thi;
+            const std::ptrdiff_t qi = static_cast<std::ptrdiff_t>(px) * NC + c;
+            float in = t;
+            unroll<static_cast<int>(taps.size())>([&](auto ti) HOT_LAMBDA {
+                constexpr TapI tap = taps[ti.value];
+                constexpr float wt = static_cast<float>(tap.num) * inv;
+                if constexpr (tap.dy == 1)
+                    in = madd<Fma>(wt, e1[qi + tap.dx * NC * S], in);  // the row above scans -S
+                else
+                    in = madd<Fma>(wt, e2[qi - tap.dx * NC * S], in);
+            });
+            cbuf[slot][c] = in;
+            bbuf[slot][c] = q.nearest(in);
+        });
+    };
+    float carry_a[NC] = {}, carry_b[NC] = {};
+    for (int i = 0; i < std::min(kLead, w); ++i) input(i);
+    int px = S > 0 ? 0 : w - 1;
+    for (int i = 0; i < w; ++i, px += S) {
+        if (i + kLead < w) input(i + kLead);
+        if ((i & 3) == 0) {
+            const int ahead = std::clamp(px + S * (kLead + 64), 0, w - 1);
+            __builtin_prefetch(trow + static_cast<std::ptrdiff_t>(ahead) * cs, 0, 3);
+            __builtin_prefetch(orow + static_cast<std::ptrdiff_t>(ahead) * cs, 1, 3);
+        }
+        const int slot = i & (kSlots - 1);
+        unroll<NC>([&](auto ch) HOT_LAMBDA {
+            constexpr int c = decltype(ch)::value;
+            chain_value_spec<K, Fma>(q, cbuf[slot][c], bbuf[slot][c], erow[static_cast<std::ptrdiff_t>(px) * NC + c],
+                                     orow[px * cs + c], carry_a[c], carry_b[c]);
+        });
+    }
+}
+
+// Entry points, one per instruction set: the same code, compiled twice.
+template <class K, int NC, int R>
+void stripe_base(const EdImage& im, ErrorRing& ring, int y0, const Progress* prev, int prev_rows, Progress* mine) {
+    stripe_impl<K, NC, R, false>(im, ring, y0, prev, prev_rows, mine);
+}
+template <class K, int NC, int S>
+void serpentine_row_base(const EdImage& im, ErrorRing& ring, int y, int c0) {
+    serpentine_row_impl<K, NC, S, false>(im, ring, y, c0);
+}
+#ifdef COMPDISP_PATTERNS_X86
+template <class K, int NC, int R>
+[[gnu::target("avx2,fma,bmi,bmi2")]] void stripe_avx2(const EdImage& im, ErrorRing& ring, int y0,
+                                                       const Progress* prev, int prev_rows, Progress* mine) {
+    stripe_impl<K, NC, R, true>(im, ring, y0, prev, prev_rows, mine);
+}
+template <class K, int NC, int S>
+[[gnu::target("avx2,fma,bmi,bmi2")]] void serpentine_row_avx2(const EdImage& im, ErrorRing& ring, int y, int c0) {
+    serpentine_row_impl<K, NC, S, true>(im, ring, y, c0);
+}
+// COMPDISP_NO_AVX2 (set before the first call) forces the baseline code, for testing.
+#ifndef COMPDISP_PATTERNS_LEAN
+bool use_avx2() {
+    static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+                            __builtin_cpu_supports("bmi2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
+    return yes;
+}
+#endif
+#endif
+
+using StripeFn = void (*)(const EdImage&, ErrorRing&, int, const Progress*, int, Progress*);
+using RowFn = void (*)(const EdImage&, ErrorRing&, int, int);
+
+template <class K, int NC, int R>
+StripeFn stripe_fn() {
+#if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
+    if (use_avx2()) return &stripe_avx2<K, NC, R>;
+#endif
+    return &stripe_base<K, NC, R>;
+}
+
+template <class K, int NC, int S>
+RowFn serpentine_row_fn() {
+#if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
+    if (use_avx2()) return &serpentine_row_avx2<K, NC, S>;
+#endif
+    return &serpentine_row_base<K, NC, S>;
+}
+
+
+
+// Rows per raster stripe: groups of interleaved rows; one row in R crosses
+// between threads.
+template <int NC>
+constexpr int raster_rows() {
+    return interleave_rows<NC>() * kStripeGroups;
+}
+
+// Raster: stripes of rows claimed in order by the workers; stripe i waits on stripe
+// i-1 through its progress counter. Claiming in order means stripe i-1 is always
+// running or done, whatever the number of threads OpenMP actually provides.
+template <class K, int NC>
+void diffuse_raster(const EdImage& im) {
+    constexpr int R = raster_rows<NC>();
+    struct Item {
+        int y0, rows;
+    };
+    std::vector<Item> items;
+    int y = 0;
+    for (; y + R <= im.h; y += R) items.push_back({y, R});
+    for (; y < im.h; ++y) items.push_back({y, 1});
+    // Small images are not worth waking threads for.
+    const bool small = static_cast<std::int64_t>(im.w) * im.h * im.c < (std::int64_t{1} << 16);
+    const int workers = small ? 1 : std::max(1, std::min<int>(thread_count(), static_cast<int>(items.size())));
+    // Rows in flight: at most `workers` consecutive stripes, plus the two rows above
+    // them (and more than 4, which selects the reused storage).
+    int ring_rows = 8;
+    while (ring_rows < (workers + 1) * R + 4) ring_rows *= 2;
+    ErrorRing ring(im.w, NC, ring_rows);
+    std::vector<Progress> progress(items.size());
+    std::atomic<std::size_t> next{0};
+    const StripeFn full = stripe_fn<K, NC, R>();
+    const StripeFn single = stripe_fn<K, NC, 1>();
+    auto worker = [&](std::int64_t) {
+        for (;;) {
+            const std::size_t i = next.fetch_add(1, std::memory_order_relaxed);
+            if (i >= items.size()) break;
+            const Progress* prev = i > 0 ? &progress[i - 1] : nullptr;
+            const int prev_rows = i > 0 ? items[i - 1].rows : 1;
+            (items[i].rows == R ? full : single)(im, ring, items[i].y0, prev, prev_rows, &progress[i]);
+        }
+    };
+    if (workers == 1)
+        worker(0);
+    else
+        parallel_for(0, workers, worker);
+}
+
+// Serpentine: one sequential chain per channel; channel groups run in parallel.
+template <class K, int NC>
+void diffuse_serpentine_group(const EdImage& im, int c0) {
+    ErrorRing ring(im.w, NC, 4);
+    const RowFn fwd = serpentine_row_fn<K, NC, +1>();
+    const RowFn bwd = serpentine_row_fn<K, NC, -1>();
+    for (int y = 0; y < im.h; ++y) ((y & 1) ? bwd : fwd)(im, ring, y, c0);
+}
+
+template <class K>
+void diffuse_serpentine(const EdImage& im) {
+    const bool small = static_cast<std::int64_t>(im.w) * im.h * im.c < (std::int64_t{1} << 16);
+    const int groups = small ? 1 : std::max(1, std::min(thread_count(), im.c));
+    std::vector<std::pair<int, int>> g;  // (first channel, count), as even as possible
+    for (int k = 0, c = 0; k < groups; ++k) {
+        const int n = (im.c - c) / (groups - k);
+        g.emplace_back(c, n);
+        c += n;
+    }
+    auto run_group = [&](std::int64_t k) {
+        const auto [c0, n] = g[static_cast<std::size_t>(k)];
+        switch (n) {
+            case 1: diffuse_serpentine_group<K, 1>(im, c0); break;
+            case 2: diffuse_serpentine_group<K, 2>(im, c0); break;
+            case 3: diffuse_serpentine_group<K, 3>(im, c0); break;
+            default: diffuse_serpentine_group<K, 4>(im, c0); break;
+        }
+    };
+    if (g.size() == 1)
+        run_group(0);
+    else
+        parallel_for(0, static_cast<std::int64_t>(g.size()), run_group);
+}
+
+template <class K>
+void diffuse_with(const EdImage& im, bool serpentine) {
+    if (serpentine) {
+        diffuse_serpentine<K>(im);
+        return;
+    }
+    switch (im.c) {
+        case 1: diffuse_raster<K, 1>(im); break;
+        case 3: diffuse_raster<K, 3>(im); break;
+        default: diffuse_raster<K, 4>(im); break;
+    }
+}
+
+void validate_levels(std::span<const float> levels) {
+    bool ok = levels.size() >= 2 && std::isfinite(levels.front()) && levels.front() >= 0.0f;
+    for (std::size_t i = 1; ok && i < levels.size(); ++i)
+        ok = std::isfinite(levels[i]) && levels[i] >= levels[i - 1];
+    ok = ok && levels.back() > levels.front();
+    if (!ok)
+        throw_user_error("", "levels", "ascending finite levels with levels.front() >= 0 and levels.back() > levels.front()",
+                         fmt::format("{} levels from {} to {}", levels.size(), levels.empty() ? 0.0f : levels.front(),
+                                     levels.empty() ? 0.0f : levels.back()),
+                         "error diffusion needs the panel's levels in ascending order");
+}
+
+}  // namespace
+
+std::vector<std::string> diffusion_kernel_names() {
+    return {"floyd-steinberg", "sierra-lite", "jarvis-judice-ninke", "stucki", "atkinson"};
+}
+
+DiffusionKernel diffusion_kernel_from_name(const std::string& name) {
+    static const std::pair<const char*, DiffusionKernel> table[] = {
+        {"floyd-steinberg", DiffusionKernel::floyd_steinberg},
+        {"sierra-lite", DiffusionKernel::sierra_lite},
+        {"jarvis-judice-ninke", DiffusionKernel::jarvis_judice_ninke},
+        {"stucki", DiffusionKernel::stucki},
+        {"atkinson", DiffusionKernel::atkinson}};
+    for (const auto& [n, k] : table)
+        if (name == n) return k;
+    throw_user_error("", "kernel", "floyd-steinberg, sierra-lite, jarvis-judice-ninke, stucki, atkinson", name,
+                     "unknown error-diffusion kernel");
+}
+
+std::vector<DiffusionTap> diffusion_kernel_taps(DiffusionKernel kernel) {
+    switch (kernel) {
+        case DiffusionKernel::floyd_steinberg: return taps_of<FloydSteinberg>();
+        case DiffusionKernel::sierra_lite: return taps_of<SierraLite>();
+        case DiffusionKernel::jarvis_judice_ninke: return taps_of<JarvisJudiceNinke>();
+        case DiffusionKernel::stucki: return taps_of<Stucki>();
+        case DiffusionKernel::atkinson: return taps_of<Atkinson>();
+    }
+    CD_ASSERT(false, "unknown diffusion kernel {}", static_cast<int>(kernel));
+    return {};
+}
+
+void error_diffuse(const Image& target, std::span<const float> levels, const ErrorDiffusionParams& params,
+                   CodeImage& out) {
+    validate_levels(levels);
+    if (out.value_count() == 0 && target.value_count() != 0 && std::has_single_bit(levels.size()) &&
+        levels.size() <= 65536)
+        out = CodeImage(target.width(), target.height(), target.channels(), std::countr_zero(levels.size()));
+    CD_ASSERT(out.width() == target.width() && out.height() == target.height() && out.channels() == target.channels(),
+              "error_diffuse: output {}x{}x{} for target {}x{}x{}", out.width(), out.height(), out.channels(),
+              target.width(), target.height(), target.channels());
+    CD_ASSERT(out.bits() >= 1 && out.bits() <= 16 && (std::size_t{1} << out.bits()) == levels.size(),
+              "error_diffuse: {} levels for a {}-bit output", levels.size(), out.bits());
+    if (target.value_count() == 0) return;
+    CD_ASSERT(target.channels() == 1 || target.channels() == 3 || target.channels() == 4, "{} channels",
+              target.channels());
+
+    const Quantizer q(levels);
+    EdImage im;
+    im.w = target.width();
+    im.h = target.height();
+    im.c = target.channels();
+    im.target = target.data();
+    im.out = out.data();
+    im.q = &q;
+    im.tlo = levels.front();
+    im.thi = levels.back();
+    switch (params.kernel) {
+        case DiffusionKernel::floyd_steinberg: diffuse_with<FloydSteinberg>(im, params.serpentine); break;
+        case DiffusionKernel::sierra_lite: diffuse_with<SierraLite>(im, params.serpentine); break;
+        case DiffusionKernel::jarvis_judice_ninke: diffuse_with<JarvisJudiceNinke>(im, params.serpentine); break;
+        case DiffusionKernel::stucki: diffuse_with<Stucki>(im, params.serpentine); break;
+        case DiffusionKernel::atkinson: diffuse_with<Atkinson>(im, params.serpentine); break;
+    }
+}
+}  // namespace compdisp::bitdepth
