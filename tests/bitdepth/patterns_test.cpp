@@ -648,6 +648,39 @@ TEST(ErrorDiffusion, IndependentOfThreadCountAndRepeatable) {
     }
 }
 
+// The AVX-512 lane kernel (16 rows per vector, gather-free nearest level) must
+// give the codes of the scalar AVX2 chains bit for bit: same taps in the same
+// order, exact nearest level. Shapes with rows not a multiple of 16, narrow
+// images, every kernel, 1/3/4 channels, several panel depths and responses.
+TEST(ErrorDiffusion, VectorLanesMatchScalarChainsExactly) {
+    const std::vector<std::pair<int, double>> panels = {{8, 2.2}, {6, 2.2}, {8, 1.0}, {4, 2.4}, {1, 1.0}, {7, 2.6}};
+    bool any_lanes = false;
+    for (const auto& [bits, gamma] : panels) {
+        const std::vector<float> levels = gamma_levels(bits, gamma);
+        const std::string path = error_diffusion_path(levels, false);
+        if (path != "avx512-lanes") continue;
+        any_lanes = true;
+        for (const int c : {1, 3, 4})
+            for (const auto& [w, h] : std::vector<std::pair<int, int>>{{301, 53}, {5, 17}, {64, 16}, {130, 1}}) {
+                const Image img = test_image(w, h, c, static_cast<unsigned>(w + h + c));
+                for (const DiffusionKernel k : kAllKernels) {
+                    const CodeImage lanes = diffuse(img, levels, k, false);
+                    setenv("COMPDISP_NO_AVX512", "1", 1);
+                    const CodeImage scalar = diffuse(img, levels, k, false);
+                    unsetenv("COMPDISP_NO_AVX512");
+                    std::size_t differ = 0;
+                    for (std::size_t i = 0; i < lanes.value_count(); ++i) differ += lanes.data()[i] != scalar.data()[i];
+                    EXPECT_EQ(differ, 0u) << bits << " bits, gamma " << gamma << ", " << c << " channels, " << w << "x"
+                                          << h << ", kernel " << static_cast<int>(k);
+                }
+            }
+    }
+    if (!any_lanes) GTEST_SKIP() << "no AVX-512 on this machine: the lane kernel is not used";
+    // More levels than the in-register tables hold take the scalar path.
+    EXPECT_NE(error_diffusion_path(gamma_levels(10, 2.2), false), "avx512-lanes");
+    EXPECT_NE(error_diffusion_path(gamma_levels(8, 2.2), true), "avx512-lanes");  // serpentine
+}
+
 // The nearest level is the rule: with no error to diffuse (one pixel), the code is
 // the nearest level to the target, ties going down; on tiny and odd shapes too.
 TEST(ErrorDiffusion, NearestLevelAndOddShapes) {

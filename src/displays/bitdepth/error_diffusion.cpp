@@ -757,12 +757,508 @@ void diffuse_serpentine(const EdImage& im) {
         parallel_for(0, static_cast<std::int64_t>(g.size()), run_group);
 }
 
+// ---------------------------------------------------------------------------------
+// Raster order with rows across AVX-512 lanes. A stripe of 16 rows runs as one
+// vector chain: at step t, lane r holds value q = t - S·r of row y0 + r (values
+// are interleaved channels, q = x·NC + c). Row r receives error from row r-1 at
+// values up to q + NC·(largest leftward tap), which lane r-1 finished S - NC·that
+// steps earlier; S is the smallest skew for which every such value is done, so
+// the 16 rows of a step are independent. Their errors are kept in three short
+// histories of step vectors: as computed, shifted up one lane and shifted up two
+// lanes (the taps onto the next row and the row after), with the previous
+// stripe's last two rows shifted into the free lanes. Every tap is then one load
+// and one multiply-add, in the same order as the scalar code, so the codes are
+// bit for bit those of the scalar AVX2 path (a test checks this).
+//
+// Gathers cost about a cycle per element on current x86 cores, more than the
+// whole scalar step, so the nearest level is found without them: a cubic per
+// octave of the value (coefficients picked by the exponent from 32-entry
+// in-register tables) predicts the code to within one, and two comparisons with
+// the midpoints around the prediction (256-entry in-register lookups) give the
+// exact code; a level table lookup gives its error. The prediction is verified
+// when the tables are built (at every midpoint, so the result is exact for
+// every value); a level table it cannot cover (more than 256 levels, or levels
+// whose inverse the cubics do not follow) uses the scalar path.
+#if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
+namespace lanes {
+
+constexpr int kLanes = 16;
+constexpr int kHist = 64;     // steps of error history kept (a power of two)
+constexpr int kOctaves = 32;  // octaves of the value the code prediction covers
+constexpr int kMaxLevels = 256;
+
+// COMPDISP_NO_AVX512 (read at every call) selects the scalar AVX2 path instead.
+bool use_avx512() {
+    static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                            __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+    return cpu && std::getenv("COMPDISP_NO_AVX512") == nullptr;
+}
+
+// The code prediction and the tables the vector quantizer looks up.
+struct FastQuantizer {
+    bool ok = false;
+    int levels = 0;
+    int exp_base = 0;  // octave index = exponent - exp_base
+    float vmin = 0, vmax = 0;
+    alignas(64) float mid_lo[kMaxLevels] = {};  // mid[j - 1] (-inf for j = 0)
+    alignas(64) float mid_hi[kMaxLevels] = {};  // mid[j] (+inf for the last code)
+    alignas(64) float level[kMaxLevels] = {};
+    alignas(64) float coef[4][kOctaves] = {};  // cubic in the mantissa m in [1, 2), per octave
+
+    // The scalar twin of the vector prediction (same operations, same rounding).
+    int predict(float v) const {
+        const float c = std::min(std::max(v, vmin), vmax);
+        const int e = std::ilogb(c);
+        const int o = e - exp_base;
+        const float m = std::ldexp(c, -e);
+        const float u = std::fma(std::fma(std::fma(coef[3][o], m, coef[2][o]), m, coef[1][o]), m, coef[0][o]);
+        const int j = static_cast<int>(u);  // truncation, as cvttps
+        return std::clamp(j, 0, levels - 1);
+    }
+
+    explicit FastQuantizer(const Quantizer& q) {
+        const int nl = static_cast<int>(q.level.size());
+        if (nl > kMaxLevels || nl < 2) return;
+        levels = nl;
+        vmax = q.level.back();
+        const int e_top = std::ilogb(vmax);
+        exp_base = e_top - (kOctaves - 1);
+        vmin = std::ldexp(1.0f, exp_base);
+        if (!(q.mid[0] >= vmin)) return;  // codes below the covered range
+        const float inf = std::numeric_limits<float>::infinity();
+        for (int j = 0; j < nl; ++j) {
+            level[j] = q.level[static_cast<std::size_t>(j)];
+            mid_lo[j] = j == 0 ? -inf : q.mid[static_cast<std::size_t>(j - 1)];
+            mid_hi[j] = j == nl - 1 ? inf : q.mid[static_cast<std::size_t>(j)];
+        }
+        // The function fitted: the code as a piecewise-linear function of the value
+        // through (mid_j, j + 1), so that its integer part is the nearest code.
+        auto code_curve = [&](double v) {
+            const auto& md = q.mid;
+            if (v <= md[0]) return std::max(0.0, v / md[0]);
+            const auto it = std::upper_bound(md.begin(), md.end(), static_cast<float>(v));
+            const auto j = static_cast<std::size_t>(it - md.begin());  // md[j-1] < v <= md[j]
+            if (j >= md.size()) return static_cast<double>(nl) - 0.5;
+            const double a = md[j - 1], b = md[j];
+            return static_cast<double>(j) + (b > a ? (v - a) / (b - a) : 0.0);
+        };
+        for (int o = 0; o < kOctaves; ++o) {
+            const double lo = std::ldexp(1.0, exp_base + o);
+            const double hi = std::min(2.0 * lo, static_cast<double>(vmax));
+            // Least squares over samples of the octave, in the mantissa m = v / lo.
+            double ata[4][4] = {}, atb[4] = {};
+            constexpr int kSamples = 256;
+            for (int i = 0; i <= kSamples; ++i) {
+                const double v = lo + (hi - lo) * i / kSamples;
+                const double m = v / lo, g = code_curve(v);
+                const double p[4] = {1.0, m, m * m, m * m * m};
+                for (int r = 0; r < 4; ++r) {
+                    atb[r] += p[r] * g;
+                    for (int c = 0; c < 4; ++c) ata[r][c] += p[r] * p[c];
+                }
+            }
+            double x[4] = {};
+            if (hi - lo < 1e-12 * lo) {  // the top octave holds only vmax
+                x[0] = code_curve(hi);
+            } else {
+                for (int r = 0; r < 4; ++r) ata[r][r] += 1e-12;  // regularize (near-constant octaves)
+                for (int c = 0; c < 4; ++c) {  // Gaussian elimination with partial pivoting
+                    int piv = c;
+                    for (int r = c + 1; r < 4; ++r)
+                        if (std::abs(ata[r][c]) > std::abs(ata[piv][c])) piv = r;
+                    std::swap(ata[c], ata[piv]);
+                    std::swap(atb[c], atb[piv]);
+                    for (int r = c + 1; r < 4; ++r) {
+                        const double f = ata[r][c] / ata[c][c];
+                        for (int k = c; k < 4; ++k) ata[r][k] -= f * ata[c][k];
+                        atb[r] -= f * atb[c];
+                    }
+                }
+                for (int r = 3; r >= 0; --r) {
+                    double sum = atb[r];
+                    for (int k = r + 1; k < 4; ++k) sum -= ata[r][k] * x[k];
+                    x[r] = sum / ata[r][r];
+                }
+            }
+            for (int k = 0; k < 4; ++k) coef[k][o] = static_cast<float>(x[k]);
+        }
+        ok = verify(q);
+    }
+
+    // The prediction j0 must leave the nearest code b in {j0 - 1, j0, j0 + 1} for
+    // every value. Within an octave the prediction must be non-decreasing (checked
+    // densely with a margin); then b is constant between midpoints and the
+    // prediction monotone, so checking both sides of every midpoint and the
+    // octave ends covers every value.
+    bool verify(const Quantizer& q) const {
+        auto covers = [&](float v) {
+            const int b = static_cast<int>(q.nearest(std::min(std::max(v, vmin), vmax)));
+            const int j0 = predict(v);
+            return b >= j0 - 1 && b <= j0 + 1;
+        };
+        if (!covers(vmin) || !covers(-1.0f) || !covers(vmax) || !covers(2.0f * vmax)) return false;
+        if (q.nearest(vmin) != 0) return false;  // values below vmin all have code 0
+        for (int o = 0; o < kOctaves; ++o) {
+            const float lo = std::ldexp(1.0f, exp_base + o);
+            if (lo > vmax) break;
+            const float top = std::min(std::nextafter(2.0f * lo, 0.0f), vmax);
+            if (!covers(lo) || !covers(top)) return false;
+            float prev = -std::numeric_limits<float>::infinity();
+            constexpr int kDense = 4096;
+            for (int i = 0; i <= kDense; ++i) {
+                const float v = std::min(lo + (top - lo) * static_cast<float>(i) / kDense, top);
+                const float m = std::ldexp(v, -std::ilogb(v));
+                const float u = std::fma(std::fma(std::fma(coef[3][o], m, coef[2][o]), m, coef[1][o]), m, coef[0][o]);
+                if (u < prev - 1e-3f) return false;
+                prev = u;
+            }
+        }
+        for (std::size_t j = 0; j < q.mid.size(); ++j) {
+            const float m = q.mid[j];
+            if (m < vmin || m > vmax) continue;
+            if (!covers(m) || !covers(std::nextafter(m, std::numeric_limits<float>::infinity()))) return false;
+        }
+        return true;
+    }
+};
+
+// A row of errors with zero padding on both sides: the previous stripe's last rows.
+struct BoundaryRow {
+    std::vector<float> data;
+    int front = 0;
+    float* at(int q) { return data.data() + front + q; }
+    const float* at(int q) const { return data.data() + front + q; }
+};
+
+struct StripeIo {
+    const BoundaryRow* above1 = nullptr;  // row y0 - 1 (zeros for the first stripe)
+    const BoundaryRow* above2 = nullptr;  // row y0 - 2
+    BoundaryRow* last1 = nullptr;         // row y0 + 15, for the next stripe (null for the last)
+    BoundaryRow* last2 = nullptr;         // row y0 + 14
+    const Progress* prev = nullptr;
+    int prev_steps = 0;
+    Progress* mine = nullptr;
+};
+
+template <class K, int DY>
+constexpr int max_left_tap() {  // largest -dx among the taps onto row y + DY (0 if none)
+    int m = 0;
+    for (const TapI& t : K::taps)
+        if (t.dy == DY) m = std::max(m, -t.dx);
+    return m;
+}
+template <class K>
+constexpr bool has_row2() {
+    for (const TapI& t : K::taps)
+        if (t.dy == 2) return true;
+    return false;
+}
+// The skew: row r-1 must be past the values row r reads from it, and by at least
+// NC steps, so that those errors are as old as the same-row error (NC steps):
+// then the NC channel chains of a lane are independent and run interleaved.
+template <class K, int NC>
+constexpr int skew() {
+    const int s1 = NC * max_left_tap<K, 1>() + NC;
+    const int s2 = (NC * max_left_tap<K, 2>() + NC + 1) / 2;  // row r needs row r-2, two skews back
+    return std::max(s1, s2);
+}
+template <class K, int NC>
+constexpr int steps_of(int w) {
+    const int total = w * NC + (kLanes - 1) * skew<K, NC>();
+    return (total + kLanes - 1) / kLanes * kLanes;
+}
+
+// The stripe kernel and the lambdas in it are AVX-512 code: a target pragma,
+// because a lambda does not inherit its enclosing function's target attribute.
+// Only functions defined in this region are affected; the dispatcher is not.
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,bmi2")
+// GCC 12's AVX-512 headers start some intrinsics from _mm512_undefined_ps(),
+// which -Wmaybe-uninitialized reports once they are inlined here.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+template <int N, class F>
+[[gnu::always_inline]] inline void unroll512(F&& f) {
+    [&]<int... I>(std::integer_sequence<int, I...>) HOT_LAMBDA { (f(std::integral_constant<int, I>{}), ...); }(
+        std::make_integer_sequence<int, N>{});
+}
+
+[[gnu::always_inline]] inline void transpose16(__m512 (&r)[16]) {
+    __m512 t[16], u[16];
+    for (int i = 0; i < 16; i += 2) {
+        t[i] = _mm512_unpacklo_ps(r[i], r[i + 1]);
+        t[i + 1] = _mm512_unpackhi_ps(r[i], r[i + 1]);
+    }
+    for (int i = 0; i < 16; i += 4) {  // u[i + c] holds column 4j + c of rows i..i+3 in 128-bit lane j
+        u[i] = _mm512_shuffle_ps(t[i], t[i + 2], 0x44);
+        u[i + 1] = _mm512_shuffle_ps(t[i], t[i + 2], 0xEE);
+        u[i + 2] = _mm512_shuffle_ps(t[i + 1], t[i + 3], 0x44);
+        u[i + 3] = _mm512_shuffle_ps(t[i + 1], t[i + 3], 0xEE);
+    }
+    for (int h = 0; h < 16; h += 8)
+        for (int c = 0; c < 4; ++c) {
+            t[h + c] = _mm512_shuffle_f32x4(u[h + c], u[h + 4 + c], 0x88);      // columns c, 8 + c
+            t[h + 4 + c] = _mm512_shuffle_f32x4(u[h + c], u[h + 4 + c], 0xDD);  // columns 4 + c, 12 + c
+        }
+    for (int c = 0; c < 8; ++c) {
+        r[c] = _mm512_shuffle_f32x4(t[c], t[8 + c], 0x88);
+        r[8 + c] = _mm512_shuffle_f32x4(t[c], t[8 + c], 0xDD);
+    }
+}
+
+// table[idx] for idx in [0, 256): eight two-register permutes and a blend tree.
+struct LutMasks {
+    __mmask16 b5, b6, b7;
+};
+[[gnu::always_inline]] inline LutMasks lut_masks(__m512i idx) {
+    return {_mm512_test_epi32_mask(idx, _mm512_set1_epi32(32)), _mm512_test_epi32_mask(idx, _mm512_set1_epi32(64)),
+            _mm512_test_epi32_mask(idx, _mm512_set1_epi32(128))};
+}
+[[gnu::always_inline]] inline __m512 lut256(const float* table, __m512i idx, LutMasks m) {
+    __m512 r[8];
+    for (int k = 0; k < 8; ++k)
+        r[k] = _mm512_permutex2var_ps(_mm512_load_ps(table + 32 * k), idx, _mm512_load_ps(table + 32 * k + 16));
+    for (int k = 0; k < 8; k += 2) r[k] = _mm512_mask_blend_ps(m.b5, r[k], r[k + 1]);
+    r[0] = _mm512_mask_blend_ps(m.b6, r[0], r[2]);
+    r[4] = _mm512_mask_blend_ps(m.b6, r[4], r[6]);
+    return _mm512_mask_blend_ps(m.b7, r[0], r[4]);
+}
+[[gnu::always_inline]] inline __m512 lut32(const float* table, __m512i idx) {
+    return _mm512_permutex2var_ps(_mm512_load_ps(table), idx, _mm512_load_ps(table + 16));
+}
+
+template <class K, int NC>
+void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const StripeIo& io) {
+    constexpr int S = skew<K, NC>();
+    constexpr bool kRow2 = has_row2<K>();
+    constexpr float inv = 1.0f / static_cast<float>(K::den);
+    constexpr float w1 = same_row_weight<K>(1), w2 = same_row_weight<K>(2);
+    constexpr auto taps = kTapsBelow<K>;
+    static_assert(2 * S + 2 * NC < kHist, "history too short for the kernel");
+    const int L = im.w * NC;
+    const int nsteps = steps_of<K, NC>(im.w);
+
+    const float* trow[kLanes];
+    std::uint16_t* orow[kLanes];
+    alignas(64) int first[kLanes], last[kLanes];  // lane r is active for steps [first, last)
+    for (int r = 0; r < kLanes; ++r) {
+        const bool valid = r < rows;
+        const int y = y0 + (valid ? r : 0);
+        trow[r] = im.target + static_cast<std::size_t>(y) * static_cast<std::size_t>(L);
+        orow[r] = im.out + static_cast<std::size_t>(y) * static_cast<std::size_t>(L);
+        first[r] = valid ? S * r : 0;
+        last[r] = valid ? S * r + L : 0;
+    }
+    const __m512i vfirst = _mm512_load_si512(first), vlast = _mm512_load_si512(last);
+    const __m512i shift1 = _mm512_setr_epi32(0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14);
+    const __m512i shift2 = _mm512_setr_epi32(0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13);
+    const __m512 vtlo = _mm512_set1_ps(im.tlo), vthi = _mm512_set1_ps(im.thi);
+    const __m512 vmin = _mm512_set1_ps(fq.vmin), vmax = _mm512_set1_ps(fq.vmax);
+    const __m512i vexp_base = _mm512_set1_epi32(fq.exp_base);
+    const __m512i vlast_code = _mm512_set1_epi32(fq.levels - 1);
+    const __m512i one = _mm512_set1_epi32(1);
+
+    alignas(64) float hist0[kHist][kLanes] = {};  // errors as computed
+    alignas(64) float hist1[kHist][kLanes] = {};  // lane r: row r-1's error (lane 0: row y0-1)
+    alignas(64) float hist2[kHist][kLanes] = {};  // lane r: row r-2's error (lanes 0, 1: rows y0-2, y0-1)
+    alignas(64) std::int32_t codes[kLanes][kLanes];
+    int known = 0;
+
+    for (int t0 = 0; t0 < nsteps; t0 += kLanes) {
+        if (io.prev) {  // rows above: values up to t0 + 15 + 2S of the previous stripe's last rows
+            const int need = std::min(t0 + kLanes + kLanes * S + 2 * kLanes, io.prev_steps);
+            if (known < need) known = wait_for(*io.prev, need);
+        }
+        if (t0 == 0) {
+            // Steps before the first one: lanes 0 and 1 still read the rows above
+            // through them (values 0 .. 2S of those rows), so put them in.
+            for (int t = -kHist; t < 0; ++t) {
+                hist1[t & (kHist - 1)][0] = *io.above1->at(t + S);
+                hist2[t & (kHist - 1)][0] = *io.above2->at(t + 2 * S);
+                hist2[t & (kHist - 1)][1] = *io.above1->at(t + S);
+            }
+        }
+        // Targets of the 16 lanes for these 16 steps: lane r reads values
+        // [t0 - S r, t0 - S r + 16) of its row; transposed into step vectors.
+        __m512 tin[kLanes];
+        for (int r = 0; r < kLanes; ++r) {
+            const int q0 = t0 - S * r;
+            if (r >= rows || q0 >= L || q0 + kLanes <= 0) {
+                tin[r] = _mm512_setzero_ps();
+                continue;
+            }
+            const int lo = std::max(0, -q0), hi = std::min(kLanes, L - q0);  // valid k in [lo, hi)
+            const auto mask = static_cast<__mmask16>(((1u << hi) - 1u) & ~((1u << lo) - 1u));
+            if (q0 >= 0) {
+                tin[r] = _mm512_maskz_loadu_ps(mask, trow[r] + q0);
+                _mm_prefetch(reinterpret_cast<const char*>(trow[r] + q0 + 512), _MM_HINT_T0);
+            } else {
+                tin[r] = _mm512_maskz_expandloadu_ps(mask, trow[r]);  // lanes lo.. take row values 0..
+            }
+        }
+        transpose16(tin);
+
+        for (int k = 0; k < kLanes; ++k) {
+            const int t = t0 + k;
+            // The scalar pre-pass: the clamped target plus the taps from the rows above.
+            __m512 in = _mm512_min_ps(_mm512_max_ps(tin[k], vtlo), vthi);  // NaN -> tlo
+            unroll512<static_cast<int>(taps.size())>([&](auto ti) HOT_LAMBDA {
+                constexpr TapI tap = taps[ti.value];
+                const __m512 wt = _mm512_set1_ps(static_cast<float>(tap.num) * inv);
+                const float* h = (tap.dy == 1 ? hist1 : hist2)[(t - tap.dy * S - tap.dx * NC) & (kHist - 1)];
+                in = _mm512_fmadd_ps(wt, _mm512_load_ps(h), in);
+            });
+            // The carried same-row error, as the scalar chain forms it.
+            const __m512 e1 = _mm512_load_ps(hist0[(t - NC) & (kHist - 1)]);
+            __m512 a;
+            if constexpr (w2 != 0.0f)
+                a = _mm512_fmadd_ps(_mm512_set1_ps(w1), e1,
+                                    _mm512_mul_ps(_mm512_set1_ps(w2), _mm512_load_ps(hist0[(t - 2 * NC) & (kHist - 1)])));
+            else
+                a = _mm512_mul_ps(_mm512_set1_ps(w1), e1);
+            const __m512 v = _mm512_add_ps(in, a);
+
+            // Nearest level: predict within one code, then compare with two midpoints.
+            const __m512 c = _mm512_min_ps(_mm512_max_ps(v, vmin), vmax);
+            const __m512i oct = _mm512_sub_epi32(_mm512_cvtps_epi32(_mm512_getexp_ps(c)), vexp_base);
+            const __m512 m = _mm512_getmant_ps(c, _MM_MANT_NORM_1_2, _MM_MANT_SIGN_src);
+            __m512 u = lut32(fq.coef[3], oct);
+            u = _mm512_fmadd_ps(u, m, lut32(fq.coef[2], oct));
+            u = _mm512_fmadd_ps(u, m, lut32(fq.coef[1], oct));
+            u = _mm512_fmadd_ps(u, m, lut32(fq.coef[0], oct));
+            __m512i j0 = _mm512_cvttps_epi32(u);
+            j0 = _mm512_min_epi32(_mm512_max_epi32(j0, _mm512_setzero_si512()), vlast_code);
+            const LutMasks mj = lut_masks(j0);
+            const __mmask16 above_lo = _mm512_cmp_ps_mask(v, lut256(fq.mid_lo, j0, mj), _CMP_GT_OQ);
+            const __mmask16 above_hi = _mm512_cmp_ps_mask(v, lut256(fq.mid_hi, j0, mj), _CMP_GT_OQ);
+            __m512i b = _mm512_sub_epi32(j0, one);
+            b = _mm512_mask_add_epi32(b, above_lo, b, one);
+            b = _mm512_mask_add_epi32(b, above_hi, b, one);
+            __m512 e = _mm512_sub_ps(v, lut256(fq.level, b, lut_masks(b)));
+            // Lanes outside their row keep zero error (the image's border).
+            const __m512i vt = _mm512_set1_epi32(t);
+            const __mmask16 active = _mm512_cmple_epi32_mask(vfirst, vt) & _mm512_cmpgt_epi32_mask(vlast, vt);
+            e = _mm512_maskz_mov_ps(active, e);
+            _mm512_store_ps(hist0[t & (kHist - 1)], e);
+            const __m512 s1 = _mm512_mask_mov_ps(_mm512_permutexvar_ps(shift1, e), 0x1,
+                                                 _mm512_set1_ps(*io.above1->at(t + S)));
+            _mm512_store_ps(hist1[t & (kHist - 1)], s1);
+            if constexpr (kRow2) {
+                __m512 s2 = _mm512_permutexvar_ps(shift2, e);
+                s2 = _mm512_mask_mov_ps(s2, 0x1, _mm512_set1_ps(*io.above2->at(t + 2 * S)));
+                s2 = _mm512_mask_mov_ps(s2, 0x2, _mm512_set1_ps(*io.above1->at(t + S)));
+                _mm512_store_ps(hist2[t & (kHist - 1)], s2);
+            }
+            _mm512_store_si512(codes[k], b);
+        }
+
+        // Codes back to rows: transpose the 16 step vectors into lane vectors.
+        __m512 cv[kLanes];
+        for (int k = 0; k < kLanes; ++k) cv[k] = _mm512_load_ps(reinterpret_cast<const float*>(codes[k]));
+        transpose16(cv);
+        for (int r = 0; r < rows; ++r) {
+            const int q0 = t0 - S * r;
+            if (q0 >= L || q0 + kLanes <= 0) continue;
+            const int lo = std::max(0, -q0), hi = std::min(kLanes, L - q0);
+            const auto mask = static_cast<__mmask16>(((1u << hi) - 1u) & ~((1u << lo) - 1u));
+            __m512i ci = _mm512_castps_si512(cv[r]);
+            if (q0 >= 0) {
+                _mm256_mask_storeu_epi16(orow[r] + q0, mask, _mm512_cvtepi32_epi16(ci));
+            } else {  // move the valid lanes to the front, store them at the row start
+                ci = _mm512_maskz_compress_epi32(mask, ci);
+                _mm256_mask_storeu_epi16(orow[r], static_cast<__mmask16>((1u << (hi - lo)) - 1u),
+                                         _mm512_cvtepi32_epi16(ci));
+            }
+        }
+        // The stripe's last two rows, for the next stripe.
+        if (io.last1) {
+            for (int k = 0; k < kLanes; ++k) {
+                const int t = t0 + k;
+                const float* h = hist0[t & (kHist - 1)];
+                const int q15 = t - S * (kLanes - 1), q14 = t - S * (kLanes - 2);
+                if (q15 >= 0 && q15 < L) *io.last1->at(q15) = h[kLanes - 1];
+                if (q14 >= 0 && q14 < L) *io.last2->at(q14) = h[kLanes - 2];
+            }
+        }
+        if (io.mine) io.mine->steps.store(t0 + kLanes, std::memory_order_release);
+    }
+}
+
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
+
+// Stripes of 16 rows claimed in order by the workers; stripe i reads stripe
+// i-1's last rows as they are published. Boundary rows live in a ring of
+// workers + 2 pairs: stripe i + workers + 2 can only start once stripe i + 2 has
+// finished, and by then stripe i + 1 has read all of stripe i's rows.
+template <class K, int NC>
+void diffuse(const EdImage& im, const FastQuantizer& fq) {
+    const int L = im.w * NC;
+    const int nstripes = (im.h + kLanes - 1) / kLanes;
+    const int steps = steps_of<K, NC>(im.w);
+    const bool small = static_cast<std::int64_t>(im.w) * im.h * im.c < (std::int64_t{1} << 16);
+    const int workers = small ? 1 : std::max(1, std::min(thread_count(), nstripes));
+    // Boundary rows are read at values -kHist .. steps + 2 S.
+    const int front = kHist + 2 * NC + 2 * skew<K, NC>() + kLanes;
+    auto make_row = [&] {
+        BoundaryRow b;
+        b.data.assign(static_cast<std::size_t>(front + steps + 2 * skew<K, NC>() + 2 * kLanes), 0.0f);
+        b.front = front;
+        return b;
+    };
+    const BoundaryRow zero = make_row();
+    const auto nbuf = static_cast<std::size_t>(workers + 2);
+    std::vector<BoundaryRow> last1(nbuf), last2(nbuf);
+    for (std::size_t i = 0; i < nbuf; ++i) last1[i] = make_row(), last2[i] = make_row();
+    (void)L;
+    std::vector<Progress> progress(static_cast<std::size_t>(nstripes));
+    std::atomic<int> next{0};
+    auto worker = [&](std::int64_t) {
+        for (;;) {
+            const int i = next.fetch_add(1, std::memory_order_relaxed);
+            if (i >= nstripes) break;
+            StripeIo io;
+            const auto mine = static_cast<std::size_t>(i) % nbuf, prev = (static_cast<std::size_t>(i) + nbuf - 1) % nbuf;
+            io.above1 = i > 0 ? &last1[prev] : &zero;
+            io.above2 = i > 0 ? &last2[prev] : &zero;
+            if (i + 1 < nstripes) io.last1 = &last1[mine], io.last2 = &last2[mine];
+            io.prev = i > 0 ? &progress[static_cast<std::size_t>(i - 1)] : nullptr;
+            io.prev_steps = steps;
+            io.mine = &progress[static_cast<std::size_t>(i)];
+            stripe<K, NC>(im, fq, i * kLanes, std::min(kLanes, im.h - i * kLanes), io);
+        }
+    };
+    if (workers == 1)
+        worker(0);
+    else
+        parallel_for(0, workers, worker);
+}
+
+}  // namespace lanes
+#endif
+
 template <class K>
 void diffuse_with(const EdImage& im, bool serpentine) {
     if (serpentine) {
         diffuse_serpentine<K>(im);
         return;
     }
+#if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
+    // The AVX-512 lane kernel reproduces the AVX2 scalar path bit for bit, so it
+    // is used only where that path would run (COMPDISP_NO_AVX512 forces the latter).
+    if (use_avx2() && lanes::use_avx512()) {
+        const lanes::FastQuantizer fq(*im.q);
+        if (fq.ok) {
+            switch (im.c) {
+                case 1: lanes::diffuse<K, 1>(im, fq); break;
+                case 3: lanes::diffuse<K, 3>(im, fq); break;
+                default: lanes::diffuse<K, 4>(im, fq); break;
+            }
+            return;
+        }
+    }
+#endif
     switch (im.c) {
         case 1: diffuse_raster<K, 1>(im); break;
         case 3: diffuse_raster<K, 3>(im); break;
@@ -811,6 +1307,18 @@ std::vector<DiffusionTap> diffusion_kernel_taps(DiffusionKernel kernel) {
     }
     CD_ASSERT(false, "unknown diffusion kernel {}", static_cast<int>(kernel));
     return {};
+}
+
+std::string error_diffusion_path(std::span<const float> levels, bool serpentine) {
+    validate_levels(levels);
+#if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
+    if (!use_avx2()) return "baseline";
+    if (!serpentine && lanes::use_avx512() && lanes::FastQuantizer(Quantizer(levels)).ok) return "avx512-lanes";
+    return "avx2";
+#else
+    (void)serpentine;
+    return "baseline";
+#endif
 }
 
 void error_diffuse(const Image& target, std::span<const float> levels, const ErrorDiffusionParams& params,
