@@ -653,13 +653,22 @@ TEST(ErrorDiffusion, IndependentOfThreadCountAndRepeatable) {
 // order, exact nearest level. Shapes with rows not a multiple of 16, narrow
 // images, every kernel, 1/3/4 channels, several panel depths and responses.
 TEST(ErrorDiffusion, VectorLanesMatchScalarChainsExactly) {
-    const std::vector<std::pair<int, double>> panels = {{8, 2.2}, {6, 2.2}, {8, 1.0}, {4, 2.4}, {1, 1.0}, {7, 2.6}};
-    bool any_lanes = false;
+    const std::vector<std::pair<int, double>> panels = {{8, 2.2}, {6, 2.2}, {8, 1.0}, {4, 2.4}, {1, 1.0}, {7, 2.6}, {8, 0.0}};  // gamma 0: see below
+    std::set<std::string> paths;
     for (const auto& [bits, gamma] : panels) {
-        const std::vector<float> levels = gamma_levels(bits, gamma);
+        std::vector<float> levels = gamma_levels(bits, gamma);
+        if (gamma == 0.0) {  // a measured-looking response: gamma 2.2 steps, each off by up to 30%
+            std::mt19937 rng(1);
+            std::uniform_real_distribution<double> jitter(0.7, 1.3);
+            double acc = 0;
+            std::vector<double> l(levels.size(), 0.0);
+            for (std::size_t i = 1; i < l.size(); ++i)
+                l[i] = acc += (std::pow(static_cast<double>(i) / 255.0, 2.2) - std::pow(static_cast<double>(i - 1) / 255.0, 2.2)) * jitter(rng);
+            for (std::size_t i = 0; i < l.size(); ++i) levels[i] = static_cast<float>(l[i] / acc);
+        }
         const std::string path = error_diffusion_path(levels, false);
-        if (path != "avx512-lanes") continue;
-        any_lanes = true;
+        if (path.rfind("avx512-lanes", 0) != 0) continue;
+        paths.insert(path);
         for (const int c : {1, 3, 4})
             for (const auto& [w, h] : std::vector<std::pair<int, int>>{{301, 53}, {5, 17}, {64, 16}, {130, 1}}) {
                 const Image img = test_image(w, h, c, static_cast<unsigned>(w + h + c));
@@ -675,7 +684,8 @@ TEST(ErrorDiffusion, VectorLanesMatchScalarChainsExactly) {
                 }
             }
     }
-    if (!any_lanes) GTEST_SKIP() << "no AVX-512 on this machine: the lane kernel is not used";
+    if (paths.empty()) GTEST_SKIP() << "no AVX-512 on this machine: the lane kernel is not used";
+    EXPECT_EQ(paths.size(), 2u) << "both lane variants (one and two comparisons) are exercised";
     // More levels than the in-register tables hold take the scalar path.
     EXPECT_NE(error_diffusion_path(gamma_levels(10, 2.2), false), "avx512-lanes");
     EXPECT_NE(error_diffusion_path(gamma_levels(8, 2.2), true), "avx512-lanes");  // serpentine

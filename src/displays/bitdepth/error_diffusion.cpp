@@ -797,6 +797,7 @@ bool use_avx512() {
 // The code prediction and the tables the vector quantizer looks up.
 struct FastQuantizer {
     bool ok = false;
+    bool one_compare = false;  // the prediction is within a half: b = j0 + (v > mid[j0])
     int levels = 0;
     int exp_base = 0;  // octave index = exponent - exp_base
     float vmin = 0, vmax = 0;
@@ -831,16 +832,31 @@ struct FastQuantizer {
             mid_lo[j] = j == 0 ? -inf : q.mid[static_cast<std::size_t>(j - 1)];
             mid_hi[j] = j == nl - 1 ? inf : q.mid[static_cast<std::size_t>(j)];
         }
+        // One comparison (with the midpoint above the prediction) when the cubics
+        // predict the code to within a half; otherwise two (to within one).
+        fit(q, -0.5);
+        one_compare = verify(q, 0, 1);
+        if (!one_compare) {
+            fit(q, 0.0);
+            ok = verify(q, -1, 1);
+        } else {
+            ok = true;
+        }
+    }
+
+    // Fits the per-octave cubics to the code curve shifted by `offset`.
+    void fit(const Quantizer& q, double offset) {
+        const int nl = levels;
         // The function fitted: the code as a piecewise-linear function of the value
         // through (mid_j, j + 1), so that its integer part is the nearest code.
         auto code_curve = [&](double v) {
             const auto& md = q.mid;
-            if (v <= md[0]) return std::max(0.0, v / md[0]);
+            if (v <= md[0]) return std::max(0.0, v / md[0]) + offset;
             const auto it = std::upper_bound(md.begin(), md.end(), static_cast<float>(v));
             const auto j = static_cast<std::size_t>(it - md.begin());  // md[j-1] < v <= md[j]
-            if (j >= md.size()) return static_cast<double>(nl) - 0.5;
+            if (j >= md.size()) return static_cast<double>(nl) - 0.5 + offset;
             const double a = md[j - 1], b = md[j];
-            return static_cast<double>(j) + (b > a ? (v - a) / (b - a) : 0.0);
+            return static_cast<double>(j) + (b > a ? (v - a) / (b - a) : 0.0) + offset;
         };
         for (int o = 0; o < kOctaves; ++o) {
             const double lo = std::ldexp(1.0, exp_base + o);
@@ -882,19 +898,18 @@ struct FastQuantizer {
             }
             for (int k = 0; k < 4; ++k) coef[k][o] = static_cast<float>(x[k]);
         }
-        ok = verify(q);
     }
 
-    // The prediction j0 must leave the nearest code b in {j0 - 1, j0, j0 + 1} for
-    // every value. Within an octave the prediction must be non-decreasing (checked
+    // The prediction j0 must leave the nearest code b in [j0 + below, j0 + above]
+    // for every value. Within an octave the prediction must be non-decreasing (checked
     // densely with a margin); then b is constant between midpoints and the
     // prediction monotone, so checking both sides of every midpoint and the
     // octave ends covers every value.
-    bool verify(const Quantizer& q) const {
+    bool verify(const Quantizer& q, int below, int above) const {
         auto covers = [&](float v) {
             const int b = static_cast<int>(q.nearest(std::min(std::max(v, vmin), vmax)));
             const int j0 = predict(v);
-            return b >= j0 - 1 && b <= j0 + 1;
+            return b >= j0 + below && b <= j0 + above;
         };
         if (!covers(vmin) || !covers(-1.0f) || !covers(vmax) || !covers(2.0f * vmax)) return false;
         if (q.nearest(vmin) != 0) return false;  // values below vmin all have code 0
@@ -1028,7 +1043,7 @@ struct LutMasks {
     return _mm512_permutex2var_ps(_mm512_load_ps(table), idx, _mm512_load_ps(table + 16));
 }
 
-template <class K, int NC>
+template <class K, int NC, bool kOneCompare>
 void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const StripeIo& io) {
     constexpr int S = skew<K, NC>();
     constexpr bool kRow2 = has_row2<K>();
@@ -1130,10 +1145,12 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
             __m512i j0 = _mm512_cvttps_epi32(u);
             j0 = _mm512_min_epi32(_mm512_max_epi32(j0, _mm512_setzero_si512()), vlast_code);
             const LutMasks mj = lut_masks(j0);
-            const __mmask16 above_lo = _mm512_cmp_ps_mask(v, lut256(fq.mid_lo, j0, mj), _CMP_GT_OQ);
             const __mmask16 above_hi = _mm512_cmp_ps_mask(v, lut256(fq.mid_hi, j0, mj), _CMP_GT_OQ);
-            __m512i b = _mm512_sub_epi32(j0, one);
-            b = _mm512_mask_add_epi32(b, above_lo, b, one);
+            __m512i b = j0;
+            if constexpr (!kOneCompare) {
+                const __mmask16 above_lo = _mm512_cmp_ps_mask(v, lut256(fq.mid_lo, j0, mj), _CMP_GT_OQ);
+                b = _mm512_mask_sub_epi32(b, ~above_lo, b, one);
+            }
             b = _mm512_mask_add_epi32(b, above_hi, b, one);
             __m512 e = _mm512_sub_ps(v, lut256(fq.level, b, lut_masks(b)));
             // Lanes outside their row keep zero error (the image's border).
@@ -1226,7 +1243,11 @@ void diffuse(const EdImage& im, const FastQuantizer& fq) {
             io.prev = i > 0 ? &progress[static_cast<std::size_t>(i - 1)] : nullptr;
             io.prev_steps = steps;
             io.mine = &progress[static_cast<std::size_t>(i)];
-            stripe<K, NC>(im, fq, i * kLanes, std::min(kLanes, im.h - i * kLanes), io);
+            const int rows = std::min(kLanes, im.h - i * kLanes);
+            if (fq.one_compare)
+                stripe<K, NC, true>(im, fq, i * kLanes, rows, io);
+            else
+                stripe<K, NC, false>(im, fq, i * kLanes, rows, io);
         }
     };
     if (workers == 1)
@@ -1313,7 +1334,10 @@ std::string error_diffusion_path(std::span<const float> levels, bool serpentine)
     validate_levels(levels);
 #if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
     if (!use_avx2()) return "baseline";
-    if (!serpentine && lanes::use_avx512() && lanes::FastQuantizer(Quantizer(levels)).ok) return "avx512-lanes";
+    if (!serpentine && lanes::use_avx512()) {
+        const lanes::FastQuantizer fq{Quantizer(levels)};
+        if (fq.ok) return fq.one_compare ? "avx512-lanes" : "avx512-lanes-2cmp";
+    }
     return "avx2";
 #else
     (void)serpentine;
