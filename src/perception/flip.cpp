@@ -20,6 +20,9 @@
 #include "perception/flip.h"
 
 #include <algorithm>
+#include <array>
+#include <limits>
+#include <tuple>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -491,6 +494,159 @@ FlipResult flip(const Image& reference, const Image& test, const FlipParams& par
     for (double s : row_sums) total += s;
     result.mean = total / (double(w) * h);
     return result;
+}
+
+
+// --- HDR-FLIP ---
+
+namespace {
+
+// Coefficients of the rational tone curve (k0 x² + k1 x + k2) / (k3 x² + k4 x + k5).
+std::array<double, 6> tone_coefficients(HdrFlipToneCurve curve) {
+    switch (curve) {
+        case HdrFlipToneCurve::reinhard: return {0, 1, 0, 0, 1, 1};
+        case HdrFlipToneCurve::hable: {
+            // Hable's filmic curve ((x(Ax + CB) + DE) / (x(Ax + B) + DF) - E/F) over one
+            // denominator, scaled so the white point W = 11.2 maps to 1, with the
+            // exposure bias 2 folded in (as the HDR-FLIP paper specifies).
+            const double A = 0.15, B = 0.50, C = 0.10, D = 0.20, E = 0.02, F = 0.30, W = 11.2;
+            double k0 = A * F - A * E, k1 = C * B * F - B * E, k2 = 0, k3 = A * F, k4 = B * F, k5 = D * F * F;
+            const double white_scale = (k3 * W * W + k4 * W + k5) / (k0 * W * W + k1 * W + k2);
+            return {4 * k0 * white_scale, 2 * k1 * white_scale, k2 * white_scale, 4 * k3, 2 * k4, k5};
+        }
+        case HdrFlipToneCurve::aces:
+        default:
+            // Narkowicz's ACES fit with the 0.6 pre-exposure folded into the constants.
+            return {0.6 * 0.6 * 2.51, 0.6 * 0.03, 0.0, 0.6 * 0.6 * 2.43, 0.6 * 0.59, 0.14};
+    }
+}
+
+// The x at which the tone curve reaches t (the positive root of the quadratic).
+double tone_curve_inverse(HdrFlipToneCurve curve, double t) {
+    const auto k = tone_coefficients(curve);
+    if (curve == HdrFlipToneCurve::reinhard) return t * k[5] / (k[1] - t * k[4]);
+    const double c0 = (k[1] - k[4] * t) / (k[0] - k[3] * t);
+    const double c1 = (k[2] - k[5] * t) / (k[0] - k[3] * t);
+    return -0.5 * c0 + std::sqrt(0.25 * c0 * c0 - c1);
+}
+
+constexpr double kLumR = 0.2126, kLumG = 0.7152, kLumB = 0.0722;
+
+// Linear RGB (grey expanded, negatives clamped to 0) of pixel i.
+inline void linear_rgb(const Image& img, std::size_t i, float* rgb) {
+    const float* p = img.data() + i * std::size_t(img.channels());
+    for (int c = 0; c < 3; ++c) rgb[c] = std::max(0.0f, p[img.channels() == 1 ? 0 : c]);
+}
+
+// Exposure 2^e and the tone curve, sRGB-encoded: the LDR image LDR-FLIP sees.
+Image exposed_ldr(const Image& img, double exposure, HdrFlipToneCurve curve) {
+    const auto k = tone_coefficients(curve);
+    const float scale = float(std::exp2(exposure));
+    Image out(img.width(), img.height(), 3, 0.0f, Encoding::srgb);
+    const std::size_t n = img.pixel_count();
+    parallel_for_chunks(0, std::int64_t(n), 1 << 14, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t i = b; i < e; ++i) {
+            float rgb[3];
+            linear_rgb(img, std::size_t(i), rgb);
+            float* o = out.data() + std::size_t(i) * 3;
+            const double lum = scale * (kLumR * rgb[0] + kLumG * rgb[1] + kLumB * rgb[2]);
+            for (int c = 0; c < 3; ++c) {
+                const double x = double(scale) * rgb[c];
+                double y;
+                if (curve == HdrFlipToneCurve::reinhard) {
+                    y = x / (1.0 + lum);
+                } else {
+                    const double den = (k[3] * x + k[4]) * x + k[5];
+                    // A huge x overflows both; the curve's limit k0/k3 is below 1 only for
+                    // curves that never reach white, so clamp as the reference does.
+                    y = std::isfinite(den) ? ((k[0] * x + k[1]) * x + k[2]) / den : 1.0;
+                }
+                o[c] = linear_to_srgb(float(std::clamp(y, 0.0, 1.0)));
+            }
+        }
+    });
+    return out;
+}
+
+void require_hdr_input(const Image& img, const char* name) {
+    if (img.channels() != 1 && img.channels() != 3 && img.channels() != 4)
+        throw_user_error(name, "channels", "1, 3 or 4", fmt::format("{}", img.channels()),
+                         "HDR-FLIP needs a grey, RGB or RGBA image");
+    if (img.encoding() != Encoding::linear)
+        throw_user_error(name, "encoding", "linear", to_string(img.encoding()),
+                         "HDR-FLIP compares linear (scene- or display-referred) HDR images");
+    require_finite(img, name);
+}
+
+}  // namespace
+
+double hdr_flip_tone_curve(HdrFlipToneCurve curve, double x) {
+    x = std::max(0.0, x);
+    const auto k = tone_coefficients(curve);
+    if (curve == HdrFlipToneCurve::reinhard) return std::clamp(x / (1.0 + x), 0.0, 1.0);  // grey: Y = x
+    return std::clamp(((k[0] * x + k[1]) * x + k[2]) / ((k[3] * x + k[4]) * x + k[5]), 0.0, 1.0);
+}
+
+std::pair<double, double> hdr_flip_exposure_range(const Image& reference, HdrFlipToneCurve curve) {
+    constexpr double t_max = 0.85, t_min = 0.85;
+    const double x_max = tone_curve_inverse(curve, t_max), x_min = tone_curve_inverse(curve, t_min);
+    const std::size_t n = reference.pixel_count();
+    std::vector<float> lum(n);
+    float smallest_positive = std::numeric_limits<float>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+        float rgb[3];
+        linear_rgb(reference, i, rgb);
+        lum[i] = float(kLumR * rgb[0] + kLumG * rgb[1] + kLumB * rgb[2]);
+        if (lum[i] > 0) smallest_positive = std::min(smallest_positive, lum[i]);
+    }
+    if (n == 0 || !std::isfinite(smallest_positive)) return {0.0, 0.0};  // all black: one neutral exposure
+    const double y_hi = *std::max_element(lum.begin(), lum.end());
+    // The median as numpy's percentile(50) computes it (mean of the middle two for even n).
+    auto mid = lum.begin() + std::ptrdiff_t(n / 2);
+    std::nth_element(lum.begin(), mid, lum.end());
+    double y_median = *mid;
+    if (n % 2 == 0) y_median = 0.5 * (y_median + *std::max_element(lum.begin(), mid));
+    // A median of 0 (mostly black images) would give an infinite stop exposure; the
+    // darkest lit pixel is the darkest level worth exposing for.
+    const double y_lo = y_median > 0 ? y_median : double(smallest_positive);
+    const double start = std::log2(x_max / y_hi);
+    return {start, std::max(start, std::log2(x_min / y_lo))};
+}
+
+HdrFlipResult hdr_flip(const Image& reference, const Image& test, const HdrFlipParams& params) {
+    require_same_shape(reference, test, "reference", "test");
+    require_hdr_input(reference, "reference");
+    require_hdr_input(test, "test");
+    HdrFlipResult r;
+    if (params.start_exposure && params.stop_exposure) {
+        r.start_exposure = *params.start_exposure;
+        r.stop_exposure = *params.stop_exposure;
+        if (!(r.stop_exposure >= r.start_exposure) || !std::isfinite(r.start_exposure) || !std::isfinite(r.stop_exposure))
+            throw_user_error("", "stop_exposure", fmt::format("finite and >= start exposure {}", r.start_exposure),
+                             fmt::format("{}", r.stop_exposure), "HDR-FLIP exposure range is empty");
+    } else {
+        std::tie(r.start_exposure, r.stop_exposure) = hdr_flip_exposure_range(reference, params.tone_curve);
+    }
+    r.exposures = params.exposures > 0 ? params.exposures
+                                       : std::max(2, int(std::ceil(r.stop_exposure - r.start_exposure)));
+    const double step = (r.stop_exposure - r.start_exposure) / std::max(r.exposures - 1, 1);
+    FlipParams fp;
+    fp.pixels_per_degree = params.pixels_per_degree;
+    for (int i = 0; i < r.exposures; ++i) {
+        const double e = r.start_exposure + i * step;
+        FlipResult f = flip(exposed_ldr(reference, e, params.tone_curve), exposed_ldr(test, e, params.tone_curve), fp);
+        if (i == 0) {
+            r.error_map = std::move(f.error_map);
+            continue;
+        }
+        float* m = r.error_map.data();
+        const float* v = f.error_map.data();
+        for (std::size_t k = 0; k < r.error_map.value_count(); ++k) m[k] = std::max(m[k], v[k]);
+    }
+    double sum = 0;
+    for (float v : r.error_map.values()) sum += v;
+    r.mean = r.error_map.value_count() ? sum / double(r.error_map.value_count()) : 0.0;
+    return r;
 }
 
 }  // namespace compdisp

@@ -1,0 +1,95 @@
+// The hdr family's hot path: generate (LED solve + LCD compensation) and
+// simulate one 3840x2160 frame on a SIM2-like 2202-LED display. Target: at
+// least 30 frames per second on 2 cores (docs/performance.md).
+#include <benchmark/benchmark.h>
+
+#include "core/hdr_scenes.h"
+#include "core/parallel.h"
+#include "displays/hdr/dual_modulation.h"
+#include "displays/hdr/params.h"
+
+using namespace compdisp;
+using namespace compdisp::hdr;
+
+namespace {
+
+HdrDisplay sim2_4k() {
+    const Config c = Config::parse(R"({"type": "hdr",
+        "lcd": {"width": 3840, "height": 2160, "bits": 10, "leakage": 0.005},
+        "backlight": {"peak_nits": 4250, "bits": 8,
+                      "layout": {"grid": "hex", "columns": 60, "rows": 37, "short_odd_rows": true, "count": 2202},
+                      "psf": {"type": "gaussian", "sigma_px": 52}}})",
+                                   "bench display");
+    return parse_display(c.root());
+}
+
+const DualModulation& model() {
+    static const DualModulation dm(sim2_4k());
+    return dm;
+}
+
+const Image& frame(int channels) {
+    static const Image rgb = hdr_sunlit_scene(3840, 2160);
+    static const Image grey = [] {
+        Image g(3840, 2160, 1);
+        g.set_nits_per_unit(1.0f);
+        for (std::size_t i = 0; i < g.pixel_count(); ++i)
+            g.data()[i] = 0.2126f * rgb.data()[3 * i] + 0.7152f * rgb.data()[3 * i + 1] + 0.0722f * rgb.data()[3 * i + 2];
+        return g;
+    }();
+    return channels == 1 ? grey : rgb;
+}
+
+// Generate + simulate: solve the LEDs, quantize, backlight, LCD compensation and the forward model (one fused pass).
+void BM_GenerateSimulate(benchmark::State& state) {
+    const DualModulation& dm = model();
+    const Image& target = frame(int(state.range(1)));
+    MethodParams m;
+    m.method = Method(state.range(0));
+    FrameResult r;  // reused from frame to frame, as a video pipeline does
+    for (auto _ : state) {
+        LedFrame leds = dm.solve(target, m);
+        dm.finalize(leds);
+        dm.compensate_into(target, leds, r);
+        benchmark::DoNotOptimize(r.perceived.data());
+    }
+    state.SetLabel(method_name(m.method) + (state.range(1) == 1 ? " grey" : " rgb"));
+    state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_GenerateSimulate)
+    ->ArgsProduct({{int(Method::seetzen2004), int(Method::zerman2016), int(Method::global_dimming)}, {1, 3}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The parts on their own.
+void BM_Solve(benchmark::State& state) {
+    const DualModulation& dm = model();
+    const Image& target = frame(1);
+    MethodParams m;
+    m.method = Method(state.range(0));
+    for (auto _ : state) {
+        LedFrame leds = dm.solve(target, m);
+        benchmark::DoNotOptimize(leds.drive.data());
+    }
+    state.SetLabel(method_name(m.method));
+}
+BENCHMARK(BM_Solve)->Arg(int(Method::seetzen2004))->Arg(int(Method::zerman2016))->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_Compensate(benchmark::State& state) {
+    const DualModulation& dm = model();
+    const Image& target = frame(int(state.range(0)));
+    MethodParams m;
+    LedFrame leds = dm.solve(target, m);
+    dm.finalize(leds);
+    FrameResult r;
+    for (auto _ : state) {
+        dm.compensate_into(target, leds, r);
+        benchmark::DoNotOptimize(r.perceived.data());
+    }
+    state.SetLabel(state.range(0) == 1 ? "grey" : "rgb");
+}
+BENCHMARK(BM_Compensate)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,174 @@
+#include "displays/hdr/backlight.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/parallel.h"
+
+namespace compdisp::hdr {
+
+int default_simulation_cell(const HdrDisplay& d) {
+    if (d.simulation.grid_px > 0) return d.simulation.grid_px;
+    const double pitch = std::min(d.backlight.layout.pitch_x, d.backlight.layout.pitch_y);
+    return std::max(1, int(std::lround(pitch / 8.0)));
+}
+
+int default_solver_cell(const HdrDisplay& d) {
+    const double pitch = std::min(d.backlight.layout.pitch_x, d.backlight.layout.pitch_y);
+    return std::max(default_simulation_cell(d), std::max(1, int(std::lround(pitch / 2.0))));
+}
+
+BacklightModel::BacklightModel(const HdrDisplay& display, int cell)
+    : display_(&display), cell_(cell), panel_width_(display.lcd.width), panel_height_(display.lcd.height) {
+    CD_ASSERT(cell >= 1, "grid cell {}", cell);
+    gw_ = (panel_width_ + cell - 1) / cell;
+    gh_ = (panel_height_ + cell - 1) / cell;
+    const Psf& psf = display.backlight.psf;
+    separable_ = psf.separable();
+    const auto& layout = display.backlight.layout;
+
+    // PSF scale: all LEDs at full drive give the peak luminance at the panel centre.
+    double centre = 0;
+    for (const auto& led : layout.leds) centre += psf.profile(0.5 * panel_width_ - led.x, 0.5 * panel_height_ - led.y);
+    CD_ASSERT(centre > 0, "no LED reaches the panel centre");
+    scale_ = display.backlight.peak_nits / centre;
+
+    const double r = psf.radius_px;
+    for (const auto& led : layout.leds) {
+        // Cells whose centre lies within the PSF support.
+        LedTable t{};
+        const int x0 = std::max(0, int(std::ceil((led.x - r) / cell - 0.5)));
+        const int x1 = std::min(gw_ - 1, int(std::floor((led.x + r) / cell - 0.5)));
+        const int y0 = std::max(0, int(std::ceil((led.y - r) / cell - 0.5)));
+        const int y1 = std::min(gh_ - 1, int(std::floor((led.y + r) / cell - 0.5)));
+        t.gx0 = x0;
+        t.gy0 = y0;
+        t.nx = std::max(0, x1 - x0 + 1);
+        t.ny = std::max(0, y1 - y0 + 1);
+        if (separable_) {
+            // exp(-(dx² + dy²)/2s²) = exp(-dx²/2s²) exp(-dy²/2s²); the circular support is
+            // dropped (values beyond it are below the 1e-3 cut-off anyway).
+            const double s2 = 2 * psf.sigma_px * psf.sigma_px;
+            t.wx = weights_.size();
+            for (int i = 0; i < t.nx; ++i) {
+                const double dx = (x0 + i + 0.5) * cell - led.x;
+                weights_.push_back(float(std::exp(-dx * dx / s2) * scale_));
+            }
+            t.wy = weights_.size();
+            for (int j = 0; j < t.ny; ++j) {
+                const double dy = (y0 + j + 0.5) * cell - led.y;
+                weights_.push_back(float(std::exp(-dy * dy / s2)));
+            }
+        } else {
+            t.wx = weights_.size();
+            t.wy = 0;
+            for (int j = 0; j < t.ny; ++j)
+                for (int i = 0; i < t.nx; ++i)
+                    weights_.push_back(float(psf.profile((x0 + i + 0.5) * cell - led.x, (y0 + j + 0.5) * cell - led.y) * scale_));
+        }
+        leds_.push_back(t);
+    }
+
+    columns_.i0.resize(std::size_t(panel_width_));
+    columns_.fx.resize(std::size_t(panel_width_));
+    for (int x = 0; x < panel_width_; ++x) {
+        const double u = std::clamp((x + 0.5) / cell - 0.5, 0.0, double(gw_ - 1));
+        const int i0 = std::min(int(u), std::max(gw_ - 2, 0));
+        columns_.i0[std::size_t(x)] = i0;
+        columns_.fx[std::size_t(x)] = gw_ > 1 ? float(u - i0) : 0.0f;
+    }
+}
+
+double BacklightModel::exact(double x, double y, std::span<const float> drive) const {
+    const auto& leds = display_->backlight.layout.leds;
+    CD_ASSERT(drive.size() == leds.size(), "drive size {} for {} LEDs", drive.size(), leds.size());
+    const Psf& psf = display_->backlight.psf;
+    double sum = 0;
+    for (std::size_t i = 0; i < leds.size(); ++i)
+        if (drive[i] != 0) sum += drive[i] * psf.profile(x - leds[i].x, y - leds[i].y);
+    return sum * scale_;
+}
+
+void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) const {
+    CD_ASSERT(drive.size() == leds_.size() && grid.size() == grid_size(), "splat sizes");
+    // Bands of grid rows per task; every LED touching a band adds its rows there,
+    // in LED order, so the sums do not depend on the thread count.
+    const int band = std::max(4, gh_ / (4 * std::max(1, thread_count())));
+    const int bands = (gh_ + band - 1) / band;
+    parallel_for(0, bands, [&](std::int64_t b) {
+        const int r0 = int(b) * band, r1 = std::min(gh_, r0 + band);
+        std::fill(grid.begin() + std::ptrdiff_t(r0) * gw_, grid.begin() + std::ptrdiff_t(r1) * gw_, 0.0f);
+        for (std::size_t i = 0; i < leds_.size(); ++i) {
+            const float d = drive[i];
+            const LedTable& t = leds_[i];
+            if (d == 0.0f || t.gy0 >= r1 || t.gy0 + t.ny <= r0) continue;
+            const int j0 = std::max(r0, t.gy0), j1 = std::min(r1, t.gy0 + t.ny);
+            for (int j = j0; j < j1; ++j) {
+                float* __restrict row = grid.data() + std::size_t(j) * std::size_t(gw_) + t.gx0;
+                const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j - t.gy0) * std::size_t(t.nx);
+                const float a = separable_ ? d * weights_[t.wy + std::size_t(j - t.gy0)] : d;
+                for (int k = 0; k < t.nx; ++k) row[k] += a * w[k];
+            }
+        }
+    });
+}
+
+void BacklightModel::gather(std::span<const float> field, std::span<float> out) const {
+    CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size(), "gather sizes");
+    parallel_for_chunks(0, std::int64_t(leds_.size()), 64, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t i = b; i < e; ++i) {
+            const LedTable& t = leds_[std::size_t(i)];
+            double sum = 0;
+            for (int j = 0; j < t.ny; ++j) {
+                const float* f = field.data() + std::size_t(t.gy0 + j) * std::size_t(gw_) + t.gx0;
+                const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j) * std::size_t(t.nx);
+                float s = 0;
+                for (int k = 0; k < t.nx; ++k) s += w[k] * f[k];
+                sum += separable_ ? double(s) * weights_[t.wy + std::size_t(j)] : double(s);
+            }
+            out[std::size_t(i)] = float(sum);
+        }
+    });
+}
+
+float BacklightModel::sample(std::span<const float> grid, double x, double y) const {
+    const double u = std::clamp(x / cell_ - 0.5, 0.0, double(gw_ - 1));
+    const double v = std::clamp(y / cell_ - 0.5, 0.0, double(gh_ - 1));
+    const int i0 = std::min(int(u), std::max(gw_ - 2, 0)), j0 = std::min(int(v), std::max(gh_ - 2, 0));
+    const int i1 = std::min(i0 + 1, gw_ - 1), j1 = std::min(j0 + 1, gh_ - 1);
+    const float fx = float(u - i0), fy = float(v - j0);
+    auto at = [&](int i, int j) { return grid[std::size_t(j) * std::size_t(gw_) + std::size_t(i)]; };
+    const float top = at(i0, j0) + (at(i1, j0) - at(i0, j0)) * fx;
+    const float bot = at(i0, j1) + (at(i1, j1) - at(i0, j1)) * fx;
+    return top + (bot - top) * fy;
+}
+
+void BacklightModel::vertical_row(std::span<const float> grid, int y, float* out) const {
+    const double v = std::clamp((y + 0.5) / cell_ - 0.5, 0.0, double(gh_ - 1));
+    const int j0 = std::min(int(v), std::max(gh_ - 2, 0));
+    const int j1 = std::min(j0 + 1, gh_ - 1);
+    const float fy = gh_ > 1 ? float(v - j0) : 0.0f;
+    const float* a = grid.data() + std::size_t(j0) * std::size_t(gw_);
+    const float* b = grid.data() + std::size_t(j1) * std::size_t(gw_);
+    for (int i = 0; i < gw_; ++i) out[i] = a[i] + (b[i] - a[i]) * fy;
+    // One spare value so that i0 + 1 is always readable (gw_ == 1).
+    out[gw_] = out[gw_ - 1];
+}
+
+void BacklightModel::upsample(std::span<const float> grid, int width, int height, float* out) const {
+    CD_ASSERT(width == panel_width_ && height == panel_height_, "upsample size");
+    parallel_for_chunks(0, height, 16, [&](std::int64_t y0, std::int64_t y1) {
+        std::vector<float> row(std::size_t(gw_) + 1);
+        for (int y = int(y0); y < int(y1); ++y) {
+            vertical_row(grid, y, row.data());
+            float* o = out + std::size_t(y) * std::size_t(width);
+            for (int x = 0; x < width; ++x) {
+                const int i = columns_.i0[std::size_t(x)];
+                o[x] = row[std::size_t(i)] + (row[std::size_t(i) + 1] - row[std::size_t(i)]) * columns_.fx[std::size_t(x)];
+            }
+        }
+    });
+}
+
+}  // namespace compdisp::hdr

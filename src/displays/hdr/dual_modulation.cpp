@@ -1,0 +1,511 @@
+#include "displays/hdr/dual_modulation.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "perception/filter.h"
+#include "perception/pu21.h"
+
+namespace compdisp::hdr {
+
+// --- the LCD encoder ---
+
+LcdEncoder::LcdEncoder(const LcdPanel& lcd) : max_code_((1 << lcd.bits) - 1) {
+    threshold_.resize(std::size_t(max_code_) + 1);
+    for (int c = 0; c < max_code_; ++c) {
+        double t;
+        if (lcd.response == LcdPanel::Response::lut)
+            t = 0.5 * (lcd.lut[std::size_t(c)] + lcd.lut[std::size_t(c) + 1]);  // the LUT inverted linearly, then rounded
+        else
+            t = std::pow((c + 0.5) / max_code_, lcd.gamma);  // round(u^(1/gamma) * max)
+        threshold_[std::size_t(c)] = float(t);
+    }
+    threshold_[std::size_t(max_code_)] = std::numeric_limits<float>::infinity();
+    transmittance_.resize(std::size_t(max_code_) + 1);
+    for (int c = 0; c <= max_code_; ++c) transmittance_[std::size_t(c)] = float(lcd.transmittance(c));
+
+    shift_ = 23 - std::clamp(lcd.bits + 1, 10, 14);
+    base_ = bits_of(kMinU) >> shift_;
+    const std::uint32_t top = bits_of(1.0f) >> shift_;
+    table_.resize(top - base_ + 1);
+    for (std::uint32_t i = 0; i < table_.size(); ++i) {
+        const float lower_edge = std::bit_cast<float>((base_ + i) << shift_);
+        table_[i] = search(0, max_code_, lower_edge);
+    }
+    first_code_limit_ = table_[0];
+}
+
+// --- small grid operations for the solvers ---
+
+namespace {
+
+struct Grid {
+    int w = 0, h = 0;
+    std::vector<float> v;
+    Grid() = default;
+    Grid(int width, int height, float fill = 0.0f) : w(width), h(height), v(std::size_t(width) * std::size_t(height), fill) {}
+    float& at(int x, int y) { return v[std::size_t(y) * std::size_t(w) + std::size_t(x)]; }
+    float at(int x, int y) const { return v[std::size_t(y) * std::size_t(w) + std::size_t(x)]; }
+};
+
+// Per solver cell: mean and maximum of the drive luminance, clamped to [0, peak].
+// White LEDs are driven by max(R, G, B) (the LCD must pass the strongest channel),
+// RGB LEDs each by their own channel.
+struct CellStats {
+    std::vector<Grid> mean, max;  // one per LED channel
+};
+
+CellStats cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak) {
+    const int gw = model.grid_width(), gh = model.grid_height(), cell = model.cell();
+    const int W = target.width(), H = target.height(), ch = target.channels();
+    CellStats s;
+    for (int c = 0; c < led_channels; ++c) {
+        s.mean.emplace_back(gw, gh);
+        s.max.emplace_back(gw, gh);
+    }
+    parallel_for(0, gh, [&](std::int64_t gy) {
+        const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
+        std::vector<double> sum(std::size_t(gw) * std::size_t(led_channels), 0.0);
+        std::vector<float> mx(sum.size(), 0.0f);
+        std::vector<int> count(std::size_t(gw), 0);
+        for (int y = y0; y < y1; ++y) {
+            const float* row = target.row(y);
+            for (int gx = 0; gx < gw; ++gx) {
+                const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
+                count[std::size_t(gx)] += x1 - x0;
+                for (int lc = 0; lc < led_channels; ++lc) {
+                    double acc = 0;
+                    float m = 0;
+                    for (int x = x0; x < x1; ++x) {
+                        const float* p = row + std::size_t(x) * std::size_t(ch);
+                        float v;
+                        if (led_channels == 3) v = p[ch == 1 ? 0 : lc];
+                        else if (ch == 1) v = p[0];
+                        else v = std::max(p[0], std::max(p[1], p[2]));
+                        v = std::clamp(v, 0.0f, peak);
+                        acc += v;
+                        m = std::max(m, v);
+                    }
+                    sum[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)] += acc;
+                    float& mm = mx[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)];
+                    mm = std::max(mm, m);
+                }
+            }
+        }
+        for (int lc = 0; lc < led_channels; ++lc)
+            for (int gx = 0; gx < gw; ++gx) {
+                const std::size_t k = std::size_t(lc) * std::size_t(gw) + std::size_t(gx);
+                s.mean[std::size_t(lc)].at(gx, int(gy)) = count[std::size_t(gx)] ? float(sum[k] / count[std::size_t(gx)]) : 0.0f;
+                s.max[std::size_t(lc)].at(gx, int(gy)) = mx[k];
+            }
+    });
+    return s;
+}
+
+Grid gaussian_blur(const Grid& g, double sigma) {
+    if (sigma <= 0) return g;
+    const int r = std::max(1, int(std::ceil(3 * sigma)));
+    const auto k = gaussian_kernel(sigma, r);
+    Image img(g.w, g.h, 1);
+    std::copy(g.v.begin(), g.v.end(), img.data());
+    const Image out = convolve_separable(img, k, k);
+    Grid o(g.w, g.h);
+    std::copy(out.data(), out.data() + o.v.size(), o.v.begin());
+    return o;
+}
+
+// Grey dilation with a (2r+1)² square, as a row pass and a column pass.
+Grid dilate(const Grid& g, int r) {
+    if (r <= 0) return g;
+    Grid tmp(g.w, g.h), out(g.w, g.h);
+    for (int y = 0; y < g.h; ++y)
+        for (int x = 0; x < g.w; ++x) {
+            float m = 0;
+            for (int k = std::max(0, x - r); k <= std::min(g.w - 1, x + r); ++k) m = std::max(m, g.at(k, y));
+            tmp.at(x, y) = m;
+        }
+    for (int y = 0; y < g.h; ++y)
+        for (int x = 0; x < g.w; ++x) {
+            float m = 0;
+            for (int k = std::max(0, y - r); k <= std::min(g.h - 1, y + r); ++k) m = std::max(m, tmp.at(x, k));
+            out.at(x, y) = m;
+        }
+    return out;
+}
+
+// Mean over a disc of radius r cells (edges repeated).
+Grid disk_blur(const Grid& g, double r) {
+    if (r < 1) return g;
+    const int ri = int(std::floor(r));
+    std::vector<std::pair<int, int>> taps;
+    for (int dy = -ri; dy <= ri; ++dy)
+        for (int dx = -ri; dx <= ri; ++dx)
+            if (dx * dx + dy * dy <= r * r) taps.emplace_back(dx, dy);
+    Grid out(g.w, g.h);
+    const float inv = 1.0f / float(taps.size());
+    parallel_for(0, g.h, [&](std::int64_t yi) {
+        const int y = int(yi);
+        for (int x = 0; x < g.w; ++x) {
+            float s = 0;
+            for (const auto& [dx, dy] : taps) s += g.at(std::clamp(x + dx, 0, g.w - 1), std::clamp(y + dy, 0, g.h - 1));
+            out.at(x, y) = s * inv;
+        }
+    });
+    return out;
+}
+
+double pitch_of(const HdrDisplay& d) { return 0.5 * (d.backlight.layout.pitch_x + d.backlight.layout.pitch_y); }
+
+}  // namespace
+
+float pu21_fast(float nits) {
+    // PU21 on a table of log10 luminance over its clamped range [0.005, 10000] cd/m².
+    constexpr int kN = 4096;
+    static const std::vector<float> table = [] {
+        std::vector<float> t(kN + 1);
+        const double l0 = std::log10(kPu21MinNits), l1 = std::log10(kPu21MaxNits);
+        for (int i = 0; i <= kN; ++i) t[std::size_t(i)] = float(pu21_encode(std::pow(10.0, l0 + (l1 - l0) * i / kN)));
+        return t;
+    }();
+    static const float l0 = float(std::log10(kPu21MinNits)), scale = float(kN / (std::log10(kPu21MaxNits) - std::log10(kPu21MinNits)));
+    if (!(nits > float(kPu21MinNits))) return table[0];
+    if (nits >= float(kPu21MaxNits)) return table[kN];
+    const float f = (std::log10(nits) - l0) * scale;
+    const int i = std::min(int(f), kN - 1);
+    return table[std::size_t(i)] + (table[std::size_t(i) + 1] - table[std::size_t(i)]) * (f - float(i));
+}
+
+void temporal_filter(const TemporalFilter& f, const std::vector<float>& previous, std::vector<float>& drive) {
+    CD_ASSERT(previous.size() == drive.size(), "temporal filter sizes");
+    const double dt = 1.0 / f.frame_rate_hz;
+    // alpha = 1 - exp(-dt / tau): the step response reaches 63% after tau.
+    const float a_rise = f.rise_ms > 0 ? float(1.0 - std::exp(-dt * 1000.0 / f.rise_ms)) : 1.0f;
+    const float a_fall = f.fall_ms > 0 ? float(1.0 - std::exp(-dt * 1000.0 / f.fall_ms)) : 1.0f;
+    for (std::size_t i = 0; i < drive.size(); ++i) {
+        const float p = previous[i], d = drive[i];
+        drive[i] = p + (d > p ? a_rise : a_fall) * (d - p);
+    }
+}
+
+// --- DualModulation ---
+
+DualModulation::DualModulation(const HdrDisplay& display)
+    : display_(display), encoder_(display.lcd) {
+    simulation_ = std::make_unique<BacklightModel>(display_, default_simulation_cell(display_));
+    solver_ = std::make_unique<BacklightModel>(display_, default_solver_cell(display_));
+}
+
+double DualModulation::power(const LedFrame& leds) const {
+    const PowerModel& p = display_.power;
+    double sum = 0;
+    for (float d : leds.drive) sum += d;
+    // RGB LEDs: led_watts is one LED package at full white, a third per channel.
+    return p.static_watts + p.led_watts / leds.channels * sum;
+}
+
+namespace {
+// Per-LED limits and the total cap; the part of each drive above the minimum is
+// scaled down uniformly when the total exceeds the cap.
+void apply_power_cap(const PowerModel& p, LedFrame& leds) {
+    const float lo = float(p.min_led_drive), hi = float(p.led_drive_limit());
+    for (float& d : leds.drive) d = std::clamp(d, lo, hi);
+    if (p.max_total_watts <= 0) return;
+    const double per_channel = p.led_watts / leds.channels;
+    double above = 0;
+    for (float d : leds.drive) above += d - lo;
+    const double budget = p.max_total_watts - p.static_watts - per_channel * lo * double(leds.drive.size());
+    if (per_channel * above <= budget || above <= 0) return;
+    const float k = float(std::max(0.0, budget) / (per_channel * above));
+    for (float& d : leds.drive) d = lo + (d - lo) * k;
+}
+}  // namespace
+
+void DualModulation::finalize(LedFrame& leds) const {
+    apply_power_cap(display_.power, leds);
+    const int max_code = (1 << display_.backlight.bits) - 1;
+    leds.codes.resize(leds.drive.size());
+    for (std::size_t i = 0; i < leds.drive.size(); ++i) {
+        const auto code = std::uint16_t(std::lround(std::clamp(leds.drive[i], 0.0f, 1.0f) * float(max_code)));
+        leds.codes[i] = code;
+        leds.drive[i] = float(code) / float(max_code);
+    }
+    leds.power_watts = power(leds);
+}
+
+LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const {
+    const int lc = led_channels();
+    const int n = solver_->led_count();
+    const float peak = float(display_.backlight.peak_nits);
+    LedFrame out;
+    out.channels = lc;
+    out.leds = n;
+    out.drive.assign(std::size_t(lc) * std::size_t(n), 0.0f);
+    const auto& leds = display_.backlight.layout.leds;
+    const double pitch_cells = pitch_of(display_) / solver_->cell();
+
+    if (m.method == Method::full_backlight) {
+        std::fill(out.drive.begin(), out.drive.end(), 1.0f);
+        apply_power_cap(display_.power, out);
+        return out;
+    }
+    const CellStats stats = cell_stats(target, *solver_, lc, peak);
+    for (int c = 0; c < lc; ++c) {
+        float* d = out.drive.data() + std::size_t(c) * std::size_t(n);
+        const Grid& mean = stats.mean[std::size_t(c)];
+        const Grid& mx = stats.max[std::size_t(c)];
+        if (m.method == Method::global_dimming) {
+            // The lowest uniform backlight that clips nothing.
+            const float level = *std::max_element(mx.v.begin(), mx.v.end()) / peak;
+            std::fill(d, d + n, level);
+        } else if (m.method == Method::seetzen2004) {
+            // Square-root split, low-pass, sample at the LED positions.
+            Grid field(mean.w, mean.h);
+            for (std::size_t k = 0; k < field.v.size(); ++k) field.v[k] = std::sqrt(mean.v[k] / peak);
+            field = gaussian_blur(field, m.lowpass_pitch * pitch_cells);
+            for (int i = 0; i < n; ++i) d[i] = solver_->sample(field.v, leds[std::size_t(i)].x, leds[std::size_t(i)].y);
+            std::vector<float> grid(solver_->grid_size());
+            for (int it = 0; it < m.iterations; ++it) {
+                // Overlap correction: led *= target / (led ⊛ PSF) at each LED.
+                solver_->splat(std::span<const float>(d, std::size_t(n)), grid);
+                for (int i = 0; i < n; ++i) {
+                    const double x = leds[std::size_t(i)].x, y = leds[std::size_t(i)].y;
+                    const float b = solver_->sample(grid, x, y) / peak;
+                    if (b > 0) d[i] = std::clamp(d[i] * solver_->sample(field.v, x, y) / b, 0.0f, 1.0f);
+                }
+                out.iterations = it + 1;
+            }
+        } else {
+            // Zerman et al. 2016: dilated target with headroom, disc-blurred, bounded by
+            // what the LCD can still darken (Y / leak), then multiplicative refinement.
+            Grid t(mx.w, mx.h);
+            for (std::size_t k = 0; k < t.v.size(); ++k) t.v[k] = mx.v[k] * float(m.headroom);
+            t = dilate(t, int(std::lround(m.dilation_pitch * pitch_cells)));
+            t = disk_blur(t, m.disk_pitch * pitch_cells);
+            const float leak = float(display_.lcd.leakage);
+            for (std::size_t k = 0; k < t.v.size(); ++k) t.v[k] = std::clamp(std::min(t.v[k], mean.v[k] / leak), 0.0f, peak);
+            for (int i = 0; i < n; ++i) d[i] = solver_->sample(t.v, leds[std::size_t(i)].x, leds[std::size_t(i)].y) / peak;
+            std::vector<float> grid(solver_->grid_size()), pu_prev(grid.size()), num(static_cast<std::size_t>(n)), den(static_cast<std::size_t>(n));
+            solver_->gather(t.v, num);
+            const float lo = float(display_.power.min_led_drive), hi = float(display_.power.led_drive_limit());
+            LedFrame one;
+            one.channels = lc;
+            for (int it = 0; it < m.max_iterations; ++it) {
+                solver_->splat(std::span<const float>(d, std::size_t(n)), grid);
+                double change = 0;
+                for (std::size_t k = 0; k < grid.size(); ++k) {
+                    const float pu = pu21_fast(grid[k]);
+                    change += std::abs(pu - pu_prev[k]);
+                    pu_prev[k] = pu;
+                }
+                change /= double(grid.size());
+                out.iterations = it + 1;
+                out.final_change_pu = change;
+                if (it > 0 && change < m.tolerance_pu) break;
+                solver_->gather(grid, den);
+                for (int i = 0; i < n; ++i) {
+                    const float ratio = den[std::size_t(i)] > 0 ? num[std::size_t(i)] / den[std::size_t(i)] : 1.0f;
+                    d[i] = std::clamp(d[i] * ratio, lo, hi);
+                }
+                // The total cap inside the loop, so the refinement works within it.
+                one.drive.assign(d, d + n);
+                apply_power_cap(display_.power, one);
+                std::copy(one.drive.begin(), one.drive.end(), d);
+            }
+        }
+    }
+    apply_power_cap(display_.power, out);
+    return out;
+}
+
+std::vector<float> DualModulation::backlight_grid(const LedFrame& leds) const {
+    const std::size_t g = simulation_->grid_size(), n = std::size_t(leds.leds);
+    std::vector<float> grid(g * std::size_t(leds.channels));
+    for (int c = 0; c < leds.channels; ++c)
+        simulation_->splat(std::span<const float>(leds.drive.data() + std::size_t(c) * n, n),
+                           std::span<float>(grid.data() + std::size_t(c) * g, g));
+    return grid;
+}
+
+namespace {
+// The per-row upsampled backlight of every LED channel.
+struct RowBacklight {
+    std::vector<float> rows;  // channel-major, (grid_width + 1) each
+    int stride;
+    RowBacklight(int gw, int channels) : rows(std::size_t(gw + 1) * std::size_t(channels)), stride(gw + 1) {}
+    float* row(int c) { return rows.data() + std::size_t(c) * std::size_t(stride); }
+};
+}  // namespace
+
+namespace {
+// One row of the LCD compensation for white LEDs (one backlight value per pixel):
+// three simple passes over the row so that the arithmetic ones vectorize and the
+// table lookup of the encoder runs alone.
+template <int CH>
+void compensate_row_white(const float* in, const float* B, int W, float leak, float peak, float reflected,
+                          const LcdEncoder& enc, std::uint16_t* __restrict codes, float* __restrict out, float* __restrict u,
+                          CompensationStats& s) {
+    constexpr float kTol = 1e-3f;
+    const float inv_range = 1.0f / (1.0f - leak), hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
+    std::size_t bright = 0, black = 0, any = 0, above = 0;
+    for (int x = 0; x < W; ++x) {
+        const float b = B[x];
+        const float inv_b = b > 0 ? 1.0f / b : 0.0f;
+        bool pb = false, pk = false, pa = false;
+        for (int c = 0; c < CH; ++c) {
+            const float Y = std::max(0.0f, in[CH * x + c]);
+            const float T = std::min(Y, peak) * inv_b;
+            pb |= b > 0 ? T > hi : Y > 0;
+            pk |= b > 0 && T < lo;
+            pa |= Y > over;
+            u[CH * x + c] = (std::clamp(T, leak, 1.0f) - leak) * inv_range;
+        }
+        bright += pb, black += pk, any += pb || pk, above += pa;
+    }
+    for (int k = 0; k < CH * W; ++k) codes[k] = enc.encode(u[k]);
+    const float* tt = enc.transmittance().data();
+    for (int x = 0; x < W; ++x)
+        for (int c = 0; c < CH; ++c) out[CH * x + c] = B[x] * tt[codes[CH * x + c]] + reflected;
+    s.clipped_bright += bright;
+    s.raised_black += black;
+    s.clipped_any += any;
+    s.above_peak += above;
+}
+}  // namespace
+
+FrameResult DualModulation::compensate(const Image& target, const LedFrame& leds) const {
+    FrameResult r;
+    compensate_into(target, leds, r);
+    return r;
+}
+
+void DualModulation::compensate_into(const Image& target, const LedFrame& leds, FrameResult& r) const {
+    const int W = display_.lcd.width, H = display_.lcd.height, ch = target.channels();
+    CD_ASSERT(target.width() == W && target.height() == H && (ch == 1 || ch == 3), "target {}x{}x{}", target.width(),
+              target.height(), ch);
+    CD_ASSERT(leds.channels == 1 || ch == 3, "RGB LEDs need an RGB target");
+    r.backlight_grid = backlight_grid(leds);
+    if (r.lcd.width() != W || r.lcd.height() != H || r.lcd.channels() != ch || r.lcd.bits() != display_.lcd.bits)
+        r.lcd = CodeImage(W, H, ch, display_.lcd.bits);
+    if (r.perceived.width() != W || r.perceived.height() != H || r.perceived.channels() != ch) r.perceived = Image(W, H, ch);
+    r.perceived.set_nits_per_unit(1.0f);
+    r.stats = {};
+    const BacklightModel& sim = *simulation_;
+    const std::size_t g = sim.grid_size();
+    const auto& cols = sim.columns();
+    const float leak = float(display_.lcd.leakage), inv_range = 1.0f / (1.0f - leak);
+    const float peak = float(display_.backlight.peak_nits), reflected = float(display_.viewing.reflected_nits());
+    const float* tt = encoder_.transmittance().data();
+    constexpr float kTol = 1e-3f;  // relative slack before a pixel counts as clipped
+    const int lc = leds.channels;
+    const int chunk_rows = 8;
+    const int chunks = (H + chunk_rows - 1) / chunk_rows;
+    std::vector<CompensationStats> partial(static_cast<std::size_t>(chunks));
+    parallel_for(0, chunks, [&](std::int64_t k) {
+        RowBacklight rb(sim.grid_width(), lc);
+        std::vector<float> brow(static_cast<std::size_t>(W)), ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch));
+        CompensationStats s;
+        const int y0 = int(k) * chunk_rows, y1 = std::min(H, y0 + chunk_rows);
+        for (int y = y0; y < y1; ++y) {
+            for (int c = 0; c < lc; ++c)
+                sim.vertical_row(std::span<const float>(r.backlight_grid.data() + std::size_t(c) * g, g), y, rb.row(c));
+            const float* in = target.row(y);
+            float* out = r.perceived.row(y);
+            std::uint16_t* codes = r.lcd.data() + std::size_t(y) * std::size_t(W) * std::size_t(ch);
+            if (lc == 1) {
+                const float* br = rb.row(0);
+                for (int x = 0; x < W; ++x) {
+                    const int i0 = cols.i0[std::size_t(x)];
+                    brow[std::size_t(x)] = br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)];
+                }
+                if (ch == 1) compensate_row_white<1>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), s);
+                else compensate_row_white<3>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), s);
+                continue;
+            }
+            for (int x = 0; x < W; ++x) {
+                const int i0 = cols.i0[std::size_t(x)];
+                const float fx = cols.fx[std::size_t(x)];
+                bool bright = false, black = false, above = false;
+                for (int c = 0; c < ch; ++c) {
+                    const float* br = rb.row(lc == 1 ? 0 : c);
+                    const float B = br[i0] + (br[i0 + 1] - br[i0]) * fx;
+                    const float Y = std::max(0.0f, in[std::size_t(x) * std::size_t(ch) + std::size_t(c)]);
+                    std::uint16_t code = 0;
+                    if (B > 0) {
+                        const float Yd = std::min(Y, peak);
+                        const float T = Yd / B;
+                        bright |= T > 1.0f + kTol;
+                        black |= T < leak * (1.0f - kTol);
+                        code = encoder_.encode((std::clamp(T, leak, 1.0f) - leak) * inv_range);
+                    } else {
+                        bright |= Y > 0;
+                    }
+                    above |= Y > peak * (1.0f + kTol);
+                    codes[std::size_t(x) * std::size_t(ch) + std::size_t(c)] = code;
+                    out[std::size_t(x) * std::size_t(ch) + std::size_t(c)] = B * tt[code] + reflected;
+                }
+                s.clipped_bright += bright;
+                s.raised_black += black;
+                s.clipped_any += bright || black;
+                s.above_peak += above;
+            }
+        }
+        s.pixels = std::size_t(y1 - y0) * std::size_t(W);
+        partial[std::size_t(k)] = s;
+    });
+    for (const auto& s : partial) {
+        r.stats.pixels += s.pixels;
+        r.stats.clipped_bright += s.clipped_bright;
+        r.stats.raised_black += s.raised_black;
+        r.stats.clipped_any += s.clipped_any;
+        r.stats.above_peak += s.above_peak;
+    }
+}
+
+Image DualModulation::simulate(const LedFrame& leds, const CodeImage& lcd) const {
+    const int W = display_.lcd.width, H = display_.lcd.height, ch = lcd.channels();
+    CD_ASSERT(lcd.width() == W && lcd.height() == H, "LCD codes {}x{}", lcd.width(), lcd.height());
+    const std::vector<float> grid = backlight_grid(leds);
+    Image out(W, H, ch);
+    out.set_nits_per_unit(1.0f);
+    const BacklightModel& sim = *simulation_;
+    const std::size_t g = sim.grid_size();
+    const auto& cols = sim.columns();
+    const float* tt = encoder_.transmittance().data();
+    const float reflected = float(display_.viewing.reflected_nits());
+    const int lc = leds.channels;
+    parallel_for_chunks(0, H, 8, [&](std::int64_t y0, std::int64_t y1) {
+        RowBacklight rb(sim.grid_width(), lc);
+        for (int y = int(y0); y < int(y1); ++y) {
+            for (int c = 0; c < lc; ++c)
+                sim.vertical_row(std::span<const float>(grid.data() + std::size_t(c) * g, g), y, rb.row(c));
+            const std::uint16_t* codes = lcd.data() + std::size_t(y) * std::size_t(W) * std::size_t(ch);
+            float* o = out.row(y);
+            for (int x = 0; x < W; ++x) {
+                const int i0 = cols.i0[std::size_t(x)];
+                const float fx = cols.fx[std::size_t(x)];
+                for (int c = 0; c < ch; ++c) {
+                    const float* br = rb.row(lc == 1 ? 0 : c);
+                    const float B = br[i0] + (br[i0 + 1] - br[i0]) * fx;
+                    const std::size_t k = std::size_t(x) * std::size_t(ch) + std::size_t(c);
+                    o[k] = B * tt[codes[k]] + reflected;
+                }
+            }
+        }
+    });
+    return out;
+}
+
+Image DualModulation::backlight_image(const std::vector<float>& grid, int channel) const {
+    const int W = display_.lcd.width, H = display_.lcd.height;
+    Image img(W, H, 1);
+    img.set_nits_per_unit(1.0f);
+    const std::size_t g = simulation_->grid_size();
+    simulation_->upsample(std::span<const float>(grid.data() + std::size_t(channel) * g, g), W, H, img.data());
+    return img;
+}
+
+}  // namespace compdisp::hdr

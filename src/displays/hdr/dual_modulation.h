@@ -1,0 +1,134 @@
+// Dual modulation, generate and simulate (docs/hdr.md):
+//   target Y (cd/m²) -> LED drive values (one of the methods, on the solver grid)
+//   -> backlight B = sum_i led_i PSF(x - x_i) (simulation grid, upsampled)
+//   -> LCD T = clamp(Y / B, leak, 1) through the inverse LCD response, quantized
+//   -> perceived Y_out = B (leak + (1 - leak) r(T_q)) + reflected ambient light.
+#pragma once
+
+#include <bit>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/image.h"
+#include "core/quantize.h"
+#include "displays/hdr/backlight.h"
+#include "displays/hdr/params.h"
+
+namespace compdisp::hdr {
+
+// The inverse LCD response and quantization: relative response u in [0, 1] ->
+// the nearest code in code space (gamma: round(u^(1/gamma) * max); LUT: the
+// LUT inverted by linear interpolation, then rounded), via a table indexed by
+// the float's exponent and top mantissa bits and a short search between the
+// exact code boundaries. Also the transmittance factor of every code.
+class LcdEncoder {
+public:
+    explicit LcdEncoder(const LcdPanel& lcd);
+    std::uint16_t encode(float u) const {
+        if (!(u > kMinU)) return u >= threshold_[0] ? search(0, first_code_limit_, u) : 0;
+        if (u >= 1.0f) return std::uint16_t(max_code_);
+        // The bin's lower-edge code, then a forward scan over the boundaries inside
+        // the bin: bins are narrower than a code step for gamma panels of up to
+        // bits + 1 mantissa bits, so the scan is one comparison in practice.
+        int c = table_[(bits_of(u) >> shift_) - base_];
+        while (u >= threshold_[std::size_t(c)]) ++c;
+        return std::uint16_t(c);
+    }
+    // leak + (1 - leak) r(code), the LCD's transmittance factor.
+    const std::vector<float>& transmittance() const { return transmittance_; }
+    int max_code() const { return max_code_; }
+
+private:
+    int shift_ = 13;  // 23 - kept mantissa bits (bits + 1, within [10, 14])
+    static constexpr float kMinU = 5.9604645e-08f;  // 2^-24: below, a plain search from code 0
+    static std::uint32_t bits_of(float u) { return std::bit_cast<std::uint32_t>(u); }
+    // The first code c in [lo, hi] with u < threshold_[c] (threshold_[c]: boundary between c and c + 1).
+    std::uint16_t search(int lo, int hi, float u) const {
+        while (lo < hi) {
+            const int mid = (lo + hi) >> 1;
+            if (u < threshold_[std::size_t(mid)]) hi = mid;
+            else lo = mid + 1;
+        }
+        return std::uint16_t(lo);
+    }
+    int max_code_;
+    std::vector<float> threshold_;      // max_code_ boundaries, then +inf
+    std::vector<float> transmittance_;  // per code
+    std::vector<std::uint16_t> table_;  // per bin: the code of the bin's lower edge
+    std::uint32_t base_ = 0;
+    int first_code_limit_ = 0;
+};
+
+// LED drive values of one frame: relative drive in [0, 1] per LED and channel
+// (1 channel for white LEDs, 3 for RGB), their codes, and what the solve did.
+struct LedFrame {
+    int channels = 1;
+    int leds = 0;
+    std::vector<float> drive;         // channel-major: drive[c * leds + i]; after quantization: code / max
+    std::vector<std::uint16_t> codes; // same layout
+    int iterations = 0;               // solver iterations used
+    double final_change_pu = 0;       // zerman2016: the last iteration's mean |ΔPU21|
+    double power_watts = 0;
+};
+
+// Per-pixel counts of the LCD compensation (pixels, not values; a pixel counts
+// when any of its channels does).
+struct CompensationStats {
+    std::size_t pixels = 0;
+    std::size_t clipped_bright = 0;   // Y / B > 1: the backlight is too dim (LCD clipping)
+    std::size_t raised_black = 0;     // Y / B < leak: the backlight is too bright (LCD cannot block)
+    std::size_t clipped_any = 0;      // either of the two
+    std::size_t above_peak = 0;       // content brighter than the display's peak (not the LCD's fault)
+};
+
+struct FrameResult {
+    CodeImage lcd;              // LCD codes, one per target channel
+    Image perceived;            // cd/m², same channels as the target
+    std::vector<float> backlight_grid;  // simulation grid, cd/m², channel-major
+    CompensationStats stats;
+};
+
+class DualModulation {
+public:
+    explicit DualModulation(const HdrDisplay& display);
+
+    const HdrDisplay& display() const { return display_; }
+    const BacklightModel& solver_model() const { return *solver_; }
+    const BacklightModel& simulation_model() const { return *simulation_; }
+    int led_channels() const { return display_.backlight.colour == LedBacklight::Colour::rgb ? 3 : 1; }
+
+    // LED drive values for a target (cd/m², 1 or 3 channels) by `method`; not yet
+    // quantized, power cap applied.
+    LedFrame solve(const Image& target, const MethodParams& method) const;
+    // Applies the power cap and quantizes drive values to the LED bit depth.
+    void finalize(LedFrame& leds) const;
+    // Electrical power of the given drives (W).
+    double power(const LedFrame& leds) const;
+
+    // The backlight of quantized LED values on the simulation grid (cd/m²), channel-major.
+    std::vector<float> backlight_grid(const LedFrame& leds) const;
+    // LCD compensation and the forward model in one pass over the frame.
+    FrameResult compensate(const Image& target, const LedFrame& leds) const;
+    // The same into `result`, reusing its buffers when their shapes fit (video, benchmarks).
+    void compensate_into(const Image& target, const LedFrame& leds, FrameResult& result) const;
+    // The forward model alone, from drive signals: LED codes and LCD codes -> cd/m².
+    Image simulate(const LedFrame& leds, const CodeImage& lcd) const;
+    // Full-resolution backlight of channel c (cd/m²), for previews and checks.
+    Image backlight_image(const std::vector<float>& grid, int channel = 0) const;
+
+private:
+    HdrDisplay display_;
+    std::unique_ptr<BacklightModel> solver_, simulation_;
+    LcdEncoder encoder_;
+};
+
+// The temporal filter on LED drive values for image sequences: exponential
+// smoothing with the rise time constant where the drive goes up and the fall
+// time constant where it goes down (docs/hdr.md, "Video").
+void temporal_filter(const TemporalFilter& f, const std::vector<float>& previous, std::vector<float>& drive);
+
+// Fast PU21 (banding_glare) of cd/m² through a table in log luminance (|error| < 0.01 PU).
+float pu21_fast(float nits);
+
+}  // namespace compdisp::hdr
