@@ -72,9 +72,12 @@ BacklightModel::BacklightModel(const HdrDisplay& display, int cell)
 
     columns_.i0.resize(std::size_t(panel_width_));
     columns_.fx.resize(std::size_t(panel_width_));
+    // Pixels outside the outermost cell centres (the half cell at each edge) are
+    // extrapolated linearly from the last two cells: the backlight falls off steeply
+    // at the panel edges, and holding it constant there would overstate it.
     for (int x = 0; x < panel_width_; ++x) {
-        const double u = std::clamp((x + 0.5) / cell - 0.5, 0.0, double(gw_ - 1));
-        const int i0 = std::min(int(u), std::max(gw_ - 2, 0));
+        const double u = (x + 0.5) / cell - 0.5;
+        const int i0 = std::clamp(int(std::floor(u)), 0, std::max(gw_ - 2, 0));
         columns_.i0[std::size_t(x)] = i0;
         columns_.fx[std::size_t(x)] = gw_ > 1 ? float(u - i0) : 0.0f;
     }
@@ -137,7 +140,7 @@ float BacklightModel::sample(std::span<const float> grid, double x, double y) co
     const double v = std::clamp(y / cell_ - 0.5, 0.0, double(gh_ - 1));
     const int i0 = std::min(int(u), std::max(gw_ - 2, 0)), j0 = std::min(int(v), std::max(gh_ - 2, 0));
     const int i1 = std::min(i0 + 1, gw_ - 1), j1 = std::min(j0 + 1, gh_ - 1);
-    const float fx = float(u - i0), fy = float(v - j0);
+    const float fx = gw_ > 1 ? float(u - i0) : 0.0f, fy = gh_ > 1 ? float(v - j0) : 0.0f;
     auto at = [&](int i, int j) { return grid[std::size_t(j) * std::size_t(gw_) + std::size_t(i)]; };
     const float top = at(i0, j0) + (at(i1, j0) - at(i0, j0)) * fx;
     const float bot = at(i0, j1) + (at(i1, j1) - at(i0, j1)) * fx;
@@ -145,13 +148,13 @@ float BacklightModel::sample(std::span<const float> grid, double x, double y) co
 }
 
 void BacklightModel::vertical_row(std::span<const float> grid, int y, float* out) const {
-    const double v = std::clamp((y + 0.5) / cell_ - 0.5, 0.0, double(gh_ - 1));
-    const int j0 = std::min(int(v), std::max(gh_ - 2, 0));
+    const double v = (y + 0.5) / cell_ - 0.5;  // linear extrapolation in the edge half-cells, as for columns
+    const int j0 = std::clamp(int(std::floor(v)), 0, std::max(gh_ - 2, 0));
     const int j1 = std::min(j0 + 1, gh_ - 1);
     const float fy = gh_ > 1 ? float(v - j0) : 0.0f;
     const float* a = grid.data() + std::size_t(j0) * std::size_t(gw_);
     const float* b = grid.data() + std::size_t(j1) * std::size_t(gw_);
-    for (int i = 0; i < gw_; ++i) out[i] = a[i] + (b[i] - a[i]) * fy;
+    for (int i = 0; i < gw_; ++i) out[i] = std::max(0.0f, a[i] + (b[i] - a[i]) * fy);
     // One spare value so that i0 + 1 is always readable (gw_ == 1).
     out[gw_] = out[gw_ - 1];
 }
@@ -165,7 +168,7 @@ void BacklightModel::upsample(std::span<const float> grid, int width, int height
             float* o = out + std::size_t(y) * std::size_t(width);
             for (int x = 0; x < width; ++x) {
                 const int i = columns_.i0[std::size_t(x)];
-                o[x] = row[std::size_t(i)] + (row[std::size_t(i) + 1] - row[std::size_t(i)]) * columns_.fx[std::size_t(x)];
+                o[x] = std::max(0.0f, row[std::size_t(i)] + (row[std::size_t(i) + 1] - row[std::size_t(i)]) * columns_.fx[std::size_t(x)]);
             }
         }
     });

@@ -55,8 +55,52 @@ struct Grid {
 // Per solver cell: mean and maximum of the drive luminance, clamped to [0, peak].
 // White LEDs are driven by max(R, G, B) (the LCD must pass the strongest channel),
 // RGB LEDs each by their own channel.
+// Each cell also keeps an octave histogram of its pixels (count and sum per
+// power of two of cd/m²), so that the mean over the cell of a pixelwise
+// min(D, Y / leak) can be evaluated later for any D without another pass over
+// the frame (Zerman's bound is per pixel).
+constexpr int kOctaves = 24;      // bin b: [2^(b - 9), 2^(b - 8)) cd/m², open at both ends
+constexpr int kOctaveBias = 9;
 struct CellStats {
     std::vector<Grid> mean, max;  // one per LED channel
+    std::vector<float> hist_sum;  // [((channel * gh + gy) * gw + gx) * kOctaves + b]
+    std::vector<std::uint32_t> hist_count;
+    std::vector<std::uint32_t> pixels;  // per cell
+    int gw = 0, gh = 0;
+
+    // Mean over cell (gx, gy) of min(D, Y / leak), from the histogram (exact except
+    // in the one octave that straddles D * leak, where the smaller of the two sums is used).
+    float bounded_mean(int channel, int gx, int gy, float D, float leak) const {
+        const std::size_t cell = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
+        const std::size_t base = ((std::size_t(channel) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
+        double acc = 0;
+        for (int b = 0; b < kOctaves; ++b) {
+            const std::uint32_t n = hist_count[base + std::size_t(b)];
+            if (!n) continue;
+            const double lo = b == 0 ? 0.0 : std::ldexp(1.0, b - kOctaveBias), hi = b == kOctaves - 1 ? 1e300 : std::ldexp(1.0, b + 1 - kOctaveBias);
+            const double bounded = hist_sum[base + std::size_t(b)] / leak, capped = double(n) * D;
+            acc += hi / leak <= D ? bounded : lo / leak >= D ? capped : std::min(bounded, capped);
+        }
+        return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
+    }
+
+    // Mean PU21 error of the cell's pixels shown on backlight B: positive where the
+    // LCD clips (Y > B), negative where it cannot darken (Y < B leak); each octave
+    // of the histogram stands for its pixels at their mean luminance.
+    float pu_error(int channel, int gx, int gy, float B, float leak) const {
+        const std::size_t cell = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
+        const std::size_t base = ((std::size_t(channel) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
+        double acc = 0;
+        const float pu_b = pu21_fast(B), pu_black = pu21_fast(B * leak);
+        for (int b = 0; b < kOctaves; ++b) {
+            const std::uint32_t n = hist_count[base + std::size_t(b)];
+            if (!n) continue;
+            const float y = hist_sum[base + std::size_t(b)] / float(n);
+            if (y > B) acc += double(n) * (pu21_fast(y) - pu_b);
+            else if (y < B * leak) acc += double(n) * (pu21_fast(y) - pu_black);
+        }
+        return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
+    }
 };
 
 CellStats cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak) {
@@ -67,6 +111,11 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
         s.mean.emplace_back(gw, gh);
         s.max.emplace_back(gw, gh);
     }
+    s.gw = gw;
+    s.gh = gh;
+    s.hist_sum.assign(std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves, 0.0f);
+    s.hist_count.assign(s.hist_sum.size(), 0);
+    s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
         std::vector<double> sum(std::size_t(gw) * std::size_t(led_channels), 0.0);
@@ -80,6 +129,9 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
                 for (int lc = 0; lc < led_channels; ++lc) {
                     double acc = 0;
                     float m = 0;
+                    const std::size_t hb = ((std::size_t(lc) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
+                    float* hs = s.hist_sum.data() + hb;
+                    std::uint32_t* hc = s.hist_count.data() + hb;
                     for (int x = x0; x < x1; ++x) {
                         const float* p = row + std::size_t(x) * std::size_t(ch);
                         float v;
@@ -89,6 +141,9 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
                         v = std::clamp(v, 0.0f, peak);
                         acc += v;
                         m = std::max(m, v);
+                        const int b = std::clamp(int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias, 0, kOctaves - 1);
+                        hs[b] += v;
+                        ++hc[b];
                     }
                     sum[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)] += acc;
                     float& mm = mx[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)];
@@ -100,6 +155,7 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
             for (int gx = 0; gx < gw; ++gx) {
                 const std::size_t k = std::size_t(lc) * std::size_t(gw) + std::size_t(gx);
                 s.mean[std::size_t(lc)].at(gx, int(gy)) = count[std::size_t(gx)] ? float(sum[k] / count[std::size_t(gx)]) : 0.0f;
+                s.pixels[std::size_t(gy) * std::size_t(gw) + std::size_t(gx)] = std::uint32_t(count[std::size_t(gx)]);
                 s.max[std::size_t(lc)].at(gx, int(gy)) = mx[k];
             }
     });
@@ -197,6 +253,8 @@ DualModulation::DualModulation(const HdrDisplay& display)
     : display_(display), encoder_(display.lcd) {
     simulation_ = std::make_unique<BacklightModel>(display_, default_simulation_cell(display_));
     solver_ = std::make_unique<BacklightModel>(display_, default_solver_cell(display_));
+    full_on_.resize(solver_->grid_size());
+    solver_->splat(std::vector<float>(std::size_t(solver_->led_count()), 1.0f), full_on_);
 }
 
 double DualModulation::power(const LedFrame& leds) const {
@@ -258,9 +316,14 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
         const Grid& mean = stats.mean[std::size_t(c)];
         const Grid& mx = stats.max[std::size_t(c)];
         if (m.method == Method::global_dimming) {
-            // The lowest uniform backlight that clips nothing.
-            const float level = *std::max_element(mx.v.begin(), mx.v.end()) / peak;
-            std::fill(d, d + n, level);
+            // The lowest uniform drive that clips nothing, given that the full-on
+            // backlight falls off towards the panel edges.
+            float level = 0;
+            for (std::size_t k = 0; k < mx.v.size(); ++k)
+                if (mx.v[k] > 0) level = std::max(level, full_on_[k] > 0 ? mx.v[k] / full_on_[k] : 1.0f);
+            // Rounded up to an LED code, so quantization cannot clip.
+            const float codes = float((1 << display_.backlight.bits) - 1);
+            std::fill(d, d + n, std::min(std::ceil(level * codes * (1.0f - 1e-6f)) / codes, 1.0f));
         } else if (m.method == Method::seetzen2004) {
             // Square-root split, low-pass, sample at the LED positions.
             Grid field(mean.w, mean.h);
@@ -285,12 +348,19 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             for (std::size_t k = 0; k < t.v.size(); ++k) t.v[k] = mx.v[k] * float(m.headroom);
             t = dilate(t, int(std::lround(m.dilation_pitch * pitch_cells)));
             t = disk_blur(t, m.disk_pitch * pitch_cells);
+            // The pixelwise bound min(D, Y / leak), averaged over each cell.
             const float leak = float(display_.lcd.leakage);
-            for (std::size_t k = 0; k < t.v.size(); ++k) t.v[k] = std::clamp(std::min(t.v[k], mean.v[k] / leak), 0.0f, peak);
+            for (int gy = 0; gy < t.h; ++gy)
+                for (int gx = 0; gx < t.w; ++gx) t.at(gx, gy) = std::clamp(stats.bounded_mean(c, gx, gy, t.at(gx, gy), leak), 0.0f, peak);
             for (int i = 0; i < n; ++i) d[i] = solver_->sample(t.v, leds[std::size_t(i)].x, leds[std::size_t(i)].y) / peak;
-            std::vector<float> grid(solver_->grid_size()), pu_prev(grid.size()), num(static_cast<std::size_t>(n)), den(static_cast<std::size_t>(n));
-            solver_->gather(t.v, num);
+            // Refinement: each LED's drive is multiplied by exp(step * mean PU21 error over
+            // its footprint), the error measured against the band [Y, Y / leak] that the
+            // LCD can reach, until the backlight changes by less than the tolerance.
+            std::vector<float> grid(solver_->grid_size()), pu_prev(grid.size()), err(grid.size()),
+                num(static_cast<std::size_t>(n)), norm(static_cast<std::size_t>(n));
+            solver_->gather(std::vector<float>(grid.size(), 1.0f), norm);
             const float lo = float(display_.power.min_led_drive), hi = float(display_.power.led_drive_limit());
+            const int gw = solver_->grid_width();
             LedFrame one;
             one.channels = lc;
             for (int it = 0; it < m.max_iterations; ++it) {
@@ -305,10 +375,14 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
                 out.iterations = it + 1;
                 out.final_change_pu = change;
                 if (it > 0 && change < m.tolerance_pu) break;
-                solver_->gather(grid, den);
+                for (std::size_t k = 0; k < grid.size(); ++k)
+                    err[k] = stats.pu_error(c, int(k % std::size_t(gw)), int(k / std::size_t(gw)), grid[k], leak);
+                solver_->gather(err, num);
                 for (int i = 0; i < n; ++i) {
-                    const float ratio = den[std::size_t(i)] > 0 ? num[std::size_t(i)] / den[std::size_t(i)] : 1.0f;
-                    d[i] = std::clamp(d[i] * ratio, lo, hi);
+                    const float e = norm[std::size_t(i)] > 0 ? num[std::size_t(i)] / norm[std::size_t(i)] : 0.0f;
+                    // An LED that is off but whose pixels need light restarts from one LED code.
+                    const float base = e > 0 ? std::max(d[i], 1.0f / 255.0f) : d[i];
+                    d[i] = std::clamp(base * std::exp(float(m.step) * e), lo, hi);
                 }
                 // The total cap inside the loop, so the refinement works within it.
                 one.drive.assign(d, d + n);
@@ -419,7 +493,7 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                 const float* br = rb.row(0);
                 for (int x = 0; x < W; ++x) {
                     const int i0 = cols.i0[std::size_t(x)];
-                    brow[std::size_t(x)] = br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)];
+                    brow[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
                 if (ch == 1) compensate_row_white<1>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), s);
                 else compensate_row_white<3>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), s);
@@ -431,7 +505,7 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                 bool bright = false, black = false, above = false;
                 for (int c = 0; c < ch; ++c) {
                     const float* br = rb.row(lc == 1 ? 0 : c);
-                    const float B = br[i0] + (br[i0 + 1] - br[i0]) * fx;
+                    const float B = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * fx);
                     const float Y = std::max(0.0f, in[std::size_t(x) * std::size_t(ch) + std::size_t(c)]);
                     std::uint16_t code = 0;
                     if (B > 0) {
@@ -489,7 +563,7 @@ Image DualModulation::simulate(const LedFrame& leds, const CodeImage& lcd) const
                 const float fx = cols.fx[std::size_t(x)];
                 for (int c = 0; c < ch; ++c) {
                     const float* br = rb.row(lc == 1 ? 0 : c);
-                    const float B = br[i0] + (br[i0 + 1] - br[i0]) * fx;
+                    const float B = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * fx);
                     const std::size_t k = std::size_t(x) * std::size_t(ch) + std::size_t(c);
                     o[k] = B * tt[codes[k]] + reflected;
                 }

@@ -120,6 +120,7 @@ public:
 private:
     HdrDisplay display_;
     std::unique_ptr<BacklightModel> solver_, simulation_;
+    std::vector<float> full_on_;  // solver grid: the backlight with every LED at full drive
     LcdEncoder encoder_;
 };
 

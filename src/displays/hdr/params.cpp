@@ -260,6 +260,7 @@ HdrDisplay parse_display(const ConfigNode& root) {
     p.dilation_pitch = m.number("dilation_pitch", p.dilation_pitch, {0.0, 8.0});
     p.disk_pitch = m.number("disk_pitch", p.disk_pitch, {0.0, 8.0});
     p.headroom = m.number("headroom", p.headroom, {1.0, 4.0});
+    p.step = m.number("step", p.step, {0.0, 1.0, true});
     p.tolerance_pu = m.number("tolerance_pu", p.tolerance_pu, {0.0, 100.0, true});
     p.max_iterations = m.integer("max_iterations", p.max_iterations, 1, 1000);
 
@@ -353,6 +354,7 @@ Json to_json(const HdrDisplay& d) {
         m["dilation_pitch"] = p.dilation_pitch;
         m["disk_pitch"] = p.disk_pitch;
         m["headroom"] = p.headroom;
+        m["step"] = p.step;
         m["tolerance_pu"] = p.tolerance_pu;
         m["max_iterations"] = p.max_iterations;
     }

@@ -98,6 +98,7 @@ struct MethodParams {
     double dilation_pitch = 1.0;     // dilation radius in LED pitches
     double disk_pitch = 1.0;         // radius of the disk blur, in LED pitches
     double headroom = 1.1;           // target gain before dilation (Zerman's 1.1)
+    double step = 0.01;              // refinement: log-drive change per PU21 of footprint error
     double tolerance_pu = 0.1;       // stop when mean |ΔPU21| of the backlight between iterations is below this
     int max_iterations = 20;
 };

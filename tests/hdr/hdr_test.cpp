@@ -1,0 +1,330 @@
+// The hdr family's library: layouts, PSF tables against brute-force sums over
+// LEDs, the LCD encoder against the closed-form inverse, the forward model, the
+// methods' defining properties, the temporal filter, contrast in closed form.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <cstdio>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "core/hdr_scenes.h"
+#include "displays/hdr/backlight.h"
+#include "displays/hdr/dual_modulation.h"
+#include "displays/hdr/evaluate.h"
+#include "displays/hdr/params.h"
+#include "perception/metrics.h"
+
+namespace compdisp::hdr {
+namespace {
+
+HdrDisplay display_from(const std::string& json) {
+    const Config c = Config::parse(json, "test.json");
+    HdrDisplay d = parse_display(c.root());
+    c.require_all_keys_known();
+    return d;
+}
+
+// A small panel: 96x64 pixels, 8x6 rectangular LEDs (12 px pitch), Gaussian PSF.
+std::string small_json(const std::string& extra = "", const std::string& psf = R"("psf": {"type": "gaussian", "sigma_px": 9})",
+                       int bits = 8) {
+    return fmt::format(R"J({{"type": "hdr", "lcd": {{"width": 96, "height": 64, "bits": {}, "leakage": 0.01}},
+        "backlight": {{"peak_nits": 1000, "bits": 8, "layout": {{"grid": "rect", "columns": 8, "rows": 6}}, {}}}{}}})J",
+                       bits, psf, extra);
+}
+
+std::uint32_t hash(std::uint32_t x) {
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return x;
+}
+float rnd(std::uint32_t i) { return float(hash(i * 2654435761u + 12345u) >> 8) / 16777216.0f; }
+
+TEST(HdrScenes, DeterministicAnySizeAndWideRange) {
+    const Image a = hdr_sunlit_scene(160, 90), b = hdr_sunlit_scene(160, 90);
+    EXPECT_TRUE(std::equal(a.values().begin(), a.values().end(), b.values().begin()));
+    const Image lum = luminance(a);
+    float lo = 1e30f, hi = 0;
+    for (float v : lum.values()) lo = std::min(lo, v), hi = std::max(hi, v);
+    EXPECT_GT(lo, 0.0f);
+    EXPECT_GE(hi / lo, 1e5f) << lo << " .. " << hi;
+    EXPECT_NEAR(hi, 60000.0f, 600.0f);  // the sun disc is covered even at this size
+    // The night scene: dark, with small lights far above the display range.
+    for (auto [w, h] : {std::pair{64, 36}, std::pair{17, 9}, std::pair{640, 360}}) {
+        const Image n = luminance(hdr_night_scene(w, h));
+        std::size_t bright = 0;
+        std::vector<float> v(n.values().begin(), n.values().end());
+        for (float x : v) bright += x > 1000.0f;
+        std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+        EXPECT_GE(bright, 4u) << w << "x" << h;  // four street lamps, at least a pixel each
+        EXPECT_LT(double(bright) / double(v.size()), w < 32 ? 0.1 : 0.01) << w << "x" << h;
+        EXPECT_LT(v[v.size() / 2], 1.0f) << w << "x" << h;  // a dark scene: median below 1 cd/m²
+    }
+}
+
+TEST(HdrLayout, HexGridCountsAndCoverage) {
+    const HdrDisplay sim2 = display_from(R"({"type": "hdr", "backlight": {"layout": {"grid": "hex", "columns": 60, "rows": 37,
+        "short_odd_rows": true, "count": 2202}}})");
+    EXPECT_EQ(sim2.backlight.layout.count(), 2202);
+    EXPECT_DOUBLE_EQ(sim2.backlight.layout.pitch_x, 1920.0 / 60);
+    // Odd rows sit half a pitch to the right and hold one LED fewer.
+    const auto& leds = sim2.backlight.layout.leds;
+    EXPECT_DOUBLE_EQ(leds[60].x - leds[0].x, 0.5 * 32);
+    EXPECT_EQ(leds[60].row, 1);
+    EXPECT_EQ(leds[60 + 59].row, 2);
+    const HdrDisplay rect = display_from(small_json());
+    EXPECT_EQ(rect.backlight.layout.count(), 48);
+    EXPECT_DOUBLE_EQ(rect.backlight.layout.leds[0].x, 6.0);
+    EXPECT_DOUBLE_EQ(rect.backlight.layout.leds.back().y, 64.0 - 64.0 / 12);
+    // A grid that stops short of the panel's right edge.
+    EXPECT_THROW(display_from(R"({"type": "hdr", "lcd": {"width": 96, "height": 64},
+        "backlight": {"layout": {"grid": "rect", "columns": 8, "rows": 6, "pitch_px": [10, 12]}}})"),
+                 UserError);
+    EXPECT_THROW(display_from(R"({"type": "hdr", "backlight": {"layout": {"columns": 60, "rows": 37, "count": 2202}}})"), UserError);
+}
+
+// The tables reproduce the exact sum at every cell centre; gather is splat's transpose.
+TEST(HdrBacklight, SplatMatchesBruteForceAndGatherIsTranspose) {
+    for (const std::string psf : {R"("psf": {"type": "gaussian", "sigma_px": 9})",
+                                  R"("psf": {"type": "super_gaussian", "sigma_px": 8, "exponent": 3.5})"}) {
+        const HdrDisplay d = display_from(small_json("", psf));
+        const BacklightModel m(d, 4);
+        std::vector<float> drive(std::size_t(m.led_count()));
+        for (std::size_t i = 0; i < drive.size(); ++i) drive[i] = rnd(std::uint32_t(i));
+        std::vector<float> grid(m.grid_size());
+        m.splat(drive, grid);
+        double worst = 0;
+        for (int gy = 0; gy < m.grid_height(); ++gy)
+            for (int gx = 0; gx < m.grid_width(); ++gx) {
+                const double exact = m.exact((gx + 0.5) * 4, (gy + 0.5) * 4, drive);
+                worst = std::max(worst, std::abs(grid[std::size_t(gy * m.grid_width() + gx)] - exact));
+            }
+        EXPECT_LT(worst, 1e-3) << psf;  // cd/m² on a 1000 cd/m² display: float rounding only
+        std::vector<float> field(m.grid_size()), back(drive.size());
+        for (std::size_t k = 0; k < field.size(); ++k) field[k] = rnd(std::uint32_t(k + 999));
+        m.gather(field, back);
+        double lhs = 0, rhs = 0;
+        for (std::size_t k = 0; k < field.size(); ++k) lhs += double(grid[k]) * field[k];
+        for (std::size_t i = 0; i < drive.size(); ++i) rhs += double(drive[i]) * back[i];
+        EXPECT_NEAR(lhs, rhs, 1e-5 * std::abs(lhs)) << psf;
+        // All LEDs at full drive: the peak at the panel centre.
+        std::vector<float> ones(drive.size(), 1.0f);
+        EXPECT_NEAR(m.exact(48, 32, ones), 1000.0, 1e-9);
+    }
+}
+
+// The forward model from signals against an independent per-pixel sum over all LEDs.
+TEST(HdrSimulate, MatchesBruteForceSumOverLeds) {
+    const HdrDisplay d = display_from(small_json(R"(, "simulation": {"grid_px": 2})"));
+    const DualModulation dm(d);
+    LedFrame leds;
+    leds.leds = dm.simulation_model().led_count();
+    leds.drive.resize(std::size_t(leds.leds));
+    for (std::size_t i = 0; i < leds.drive.size(); ++i) leds.drive[i] = rnd(std::uint32_t(i) + 7);
+    dm.finalize(leds);
+    CodeImage lcd(96, 64, 1, 8);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 96; ++x) lcd.at(x, y, 0) = std::uint16_t(hash(std::uint32_t(y * 96 + x)) % 256);
+    const Image shown = dm.simulate(leds, lcd);
+    double worst = 0, mean = 0;
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 96; ++x) {
+            // Independent: the PSF formula itself, every LED, every pixel.
+            double b = 0;
+            for (std::size_t i = 0; i < d.backlight.layout.leds.size(); ++i) {
+                const auto& led = d.backlight.layout.leds[i];
+                const double dx = x + 0.5 - led.x, dy = y + 0.5 - led.y;
+                if (std::abs(dx) <= d.backlight.psf.radius_px && std::abs(dy) <= d.backlight.psf.radius_px)
+                    b += leds.drive[i] * std::exp(-(dx * dx + dy * dy) / (2 * 81.0));
+            }
+            b *= dm.simulation_model().psf_scale();
+            const double t = std::pow(lcd.at(x, y, 0) / 255.0, 2.2);
+            const double expect = b * (0.01 + 0.99 * t);
+            const double e = std::abs(shown.at(x, y, 0) - expect) / 1000.0;
+            worst = std::max(worst, e);
+            mean += e;
+        }
+    // Bilinear upsampling of a 2-px grid (sigma 9 px = 4.5 cells), random LED values
+    // (a worst case; content gives smoother backlights): within 0.3% of peak.
+    EXPECT_EQ(dm.simulation_model().cell(), 2);
+    EXPECT_LT(worst, 3e-3);
+    EXPECT_LT(mean / (96 * 64), 5e-4);
+    // At full resolution (1-px cells) the grid is exact up to float rounding.
+    const HdrDisplay d1 = display_from(small_json(R"(, "simulation": {"grid_px": 1})"));
+    const DualModulation dm1(d1);
+    const Image shown1 = dm1.simulate(leds, lcd);
+    std::vector<float> drive(leds.drive);
+    for (int y = 0; y < 64; y += 5)
+        for (int x = 0; x < 96; x += 7) {
+            const double b = dm1.simulation_model().exact(x + 0.5, y + 0.5, drive);
+            EXPECT_NEAR(shown1.at(x, y, 0), b * d1.lcd.transmittance(lcd.at(x, y, 0)), 1e-4 * 1000) << x << "," << y;
+        }
+}
+
+TEST(HdrLcd, EncoderIsTheNearestCodeInCodeSpace) {
+    for (int bits : {6, 8, 10, 12}) {
+        LcdPanel lcd;
+        lcd.bits = bits;
+        lcd.gamma = 2.4;
+        const LcdEncoder enc(lcd);
+        const int max = (1 << bits) - 1;
+        int mismatches = 0;
+        for (int k = 0; k <= 200000; ++k) {
+            const float u = k < 1000 ? float(k) * 1e-9f : float(std::pow(double(k) / 200000.0, 3.0));
+            const double v = std::pow(double(u), 1.0 / 2.4) * max;
+            const long expect = std::lround(v);
+            const int got = enc.encode(u);
+            // Only exact ties may differ (within float rounding of the boundary).
+            if (got != expect && std::abs(v - std::floor(v) - 0.5) > 1e-4) ++mismatches;
+        }
+        EXPECT_EQ(mismatches, 0) << bits;
+        EXPECT_EQ(enc.encode(0.0f), 0);
+        EXPECT_EQ(enc.encode(1.0f), max);
+        EXPECT_FLOAT_EQ(enc.transmittance()[0], float(lcd.leakage));
+        EXPECT_FLOAT_EQ(enc.transmittance()[std::size_t(max)], 1.0f);
+    }
+    // A LUT response: inverted by linear interpolation, then rounded.
+    LcdPanel lut;
+    lut.bits = 2;
+    lut.response = LcdPanel::Response::lut;
+    lut.lut = {0.0, 0.1, 0.5, 1.0};
+    const LcdEncoder e(lut);
+    EXPECT_EQ(e.encode(0.04f), 0);
+    EXPECT_EQ(e.encode(0.06f), 1);
+    EXPECT_EQ(e.encode(0.29f), 1);
+    EXPECT_EQ(e.encode(0.31f), 2);
+    EXPECT_EQ(e.encode(0.76f), 3);
+}
+
+TEST(HdrCompensate, ReproducesInRangeTargetsAndAgreesWithSimulate) {
+    const HdrDisplay d = display_from(small_json("", R"("psf": {"type": "gaussian", "sigma_px": 9})", 12));
+    const DualModulation dm(d);
+    // A smooth target inside the display's range: local dimming shows it within the 12-bit step.
+    Image target(96, 64, 3);
+    target.set_nits_per_unit(1.0f);
+    // A smooth bump away from the edges (where the full-on backlight falls off).
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 96; ++x) {
+            const double r2 = (x - 47.5) * (x - 47.5) + (y - 31.5) * (y - 31.5);
+            for (int c = 0; c < 3; ++c) target.at(x, y, c) = float((2.0 + 400.0 * std::exp(-r2 / (2 * 20.0 * 20.0))) * (1.0 - 0.2 * c));
+        }
+    for (Method m : {Method::seetzen2004, Method::zerman2016, Method::global_dimming, Method::full_backlight}) {
+        MethodParams p;
+        p.method = m;
+        LedFrame leds = dm.solve(target, p);
+        dm.finalize(leds);
+        const FrameResult r = dm.compensate(target, leds);
+        if (m != Method::seetzen2004) EXPECT_EQ(r.stats.clipped_bright, 0u) << method_name(m);
+        EXPECT_GT(pu21_psnr(target, r.perceived), m == Method::full_backlight ? 30.0 : 40.0) << method_name(m);
+        // The fused pass and the forward model from the signals give the same bits.
+        const Image again = dm.simulate(leds, r.lcd);
+        EXPECT_TRUE(std::equal(again.values().begin(), again.values().end(), r.perceived.values().begin())) << method_name(m);
+    }
+}
+
+TEST(HdrMethods, BaselinesPowerCapAndZermanBeatsSeetzen) {
+    const std::string json = small_json(R"(, "power": {"led_watts": 1, "static_watts": 5, "max_total_watts": 25})");
+    const HdrDisplay d = display_from(json);
+    const DualModulation dm(d);
+    const Image night = hdr_night_scene(96, 64);
+    MethodParams p;
+    p.method = Method::full_backlight;
+    LedFrame full = dm.solve(night, p);
+    dm.finalize(full);
+    // 48 LEDs at 1 W would draw 53 W; the cap scales them to 20 W of LED power.
+    EXPECT_NEAR(full.power_watts, 25.0, 48 * 0.5 / 255 + 1e-6);
+    for (float v : full.drive) EXPECT_NEAR(v, 20.0 / 48, 1.0 / 255);
+    p.method = Method::global_dimming;
+    const HdrDisplay uncapped = display_from(small_json());
+    const DualModulation du(uncapped);
+    // One 500 cd/m² pixel at the centre of a black frame: the lowest uniform drive
+    // that shows it is 500 / (full-on backlight there), everywhere.
+    Image dot(96, 64, 1, 0.0f);
+    dot.at(48, 32, 0) = 500.0f;
+    LedFrame g = du.solve(dot, p);
+    const std::vector<float> ones(g.drive.size(), 1.0f);
+    const double level = 500.0 / du.solver_model().exact(49, 33, ones);  // the dot's solver cell centre
+    for (float v : g.drive) {
+        EXPECT_NEAR(v, level, 1.0 / 255);
+        EXPECT_FLOAT_EQ(v, g.drive.front());
+    }
+    // On the night scene (lights far above peak, dark surround), Zerman's dilated
+    // target keeps the lights and the dark; Seetzen's square-root split loses one or the other.
+    const Image n = hdr_night_scene(192, 128);
+    const HdrDisplay big = display_from(R"({"type": "hdr", "lcd": {"width": 192, "height": 128, "bits": 8, "leakage": 0.005},
+        "backlight": {"peak_nits": 4000, "layout": {"grid": "hex", "columns": 16, "rows": 11}}})");
+    const DualModulation db(big);
+    double psnr[2];
+    for (int k = 0; k < 2; ++k) {
+        p.method = k == 0 ? Method::seetzen2004 : Method::zerman2016;
+        LedFrame l = db.solve(n, p);
+        db.finalize(l);
+        psnr[k] = pu21_psnr(n, db.compensate(n, l).perceived);
+        if (k == 1) {
+            EXPECT_LE(l.iterations, p.max_iterations);
+        }
+    }
+    EXPECT_GT(psnr[1], psnr[0]);
+}
+
+TEST(HdrVideo, TemporalFilterTimeConstants) {
+    TemporalFilter f;
+    f.frame_rate_hz = 100.0;
+    f.rise_ms = 0;
+    f.fall_ms = 50;
+    std::vector<float> prev{1.0f, 0.0f}, d{0.0f, 1.0f};
+    // A step down decays as exp(-t / tau): after 5 frames (50 ms) at 1/e.
+    std::vector<float> cur = prev;
+    for (int k = 0; k < 5; ++k) {
+        std::vector<float> next{0.0f, 1.0f};
+        temporal_filter(f, cur, next);
+        cur = next;
+    }
+    EXPECT_NEAR(cur[0], std::exp(-1.0), 1e-5);
+    EXPECT_FLOAT_EQ(cur[1], 1.0f);  // rise 0: immediate (no clipping when content brightens)
+}
+
+TEST(HdrContrast, ClosedFormForTheBaselines) {
+    const HdrDisplay d = display_from(small_json());
+    const DualModulation dm(d);
+    MethodParams p;
+    p.method = Method::full_backlight;
+    const ContrastResult full = measure_contrast(dm, p);
+    EXPECT_NEAR(full.sequential, 100.0, 1e-3);  // 1 / leakage
+    EXPECT_NEAR(full.ansi, 100.0, 1e-3);
+    p.method = Method::zerman2016;
+    const ContrastResult local = measure_contrast(dm, p);
+    EXPECT_TRUE(std::isinf(local.sequential));  // LEDs off for black, no ambient light
+    EXPECT_GT(local.ansi, 100.0);
+    // Ambient light adds its reflection to black: finite contrast.
+    const HdrDisplay lit = display_from(small_json(R"(, "viewer": {"ambient_lux": 100, "reflectivity": 0.02})"));
+    const DualModulation dl(lit);
+    const ContrastResult c = measure_contrast(dl, p);
+    EXPECT_NEAR(c.black_nits, 100 * 0.02 / 3.14159265358979, 1e-4);
+}
+
+TEST(HdrParams, BadValuesNameTheField) {
+    auto message = [](const std::string& json) {
+        try {
+            display_from(json);
+        } catch (const UserError& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    EXPECT_NE(message(small_json(R"(, "power": {"static_watts": 30, "min_led_drive": 0.1, "led_watts": 1, "max_total_watts": 30})"))
+                  .find("/power/max_total_watts: power cap below what black needs"),
+              std::string::npos);
+    EXPECT_NE(message(small_json("", R"("psf": {"type": "gaussian", "sigma_px": 2, "radius_px": 3})")).find("/backlight/psf/radius_px"),
+              std::string::npos);
+    EXPECT_NE(message(R"({"type": "hdr", "method": {"name": "magic"}})").find("unknown method"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace compdisp::hdr
