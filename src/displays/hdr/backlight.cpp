@@ -68,6 +68,7 @@ BacklightModel::BacklightModel(const HdrDisplay& display, int cell)
                     weights_.push_back(float(psf.profile((x0 + i + 0.5) * cell - led.x, (y0 + j + 0.5) * cell - led.y) * scale_));
         }
         leds_.push_back(t);
+        work_ += std::size_t(t.nx) * std::size_t(t.ny);
     }
 
     columns_.i0.resize(std::size_t(panel_width_));
@@ -99,7 +100,7 @@ void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) 
     // in LED order, so the sums do not depend on the thread count.
     const int band = std::max(4, gh_ / (4 * std::max(1, thread_count())));
     const int bands = (gh_ + band - 1) / band;
-    parallel_for(0, bands, [&](std::int64_t b) {
+    auto body = [&](std::int64_t b) {
         const int r0 = int(b) * band, r1 = std::min(gh_, r0 + band);
         std::fill(grid.begin() + std::ptrdiff_t(r0) * gw_, grid.begin() + std::ptrdiff_t(r1) * gw_, 0.0f);
         for (std::size_t i = 0; i < leds_.size(); ++i) {
@@ -114,12 +115,19 @@ void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) 
                 for (int k = 0; k < t.nx; ++k) row[k] += a * w[k];
             }
         }
-    });
+    };
+    // Small grids (the solver's) run on the calling thread: a parallel region costs
+    // more than the work, and much more when the cores are shared.
+    if (work_ < kParallelWork) {
+        for (int b = 0; b < bands; ++b) body(b);
+    } else {
+        parallel_for(0, bands, body);
+    }
 }
 
 void BacklightModel::gather(std::span<const float> field, std::span<float> out) const {
     CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size(), "gather sizes");
-    parallel_for_chunks(0, std::int64_t(leds_.size()), 64, [&](std::int64_t b, std::int64_t e) {
+    auto body = [&](std::int64_t b, std::int64_t e) {
         for (std::int64_t i = b; i < e; ++i) {
             const LedTable& t = leds_[std::size_t(i)];
             double sum = 0;
@@ -132,7 +140,9 @@ void BacklightModel::gather(std::span<const float> field, std::span<float> out) 
             }
             out[std::size_t(i)] = float(sum);
         }
-    });
+    };
+    if (work_ < kParallelWork) body(0, std::int64_t(leds_.size()));
+    else parallel_for_chunks(0, std::int64_t(leds_.size()), 64, body);
 }
 
 float BacklightModel::sample(std::span<const float> grid, double x, double y) const {

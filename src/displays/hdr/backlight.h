@@ -62,6 +62,8 @@ private:
     std::vector<float> weights_;
     Columns columns_;
     int panel_width_, panel_height_;
+    std::size_t work_ = 0;  // multiply-adds of one splat
+    static constexpr std::size_t kParallelWork = std::size_t(1) << 21;
 };
 
 // The default cell sizes: the simulation grid at about 1/8 of the smaller LED

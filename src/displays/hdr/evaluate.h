@@ -43,7 +43,7 @@ struct BacklightAccuracy {
     int cell = 0;
 };
 BacklightAccuracy backlight_accuracy(const DualModulation& dm, const LedFrame& leds, const std::vector<float>& grid,
-                                     int stride = 13);
+                                     int stride = 29);
 
 // A fixed preview mapping for people (not a tone curve for content): per channel
 // log10 of cd/m² from 0.01 to 10 000 mapped linearly to [0, 1].
