@@ -30,3 +30,4 @@ target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdis
 add_dependencies(cli_tests compdisp)
 
 compdisp_test(hdr_tests SOURCES hdr/hdr_test.cpp hdr/hdr_flip_test.cpp LIBS compdisp::hdr)
+target_compile_definitions(hdr_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -35,7 +35,7 @@ TEST(HdrFlip, ExposureRangeInClosedForm) {
 }
 
 TEST(HdrFlip, IdenticalScaleInvariantAndMaximumOverExposures) {
-    const Image ref = hdr_sunlit_scene(96, 54);
+    const Image ref = hdr_sunlit_scene(64, 36);
     EXPECT_EQ(hdr_flip(ref, ref).mean, 0.0);
     Image test = ref;
     for (std::size_t i = 0; i < test.value_count(); i += 7) test.data()[i] *= 1.5f;

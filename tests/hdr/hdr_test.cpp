@@ -220,7 +220,9 @@ TEST(HdrCompensate, ReproducesInRangeTargetsAndAgreesWithSimulate) {
         LedFrame leds = dm.solve(target, p);
         dm.finalize(leds);
         const FrameResult r = dm.compensate(target, leds);
-        if (m != Method::seetzen2004) EXPECT_EQ(r.stats.clipped_bright, 0u) << method_name(m);
+        if (m != Method::seetzen2004) {
+            EXPECT_EQ(r.stats.clipped_bright, 0u) << method_name(m);
+        }
         EXPECT_GT(pu21_psnr(target, r.perceived), m == Method::full_backlight ? 30.0 : 40.0) << method_name(m);
         // The fused pass and the forward model from the signals give the same bits.
         const Image again = dm.simulate(leds, r.lcd);
@@ -307,6 +309,27 @@ TEST(HdrContrast, ClosedFormForTheBaselines) {
     const DualModulation dl(lit);
     const ContrastResult c = measure_contrast(dl, p);
     EXPECT_NEAR(c.black_nits, 100 * 0.02 / 3.14159265358979, 1e-4);
+}
+
+// The 4K mini-LED example (10-bit panel with a measured LUT, super-Gaussian PSF,
+// power caps) through the whole generate + simulate pipeline at full size.
+TEST(HdrExamples, MiniLedTvAtFullSize) {
+    const Config c = Config::load(std::string(COMPDISP_SOURCE_DIR) + "/examples/hdr/miniled_tv_512.json");
+    const HdrDisplay d = parse_display(c.root());
+    c.require_all_keys_known();
+    EXPECT_EQ(d.backlight.layout.count(), 512);
+    ASSERT_EQ(d.lcd.lut.size(), 1024u);
+    EXPECT_DOUBLE_EQ(d.lcd.lut.front(), 0.0);
+    EXPECT_DOUBLE_EQ(d.lcd.lut.back(), 1.0);
+    const DualModulation dm(d);
+    const Image scene = hdr_sunlit_scene(3840, 2160);
+    LedFrame leds = dm.solve(scene, d.method);
+    dm.finalize(leds);
+    EXPECT_LE(leds.power_watts, 260.0 + 512 * 0.6 / 4095);  // the whole-set cap (within one LED code each)
+    for (float v : leds.drive) EXPECT_LE(v, 0.5f / 0.6f + 1.0f / 4095);  // the per-zone cap
+    const FrameResult r = dm.compensate(scene, leds);
+    EXPECT_EQ(r.lcd.bits(), 10);
+    EXPECT_GT(pu21_psnr(scene, r.perceived), 14.0);  // much of the sky is above this TV's 1500 cd/m² and the cap dims it further
 }
 
 TEST(HdrParams, BadValuesNameTheField) {

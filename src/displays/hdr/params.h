@@ -95,10 +95,10 @@ struct MethodParams {
     int iterations = 0;              // overlap-correction passes led *= target(x_i) / B(x_i); 0 = the plain split
     double lowpass_pitch = 0.5;      // low-pass sigma in LED pitches before sampling
     // zerman2016
-    double dilation_pitch = 1.0;     // dilation radius in LED pitches
+    double dilation_pitch = 0.5;     // dilation radius in LED pitches
     double disk_pitch = 1.0;         // radius of the disk blur, in LED pitches
     double headroom = 1.1;           // target gain before dilation (Zerman's 1.1)
-    double step = 0.01;              // refinement: log-drive change per PU21 of footprint error
+    double step = 0.04;              // refinement: log-drive change per PU21 of footprint error
     double tolerance_pu = 0.1;       // stop when mean |ΔPU21| of the backlight between iterations is below this
     int max_iterations = 20;
 };
