@@ -59,7 +59,7 @@ void BM_GenerateSimulate(benchmark::State& state) {
 BENCHMARK(BM_GenerateSimulate)
     ->ArgsProduct({{int(Method::seetzen2004), int(Method::zerman2016), int(Method::global_dimming)}, {1, 3}})
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->MeasureProcessCPUTime()->UseRealTime();
 
 // The parts on their own.
 void BM_Solve(benchmark::State& state) {
@@ -73,7 +73,7 @@ void BM_Solve(benchmark::State& state) {
     }
     state.SetLabel(method_name(m.method));
 }
-BENCHMARK(BM_Solve)->Arg(int(Method::seetzen2004))->Arg(int(Method::zerman2016))->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Solve)->Arg(int(Method::seetzen2004))->Arg(int(Method::zerman2016))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 void BM_Compensate(benchmark::State& state) {
     const DualModulation& dm = model();
@@ -88,7 +88,7 @@ void BM_Compensate(benchmark::State& state) {
     }
     state.SetLabel(state.range(0) == 1 ? "grey" : "rgb");
 }
-BENCHMARK(BM_Compensate)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Compensate)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 }  // namespace
 

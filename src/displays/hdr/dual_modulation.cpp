@@ -103,7 +103,7 @@ struct CellStats {
     }
 };
 
-CellStats cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak) {
+CellStats cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak, bool histograms) {
     const int gw = model.grid_width(), gh = model.grid_height(), cell = model.cell();
     const int W = target.width(), H = target.height(), ch = target.channels();
     CellStats s;
@@ -113,8 +113,8 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
     }
     s.gw = gw;
     s.gh = gh;
-    s.hist_sum.assign(std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves, 0.0f);
-    s.hist_count.assign(s.hist_sum.size(), 0);
+    if (histograms) s.hist_sum.assign(std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves, 0.0f);
+    s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
@@ -130,20 +130,33 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
                     double acc = 0;
                     float m = 0;
                     const std::size_t hb = ((std::size_t(lc) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
-                    float* hs = s.hist_sum.data() + hb;
-                    std::uint32_t* hc = s.hist_count.data() + hb;
-                    for (int x = x0; x < x1; ++x) {
+                    float* hs = histograms ? s.hist_sum.data() + hb : nullptr;
+                    std::uint32_t* hc = histograms ? s.hist_count.data() + hb : nullptr;
+                    auto value = [&](int x) {
                         const float* p = row + std::size_t(x) * std::size_t(ch);
                         float v;
                         if (led_channels == 3) v = p[ch == 1 ? 0 : lc];
                         else if (ch == 1) v = p[0];
                         else v = std::max(p[0], std::max(p[1], p[2]));
-                        v = std::clamp(v, 0.0f, peak);
-                        acc += v;
-                        m = std::max(m, v);
-                        const int b = std::clamp(int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias, 0, kOctaves - 1);
-                        hs[b] += v;
-                        ++hc[b];
+                        return std::min(std::max(v, 0.0f), peak);
+                    };
+                    if (histograms) {
+                        for (int x = x0; x < x1; ++x) {
+                            const float v = value(x);
+                            acc += v;
+                            m = std::max(m, v);
+                            const int b = std::clamp(int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias, 0, kOctaves - 1);
+                            hs[b] += v;
+                            ++hc[b];
+                        }
+                    } else {
+                        float a = 0;  // a cell row: few enough values for a float sum
+                        for (int x = x0; x < x1; ++x) {
+                            const float v = value(x);
+                            a += v;
+                            m = std::max(m, v);
+                        }
+                        acc += a;
                     }
                     sum[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)] += acc;
                     float& mm = mx[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)];
@@ -310,7 +323,7 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
         apply_power_cap(display_.power, out);
         return out;
     }
-    const CellStats stats = cell_stats(target, *solver_, lc, peak);
+    const CellStats stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
     for (int c = 0; c < lc; ++c) {
         float* d = out.drive.data() + std::size_t(c) * std::size_t(n);
         const Grid& mean = stats.mean[std::size_t(c)];
@@ -419,34 +432,42 @@ namespace {
 // three simple passes over the row so that the arithmetic ones vectorize and the
 // table lookup of the encoder runs alone.
 template <int CH>
-void compensate_row_white(const float* in, const float* B, int W, float leak, float peak, float reflected,
+void compensate_row_white(const float* __restrict in, const float* __restrict B, int W, float leak, float peak, float reflected,
                           const LcdEncoder& enc, std::uint16_t* __restrict codes, float* __restrict out, float* __restrict u,
-                          CompensationStats& s) {
+                          float* __restrict t, float* __restrict ib, CompensationStats& s) {
     constexpr float kTol = 1e-3f;
     const float inv_range = 1.0f / (1.0f - leak), hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
-    std::size_t bright = 0, black = 0, any = 0, above = 0;
-    for (int x = 0; x < W; ++x) {
-        const float b = B[x];
-        const float inv_b = b > 0 ? 1.0f / b : 0.0f;
-        bool pb = false, pk = false, pa = false;
+    // Simple passes over the row so that the arithmetic ones vectorize. With no
+    // backlight (B = 0) any light counts as clipped (1 / B taken as 1e30).
+    for (int x = 0; x < W; ++x) ib[x] = B[x] > 0.0f ? 1.0f / B[x] : 1e30f;
+    for (int x = 0; x < W; ++x)
         for (int c = 0; c < CH; ++c) {
-            const float Y = std::max(0.0f, in[CH * x + c]);
-            const float T = std::min(Y, peak) * inv_b;
-            pb |= b > 0 ? T > hi : Y > 0;
-            pk |= b > 0 && T < lo;
-            pa |= Y > over;
-            u[CH * x + c] = (std::clamp(T, leak, 1.0f) - leak) * inv_range;
+            const float T = std::min(std::max(in[CH * x + c], 0.0f), peak) * ib[x];
+            t[CH * x + c] = T;
+            u[CH * x + c] = (std::min(std::max(T, leak), 1.0f) - leak) * inv_range;
         }
-        bright += pb, black += pk, any += pb || pk, above += pa;
+    int bright = 0, black = 0, any = 0, above = 0;
+    for (int x = 0; x < W; ++x) {
+        float tmax = t[CH * x], tmin = t[CH * x], ymax = in[CH * x];
+        for (int c = 1; c < CH; ++c) {
+            tmax = std::max(tmax, t[CH * x + c]);
+            tmin = std::min(tmin, t[CH * x + c]);
+            ymax = std::max(ymax, in[CH * x + c]);
+        }
+        const int pb = tmax > hi, pk = (tmin < lo) & (B[x] > 0.0f);
+        bright += pb;
+        black += pk;
+        any += pb | pk;
+        above += ymax > over;
     }
-    for (int k = 0; k < CH * W; ++k) codes[k] = enc.encode(u[k]);
+    enc.encode_row(u, CH * W, codes);
     const float* tt = enc.transmittance().data();
     for (int x = 0; x < W; ++x)
         for (int c = 0; c < CH; ++c) out[CH * x + c] = B[x] * tt[codes[CH * x + c]] + reflected;
-    s.clipped_bright += bright;
-    s.raised_black += black;
-    s.clipped_any += any;
-    s.above_peak += above;
+    s.clipped_bright += std::size_t(bright);
+    s.raised_black += std::size_t(black);
+    s.clipped_any += std::size_t(any);
+    s.above_peak += std::size_t(above);
 }
 }  // namespace
 
@@ -480,7 +501,8 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     std::vector<CompensationStats> partial(static_cast<std::size_t>(chunks));
     parallel_for(0, chunks, [&](std::int64_t k) {
         RowBacklight rb(sim.grid_width(), lc);
-        std::vector<float> brow(static_cast<std::size_t>(W)), ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch));
+        std::vector<float> brow(static_cast<std::size_t>(W)), ibuf(static_cast<std::size_t>(W)),
+            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)), tbuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch));
         CompensationStats s;
         const int y0 = int(k) * chunk_rows, y1 = std::min(H, y0 + chunk_rows);
         for (int y = y0; y < y1; ++y) {
@@ -495,8 +517,10 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                     const int i0 = cols.i0[std::size_t(x)];
                     brow[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
-                if (ch == 1) compensate_row_white<1>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), s);
-                else compensate_row_white<3>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), s);
+                if (ch == 1)
+                    compensate_row_white<1>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
+                else
+                    compensate_row_white<3>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
                 continue;
             }
             for (int x = 0; x < W; ++x) {

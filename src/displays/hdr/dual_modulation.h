@@ -35,6 +35,25 @@ public:
         while (u >= threshold_[std::size_t(c)]) ++c;
         return std::uint16_t(c);
     }
+    // encode() over a row, with the tables held in locals (the compiler cannot
+    // prove that the code stores leave the tables alone).
+    void encode_row(const float* __restrict u, int n, std::uint16_t* __restrict codes) const {
+        const float* thr = threshold_.data();
+        const std::uint16_t* tab = table_.data();
+        const int shift = shift_;
+        const std::uint32_t base = base_;
+        const std::uint16_t top = std::uint16_t(max_code_);
+        for (int k = 0; k < n; ++k) {
+            const float v = u[k];
+            if (!(v > kMinU) || v >= 1.0f) {
+                codes[k] = v >= 1.0f ? top : encode(v);
+                continue;
+            }
+            int c = tab[(bits_of(v) >> shift) - base];
+            while (v >= thr[c]) ++c;
+            codes[k] = std::uint16_t(c);
+        }
+    }
     // leak + (1 - leak) r(code), the LCD's transmittance factor.
     const std::vector<float>& transmittance() const { return transmittance_; }
     int max_code() const { return max_code_; }
