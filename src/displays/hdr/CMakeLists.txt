@@ -3,3 +3,6 @@ add_library(compdisp::hdr ALIAS compdisp_hdr)
 target_link_libraries(compdisp_hdr
   PUBLIC compdisp::core compdisp::perception compdisp::report compdisp::displays
   PRIVATE compdisp::warnings)
+# No FP exception traps are used; without this GCC will not if-convert the
+# per-pixel clamps and selects of the LCD compensation into vector code.
+target_compile_options(compdisp_hdr PRIVATE -fno-trapping-math)

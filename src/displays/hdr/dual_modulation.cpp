@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include "core/error.h"
@@ -36,7 +37,10 @@ LcdEncoder::LcdEncoder(const LcdPanel& lcd) : max_code_((1 << lcd.bits) - 1) {
         const float lower_edge = std::bit_cast<float>((base_ + i) << shift_);
         table_[i] = search(0, max_code_, lower_edge);
     }
-    first_code_limit_ = table_[0];
+    table_[0] = 0;  // bin 0 also holds everything below 2^-24, down to 0
+    // u = 1 falls at the start of the last bin, whose code must then be the top one.
+    CD_ASSERT(table_.back() == max_code_, "LCD encoder table top {}", table_.back());
+    for (std::size_t i = 0; i + 1 < table_.size(); ++i) max_scan_ = std::max(max_scan_, int(table_[i + 1]) - int(table_[i]));
 }
 
 // --- small grid operations for the solvers ---
@@ -431,28 +435,36 @@ namespace {
 // One row of the LCD compensation for white LEDs (one backlight value per pixel):
 // three simple passes over the row so that the arithmetic ones vectorize and the
 // table lookup of the encoder runs alone.
+// Value selects (not std::max's reference select), which the vectorizer if-converts.
+inline float vmax(float a, float b) { return a > b ? a : b; }
+inline float vmin(float a, float b) { return a < b ? a : b; }
+
 template <int CH>
-void compensate_row_white(const float* __restrict in, const float* __restrict B, int W, float leak, float peak, float reflected,
+[[gnu::always_inline]] inline void compensate_row_white(const float* __restrict in, const float* __restrict B, int W, float leak, float peak, float reflected,
                           const LcdEncoder& enc, std::uint16_t* __restrict codes, float* __restrict out, float* __restrict u,
                           float* __restrict t, float* __restrict ib, CompensationStats& s) {
     constexpr float kTol = 1e-3f;
     const float inv_range = 1.0f / (1.0f - leak), hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
     // Simple passes over the row so that the arithmetic ones vectorize. With no
     // backlight (B = 0) any light counts as clipped (1 / B taken as 1e30).
-    for (int x = 0; x < W; ++x) ib[x] = B[x] > 0.0f ? 1.0f / B[x] : 1e30f;
+    // (The division is unconditional so that it vectorizes: a conditional one may trap.)
+    for (int x = 0; x < W; ++x) {
+        const float r = 1.0f / vmax(B[x], 1e-30f);
+        ib[x] = B[x] > 0.0f ? r : 1e30f;
+    }
     for (int x = 0; x < W; ++x)
         for (int c = 0; c < CH; ++c) {
-            const float T = std::min(std::max(in[CH * x + c], 0.0f), peak) * ib[x];
+            const float T = vmin(vmax(in[CH * x + c], 0.0f), peak) * ib[x];
             t[CH * x + c] = T;
-            u[CH * x + c] = (std::min(std::max(T, leak), 1.0f) - leak) * inv_range;
+            u[CH * x + c] = (vmin(vmax(T, leak), 1.0f) - leak) * inv_range;
         }
     int bright = 0, black = 0, any = 0, above = 0;
     for (int x = 0; x < W; ++x) {
         float tmax = t[CH * x], tmin = t[CH * x], ymax = in[CH * x];
         for (int c = 1; c < CH; ++c) {
-            tmax = std::max(tmax, t[CH * x + c]);
-            tmin = std::min(tmin, t[CH * x + c]);
-            ymax = std::max(ymax, in[CH * x + c]);
+            tmax = vmax(tmax, t[CH * x + c]);
+            tmin = vmin(tmin, t[CH * x + c]);
+            ymax = vmax(ymax, in[CH * x + c]);
         }
         const int pb = tmax > hi, pk = (tmin < lo) & (B[x] > 0.0f);
         bright += pb;
@@ -469,6 +481,30 @@ void compensate_row_white(const float* __restrict in, const float* __restrict B,
     s.clipped_any += std::size_t(any);
     s.above_peak += std::size_t(above);
 }
+
+// The row pass for the baseline ISA and for AVX2 (8 floats per vector and
+// hardware gathers for the table lookups), chosen once at run time;
+// COMPDISP_NO_AVX2 forces the baseline. No FMA: the forward model must round
+// exactly as simulate() does.
+#define COMPDISP_ROW_ARGS                                                                                              \
+    const float *in, const float *B, int W, float leak, float peak, float reflected, const LcdEncoder &enc,            \
+        std::uint16_t *codes, float *out, float *u, float *t, float *ib, CompensationStats &s
+#define COMPDISP_ROW_CALL in, B, W, leak, peak, reflected, enc, codes, out, u, t, ib, s
+template <int CH>
+void row_baseline(COMPDISP_ROW_ARGS) { compensate_row_white<CH>(COMPDISP_ROW_CALL); }
+template <int CH>
+[[gnu::target("avx2")]] void row_avx2(COMPDISP_ROW_ARGS) { compensate_row_white<CH>(COMPDISP_ROW_CALL); }
+bool use_avx2() {
+    static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
+    return yes;
+}
+template <int CH>
+void compensate_row(COMPDISP_ROW_ARGS) {
+    if (use_avx2()) row_avx2<CH>(COMPDISP_ROW_CALL);
+    else row_baseline<CH>(COMPDISP_ROW_CALL);
+}
+#undef COMPDISP_ROW_ARGS
+#undef COMPDISP_ROW_CALL
 }  // namespace
 
 FrameResult DualModulation::compensate(const Image& target, const LedFrame& leds) const {
@@ -518,9 +554,9 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                     brow[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
                 if (ch == 1)
-                    compensate_row_white<1>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
+                    compensate_row<1>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
                 else
-                    compensate_row_white<3>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
+                    compensate_row<3>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
                 continue;
             }
             for (int x = 0; x < W; ++x) {

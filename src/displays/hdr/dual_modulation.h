@@ -25,13 +25,15 @@ namespace compdisp::hdr {
 class LcdEncoder {
 public:
     explicit LcdEncoder(const LcdPanel& lcd);
+    // u in [0, 1]; below 0 gives code 0, 1 and above the top code.
     std::uint16_t encode(float u) const {
-        if (!(u > kMinU)) return u >= threshold_[0] ? search(0, first_code_limit_, u) : 0;
-        if (u >= 1.0f) return std::uint16_t(max_code_);
         // The bin's lower-edge code, then a forward scan over the boundaries inside
         // the bin: bins are narrower than a code step for gamma panels of up to
         // bits + 1 mantissa bits, so the scan is one comparison in practice.
-        int c = table_[(bits_of(u) >> shift_) - base_];
+        if (!(u > 0.0f)) return 0;                                 // 0, negative, NaN
+        if (u >= 1.0f) return std::uint16_t(max_code_);
+        const std::uint32_t b = bits_of(u) >> shift_;
+        int c = table_[(b > base_ ? b : base_) - base_];
         while (u >= threshold_[std::size_t(c)]) ++c;
         return std::uint16_t(c);
     }
@@ -42,17 +44,20 @@ public:
         const std::uint16_t* tab = table_.data();
         const int shift = shift_;
         const std::uint32_t base = base_;
-        const std::uint16_t top = std::uint16_t(max_code_);
-        for (int k = 0; k < n; ++k) {
-            const float v = u[k];
-            if (!(v > kMinU) || v >= 1.0f) {
-                codes[k] = v >= 1.0f ? top : encode(v);
-                continue;
+        if (max_scan_ <= 2) {
+            // At most two boundaries inside any bin: two branch-free steps (vectorizable).
+            // u is in [0, 1] here (the compensation clamps it).
+            for (int k = 0; k < n; ++k) {
+                const float v = u[k];
+                const std::uint32_t b = bits_of(v) >> shift;
+                int c = tab[(b > base ? b : base) - base];
+                c += v >= thr[c];
+                c += v >= thr[c];
+                codes[k] = std::uint16_t(c);
             }
-            int c = tab[(bits_of(v) >> shift) - base];
-            while (v >= thr[c]) ++c;
-            codes[k] = std::uint16_t(c);
+            return;
         }
+        for (int k = 0; k < n; ++k) codes[k] = encode(u[k]);
     }
     // leak + (1 - leak) r(code), the LCD's transmittance factor.
     const std::vector<float>& transmittance() const { return transmittance_; }
@@ -60,9 +65,10 @@ public:
 
 private:
     int shift_ = 13;  // 23 - kept mantissa bits (bits + 1, within [10, 14])
-    static constexpr float kMinU = 5.9604645e-08f;  // 2^-24: below, a plain search from code 0
+    static constexpr float kMinU = 5.9604645e-08f;  // 2^-24: the lower edge of bin 1; bin 0 holds [0, kMinU]
     static std::uint32_t bits_of(float u) { return std::bit_cast<std::uint32_t>(u); }
     // The first code c in [lo, hi] with u < threshold_[c] (threshold_[c]: boundary between c and c + 1).
+    // u must be >= 0 and at most 1 (NaN is not expected: the caller clamps).
     std::uint16_t search(int lo, int hi, float u) const {
         while (lo < hi) {
             const int mid = (lo + hi) >> 1;
@@ -76,7 +82,7 @@ private:
     std::vector<float> transmittance_;  // per code
     std::vector<std::uint16_t> table_;  // per bin: the code of the bin's lower edge
     std::uint32_t base_ = 0;
-    int first_code_limit_ = 0;
+    int max_scan_ = 0;  // most boundaries inside one bin
 };
 
 // LED drive values of one frame: relative drive in [0, 1] per LED and channel
