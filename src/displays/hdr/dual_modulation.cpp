@@ -69,7 +69,7 @@ struct CellStats {
     std::vector<Grid> mean, max;  // one per LED channel
     std::vector<float> hist_sum;  // [((channel * gh + gy) * gw + gx) * kOctaves + b]
     std::vector<std::uint32_t> hist_count;
-    std::vector<std::uint32_t> pixels;  // per cell
+    std::vector<std::uint32_t> pixels;  // per cell: pixels in its histogram
     int gw = 0, gh = 0;
 
     // Mean over cell (gx, gy) of min(D, Y / leak), from the histogram (exact except
@@ -125,6 +125,7 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
         std::vector<double> sum(std::size_t(gw) * std::size_t(led_channels), 0.0);
         std::vector<float> mx(sum.size(), 0.0f);
         std::vector<int> count(std::size_t(gw), 0);
+        std::vector<std::uint32_t> sampled(std::size_t(gw), 0);
         for (int y = y0; y < y1; ++y) {
             const float* row = target.row(y);
             for (int gx = 0; gx < gw; ++gx) {
@@ -144,15 +145,23 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
                         else v = std::max(p[0], std::max(p[1], p[2]));
                         return std::min(std::max(v, 0.0f), peak);
                     };
-                    if (histograms) {
+                    if (histograms && (y & 1) == 0) {
+                        // The histogram from every other pixel of every other row: a quarter
+                        // of the scatter work, hundreds of samples per cell all the same.
+                        float a = 0;
                         for (int x = x0; x < x1; ++x) {
                             const float v = value(x);
-                            acc += v;
+                            a += v;
                             m = std::max(m, v);
+                        }
+                        acc += a;
+                        for (int x = x0; x < x1; x += 2) {
+                            const float v = value(x);
                             const int b = std::clamp(int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias, 0, kOctaves - 1);
                             hs[b] += v;
                             ++hc[b];
                         }
+                        if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0 + 1) / 2);
                     } else {
                         float a = 0;  // a cell row: few enough values for a float sum
                         for (int x = x0; x < x1; ++x) {
@@ -172,7 +181,7 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
             for (int gx = 0; gx < gw; ++gx) {
                 const std::size_t k = std::size_t(lc) * std::size_t(gw) + std::size_t(gx);
                 s.mean[std::size_t(lc)].at(gx, int(gy)) = count[std::size_t(gx)] ? float(sum[k] / count[std::size_t(gx)]) : 0.0f;
-                s.pixels[std::size_t(gy) * std::size_t(gw) + std::size_t(gx)] = std::uint32_t(count[std::size_t(gx)]);
+                s.pixels[std::size_t(gy) * std::size_t(gw) + std::size_t(gx)] = sampled[std::size_t(gx)];
                 s.max[std::size_t(lc)].at(gx, int(gy)) = mx[k];
             }
     });
