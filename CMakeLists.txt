@@ -66,6 +66,7 @@ add_subdirectory(src/core)
 add_subdirectory(src/perception)
 add_subdirectory(src/report)
 add_subdirectory(src/displays)
+add_subdirectory(src/tonemap)
 add_subdirectory(apps/compdisp)
 
 if(COMPDISP_BUILD_TESTS)

@@ -1,5 +1,6 @@
 #include "displays/bitdepth/family.h"
 #include "displays/registry.h"
+#include "tonemap/family.h"
 
 namespace compdisp {
 
@@ -9,6 +10,7 @@ void register_builtin_families() {
     done = true;
     // One line per display family (docs/architecture.md, "How a display family plugs in").
     bitdepth::register_family();
+    tonemap::register_family();
 }
 
 }  // namespace compdisp

@@ -1,0 +1,90 @@
+// Tone mapping as one call: absolute scene-referred linear RGB (cd/m²) in,
+// display code values and what the viewer then sees out (docs/tonemap.md).
+//
+//   scene (cd/m²) --operator--> display-relative linear r in [0, 1]
+//     --inverse EOTF r^(1/gamma), quantized to the display's bits--> codes
+//     --display model (peak − black)·(code/max)^gamma + black + reflected--> appearance (cd/m²)
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/image.h"
+#include "core/quantize.h"
+#include "tonemap/display.h"
+#include "tonemap/display_adaptive.h"
+#include "tonemap/operators.h"
+
+namespace compdisp::tonemap {
+
+// Throws UserError naming `source` and the first pixel that is negative, NaN
+// or infinite; and for an image with no channels 1, 3 or 4 or no pixels.
+void require_valid_scene(const Image& scene_nits, const std::string& source);
+
+// Grey -> RGB, RGBA -> RGB (alpha dropped), RGB as it is.
+Image to_rgb(const Image& img);
+
+struct SceneStats {
+    double min_positive_nits = 0, max_nits = 0, log_average_nits = 0;
+};
+SceneStats scene_stats(const Image& scene_rgb_nits);
+SceneStats scene_stats_of_luminance(const Image& luminance_nits);
+
+// An operator with everything it derives from the scene: exposure, resolved
+// white points, the BT.2390 source range, the display-adaptive tone curve.
+struct PreparedOperator {
+    OperatorParams params;
+    TonemapDisplay display;
+    SceneStats stats;
+    double exposure_scale = 1.0;  // relative operators: cd/m² -> exposed scene-linear
+    double reinhard_white = 0;    // resolved Lw (exposed units)
+    double bt2390_source_peak = 0, bt2390_source_black = 0;
+    ToneCurve curve;              // display_adaptive
+    Json info = Json::object();   // what was derived, for reports
+};
+PreparedOperator prepare_operator(const Image& scene_rgb_nits, const OperatorParams& params, const TonemapDisplay& display);
+// Display-relative linear light r in [0, 1] (3 channels) for each pixel.
+void map_to_relative(const PreparedOperator& op, const Image& scene_rgb_nits, Image& relative);
+
+// Inverse EOTF and quantization: codes (3 channels at display.bits) and the
+// luminance the display then shows, reflection included (cd/m²).
+void encode_for_display(const Image& relative, const TonemapDisplay& display, CodeImage& codes, Image& appearance);
+
+struct ToneCurveSample {
+    double scene_nits, display_nits;
+};
+
+struct TonemapResult {
+    PreparedOperator op;
+    CodeImage codes;   // signals: display code values
+    Image appearance;  // perceived: displayed luminance + ambient reflection, cd/m²
+    double analysis_ms = 0, mapping_ms = 0, encoding_ms = 0;
+    double total_ms() const { return analysis_ms + mapping_ms + encoding_ms; }
+};
+TonemapResult tonemap(const Image& scene_nits, const OperatorParams& params, const TonemapDisplay& display);
+
+// The operator's luminance curve for grey inputs: `count` scene luminances
+// log-spaced over [lo, hi] cd/m² and the displayed luminance each maps to
+// (before quantization).
+std::vector<ToneCurveSample> tone_curve_samples(const PreparedOperator& op, double lo, double hi, int count = 97);
+
+// --- evaluation: the scene against what the viewer sees ---
+// Visible contrast distortion under the display-adaptive operator's own
+// visual model: the RMS difference, over all pixels and the frequency bands
+// of `display`'s viewer, between the contrast responses T(G, S) of the scene
+// and of the appearance (band-pass log luminance G; display-side sensitivity
+// at the appearance's local background, scene side at `scene_adaptation_nits`
+// or, when 0, the scene's local background). In transducer units (about 1 per
+// just-noticeable difference).
+double contrast_distortion(const Image& scene_nits, const Image& appearance_nits, const TonemapDisplay& display,
+                           double scene_adaptation_nits = 1000.0);
+
+struct Evaluation {
+    double pu21_psnr = 0, pu21_ssim = 0, contrast_distortion = 0;
+    double clipped_white = 0, clipped_black = 0;  // fractions of pixels at the top / bottom code in every channel
+};
+Evaluation evaluate(const Image& scene_nits, const TonemapResult& result);
+Json to_json(const Evaluation& e);
+
+}  // namespace compdisp::tonemap
