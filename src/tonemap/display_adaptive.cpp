@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 
 #include "core/color.h"
 #include "core/error.h"
@@ -62,13 +63,14 @@ std::vector<double> band_frequencies(double ppd) {
     return f;
 }
 
-void pyramid_blur(const float* in, float* out, float* tmp, int w, int h, int step) {
+namespace {
+// Horizontal pass of image rows [ra, rb); `in` and `out` point at row `base`.
+void blur_rows(const float* in, float* out, int w, int base, int ra, int rb, int step) {
     const float k0 = kKernel[0], k1 = kKernel[1], k2 = kKernel[2];
-    parallel_for(0, h, [&](std::int64_t r64) {
-        const int r = int(r64);
-        const float* s = in + std::size_t(r) * std::size_t(w);
-        float* d = tmp + std::size_t(r) * std::size_t(w);
-        const int lo = std::min(2 * step, w), hi = std::max(lo, w - 2 * step);
+    const int lo = std::min(2 * step, w), hi = std::max(lo, w - 2 * step);
+    for (int r = ra; r < rb; ++r) {
+        const float* s = in + std::size_t(r - base) * std::size_t(w);
+        float* d = out + std::size_t(r - base) * std::size_t(w);
         auto edge = [&](int c) {
             d[c] = k0 * (s[mirror(c - 2 * step, w)] + s[mirror(c + 2 * step, w)]) +
                    k1 * (s[mirror(c - step, w)] + s[mirror(c + step, w)]) + k2 * s[c];
@@ -77,20 +79,27 @@ void pyramid_blur(const float* in, float* out, float* tmp, int w, int h, int ste
         for (int c = lo; c < hi; ++c)
             d[c] = k0 * (s[c - 2 * step] + s[c + 2 * step]) + k1 * (s[c - step] + s[c + step]) + k2 * s[c];
         for (int c = hi; c < w; ++c) edge(c);
-    });
-    parallel_for(0, h, [&](std::int64_t r64) {
-        const int r = int(r64);
-        const float* a = tmp + std::size_t(mirror(r - 2 * step, h)) * std::size_t(w);
-        const float* b = tmp + std::size_t(mirror(r - step, h)) * std::size_t(w);
-        const float* c = tmp + std::size_t(r) * std::size_t(w);
-        const float* d = tmp + std::size_t(mirror(r + step, h)) * std::size_t(w);
-        const float* e = tmp + std::size_t(mirror(r + 2 * step, h)) * std::size_t(w);
-        float* o = out + std::size_t(r) * std::size_t(w);
+    }
+}
+// Vertical pass for image rows [ra, rb) of an image of height h, mirrored at
+// its borders; `in` and `out` point at row `base` and hold every row referenced.
+void blur_columns(const float* in, float* out, int w, int h, int base, int ra, int rb, int step) {
+    const float k0 = kKernel[0], k1 = kKernel[1], k2 = kKernel[2];
+    auto row = [&](int r) { return in + std::size_t(mirror(r, h) - base) * std::size_t(w); };
+    for (int r = ra; r < rb; ++r) {
+        const float *a = row(r - 2 * step), *b = row(r - step), *c = row(r), *d = row(r + step), *e = row(r + 2 * step);
+        float* o = out + std::size_t(r - base) * std::size_t(w);
         for (int x = 0; x < w; ++x) o[x] = k0 * (a[x] + e[x]) + k1 * (b[x] + d[x]) + k2 * c[x];
-    });
+    }
+}
+}  // namespace
+
+void pyramid_blur(const float* in, float* out, float* tmp, int w, int h, int step) {
+    parallel_for(0, h, [&](std::int64_t r) { blur_rows(in, tmp, w, 0, int(r), int(r) + 1, step); });
+    parallel_for(0, h, [&](std::int64_t r) { blur_columns(tmp, out, w, h, 0, int(r), int(r) + 1, step); });
 }
 
-ContrastStatistics contrast_statistics(const float* lum, int w, int h, double ppd, double delta) {
+ContrastStatistics contrast_statistics(const float* lum, int w, int h, double ppd, double delta, float min_positive) {
     CD_ASSERT(w > 0 && h > 0, "contrast statistics of an empty image");
     ContrastStatistics st;
     st.delta = delta;
@@ -104,38 +113,61 @@ ContrastStatistics contrast_statistics(const float* lum, int w, int h, double pp
 
     const std::size_t n = std::size_t(w) * std::size_t(h);
     // The darkest positive value stands in for zeros (log of 0).
-    const int chunks = std::clamp(h, 1, 64);
-    auto chunk_min = std::vector<float>(std::size_t(chunks), float(kMaxLuminance));
-    parallel_for(0, chunks, [&](std::int64_t k) {
-        const std::size_t b = n * std::size_t(k) / std::size_t(chunks), e = n * std::size_t(k + 1) / std::size_t(chunks);
-        float m = float(kMaxLuminance);
-        for (std::size_t i = b; i < e; ++i) m = lum[i] > 0.0f && lum[i] < m ? lum[i] : m;
-        chunk_min[std::size_t(k)] = m;
-    });
-    const float min_val = std::max(*std::min_element(chunk_min.begin(), chunk_min.end()), float(kMinLuminance));
+    if (min_positive < 0.0f) {
+        const int chunks = std::clamp(h, 1, 64);
+        auto chunk_min = std::vector<float>(std::size_t(chunks), float(kMaxLuminance));
+        parallel_for(0, chunks, [&](std::int64_t k) {
+            const std::size_t b = n * std::size_t(k) / std::size_t(chunks), e = n * std::size_t(k + 1) / std::size_t(chunks);
+            float m = float(kMaxLuminance);
+            for (std::size_t i = b; i < e; ++i) m = lum[i] > 0.0f && lum[i] < m ? lum[i] : m;
+            chunk_min[std::size_t(k)] = m;
+        });
+        min_positive = *std::min_element(chunk_min.begin(), chunk_min.end());
+    }
+    const float min_val = min_positive > 0.0f && min_positive < float(kMaxLuminance) ? std::max(min_positive, float(kMinLuminance)) : float(kMinLuminance);
 
-    std::vector<float> high(n), low(n), tmp(n);
-    parallel_for_chunks(0, std::int64_t(n), 1 << 15, [&](std::int64_t b, std::int64_t e) {
-        kernels::log10_clamped(lum + b, high.data() + b, std::size_t(e - b), min_val, float(kMaxLuminance));
-    });
-
+    // One parallel region for the whole pyramid: each band of rows carries the
+    // halo that later levels need (2·2^k rows per level k) and recomputes it,
+    // so threads never wait for each other between levels.
     const int gx = st.g_count * st.x_count;
-    std::vector<std::uint32_t> hist(std::size_t(chunks) * std::size_t(gx));
+    const int parts = std::max(1, std::min(thread_count(), h));
+    auto reach = std::vector<int>(std::size_t(bands)), in_reach = std::vector<int>(std::size_t(bands));  // rows beyond a band
+    for (int f = bands - 1, r = 0; f >= 0; --f) {
+        reach[std::size_t(f)] = r;
+        r += 2 * (1 << f);
+        in_reach[std::size_t(f)] = r;
+    }
+    std::vector<std::uint32_t> hist(std::size_t(parts) * std::size_t(bands) * std::size_t(gx), 0u);
     const float inv_delta = float(1.0 / delta), x_origin = float(-st.l_min / delta) + 0.5f, g_origin = float(half) + 0.5f;
     const kernels::BinParams bins{inv_delta, x_origin, g_origin, float(kContrastThreshold), float(delta / 2),
                                   st.x_count, st.g_count, half};
+    parallel_for(0, parts, [&](std::int64_t k) {
+        const int r0 = int(std::int64_t(h) * k / parts), r1 = int(std::int64_t(h) * (k + 1) / parts);
+        const int wa = std::max(0, r0 - in_reach[0]), wb = std::min(h, r1 + in_reach[0]);
+        const std::size_t m = std::size_t(wb - wa) * std::size_t(w);
+        // Scratch planes, written before they are read (no zero fill).
+        std::unique_ptr<float[]> high_buf(new float[m]), low_buf(new float[m]), tmp_buf(new float[m]);
+        float* high = high_buf.get();
+        float* low = low_buf.get();
+        float* tmp = tmp_buf.get();
+        kernels::log10_clamped(lum + std::size_t(wa) * std::size_t(w), high, m, min_val, float(kMaxLuminance));
+        for (int f = 0; f < bands; ++f) {
+            const int step = 1 << f;
+            blur_rows(high, tmp, w, wa, std::max(0, r0 - in_reach[std::size_t(f)]), std::min(h, r1 + in_reach[std::size_t(f)]), step);
+            blur_columns(tmp, low, w, h, wa, std::max(0, r0 - reach[std::size_t(f)]), std::min(h, r1 + reach[std::size_t(f)]), step);
+            std::uint32_t* hk = hist.data() + (std::size_t(k) * std::size_t(bands) + std::size_t(f)) * std::size_t(gx);
+            const std::size_t off = std::size_t(r0 - wa) * std::size_t(w);
+            kernels::bin_contrasts(bins, high + off, low + off, std::size_t(r1 - r0) * std::size_t(w), hk);
+            std::swap(high, low);
+        }
+    });
     for (int band = 0; band < bands; ++band) {
-        pyramid_blur(high.data(), low.data(), tmp.data(), w, h, 1 << band);
-        std::fill(hist.begin(), hist.end(), 0u);
-        parallel_for(0, chunks, [&](std::int64_t k) {
-            std::uint32_t* hk = hist.data() + std::size_t(k) * std::size_t(gx);
-            const std::size_t b = n * std::size_t(k) / std::size_t(chunks), e = n * std::size_t(k + 1) / std::size_t(chunks);
-            kernels::bin_contrasts(bins, high.data() + b, low.data() + b, e - b, hk);
-        });
-        for (int k = 0; k < chunks; ++k)
+        for (int k = 0; k < parts; ++k) {
+            const std::uint32_t* hk = hist.data() + (std::size_t(k) * std::size_t(bands) + std::size_t(band)) * std::size_t(gx);
             for (int gi = 0; gi < st.g_count; ++gi)
                 for (int xi = 0; xi < st.x_count; ++xi)
-                    st.at(xi, gi, band) += hist[std::size_t(k) * std::size_t(gx) + std::size_t(gi) * std::size_t(st.x_count) + std::size_t(xi)];
+                    st.at(xi, gi, band) += hk[std::size_t(gi) * std::size_t(st.x_count) + std::size_t(xi)];
+        }
         for (int xi = 0; xi < st.x_count; ++xi) {
             // A flat field with no contrast at all would leave its level out of the
             // problem; a token pair of threshold contrasts keeps it in.
@@ -150,7 +182,6 @@ ContrastStatistics contrast_statistics(const float* lum, int w, int h, double pp
         for (int gi = 0; gi < st.g_count; ++gi)
             if (gi != half)
                 for (int xi = 0; xi < st.x_count; ++xi) st.total += st.at(xi, gi, band);
-        std::swap(high, low);
     }
     return st;
 }
@@ -366,34 +397,46 @@ ToneCurve optimize_tone_curve(const ContrastStatistics& st, const TonemapDisplay
     return tc;
 }
 
-void apply_tone_curve(const Image& scene, const ToneCurve& curve, const TonemapDisplay& display, double saturation,
-                      Image& relative) {
-    CD_ASSERT(scene.channels() == 3 && relative.same_shape(scene), "apply_tone_curve: RGB images of one size");
+CurveLut curve_lut(const ToneCurve& curve, double saturation) {
     const int X = int(curve.x.size());
-    CD_ASSERT(X >= 2, "apply_tone_curve: curve with {} nodes", X);
-    // Per node: displayed luminance (interpolated linearly, as pfstmo does) and
-    // the colour-correction exponent from the local slope.
-    auto lout = std::vector<float>(std::size_t(X)), sat = std::vector<float>(std::size_t(X));
+    CD_ASSERT(X >= 2, "tone curve with {} nodes", X);
+    CurveLut lut;
+    lut.out_nits.resize(std::size_t(X));
+    lut.exponent.resize(std::size_t(X));
     for (int i = 0; i < X; ++i) {
-        lout[std::size_t(i)] = float(std::pow(10.0, curve.y[std::size_t(i)]));
+        lut.out_nits[std::size_t(i)] = float(std::pow(10.0, curve.y[std::size_t(i)]));
         if (i + 1 < X) {
             const double c = std::max((curve.y[std::size_t(i) + 1] - curve.y[std::size_t(i)]) /
                                           (curve.x[std::size_t(i) + 1] - curve.x[std::size_t(i)]),
                                       0.0);
             constexpr double k1 = 1.48, k2 = 0.82;
             const double ck = std::pow(c, k2);
-            sat[std::size_t(i)] = float((1.0 + k1) * ck / (1.0 + k1 * ck) * saturation);
+            lut.exponent[std::size_t(i)] = float((1.0 + k1) * ck / (1.0 + k1 * ck) * saturation);
         }
     }
-    sat[std::size_t(X) - 1] = 1.0f;
+    lut.exponent[std::size_t(X) - 1] = 1.0f;  // as pfstmo: no correction beyond the last node
+    lut.x0 = float(curve.x[0]);
+    lut.inv_dx = float(1.0 / (curve.x[1] - curve.x[0]));
+    return lut;
+}
+
+void apply_tone_curve(const CurveLut& lut, const TonemapDisplay& display, const float* rgb, float* relative,
+                      std::size_t pixels) {
     const auto w = luminance_weights(Primaries::rec709);
-    kernels::CurveTables t{lout.data(), sat.data(), X, float(curve.x[0]), float(1.0 / (curve.x[1] - curve.x[0])),
-                           float(w[0]), float(w[1]), float(w[2]), float(display.min_nits()),
-                           float(1.0 / (display.model.peak_nits - display.model.black_nits))};
+    const kernels::CurveTables t{lut.out_nits.data(), lut.exponent.data(), int(lut.out_nits.size()), lut.x0, lut.inv_dx,
+                                 float(w[0]), float(w[1]), float(w[2]), float(display.min_nits()),
+                                 float(1.0 / (display.model.peak_nits - display.model.black_nits))};
+    kernels::apply_curve(t, rgb, relative, pixels);
+}
+
+void apply_tone_curve(const Image& scene, const ToneCurve& curve, const TonemapDisplay& display, double saturation,
+                      Image& relative) {
+    CD_ASSERT(scene.channels() == 3 && relative.same_shape(scene), "apply_tone_curve: RGB images of one size");
+    const CurveLut lut = curve_lut(curve, saturation);
     const float* src = scene.data();
     float* dst = relative.data();
     parallel_for_chunks(0, std::int64_t(scene.pixel_count()), 1 << 14, [&](std::int64_t b, std::int64_t e) {
-        kernels::apply_curve(t, src + b * 3, dst + b * 3, std::size_t(e - b));
+        apply_tone_curve(lut, display, src + b * 3, dst + b * 3, std::size_t(e - b));
     });
 }
 

@@ -62,9 +62,11 @@ struct ContrastStatistics {
 };
 // Number of bands for a viewer: down to the first at or below 3 cpd (at most 8).
 std::vector<double> band_frequencies(double pixels_per_degree);
-// From a luminance plane (cd/m², width·height values).
+// From a luminance plane (cd/m², width·height values). `min_positive` is the
+// smallest positive luminance when the caller knows it (< 0: found here); it
+// stands in for zeros.
 ContrastStatistics contrast_statistics(const float* luminance, int width, int height, double pixels_per_degree,
-                                       double node_spacing = 0.1);
+                                       double node_spacing = 0.1, float min_positive = -1.0f);
 
 // One level of the non-decimated pyramid: `out` = `in` blurred with the 5-tap
 // kernel at tap spacing `step`, mirrored at the borders. `tmp` is scratch.
@@ -88,8 +90,18 @@ ToneCurve optimize_tone_curve(const ContrastStatistics& stats, const TonemapDisp
                               const DisplayAdaptiveParams& params);
 
 // --- 4. application ---
-// Maps a linear RGB scene (cd/m², 3 channels) through `curve` into
-// display-relative linear light r in [0, 1] (3 channels).
+// The curve as the per-pixel loop reads it: displayed luminance and
+// colour-correction exponent at each node.
+struct CurveLut {
+    std::vector<float> out_nits, exponent;
+    float x0 = 0, inv_dx = 1;
+};
+CurveLut curve_lut(const ToneCurve& curve, double saturation);
+// Maps `pixels` interleaved linear RGB values (cd/m²) through the curve into
+// display-relative linear light r in [0, 1] (single-threaded; callers split).
+void apply_tone_curve(const CurveLut& lut, const TonemapDisplay& display, const float* rgb, float* relative,
+                      std::size_t pixels);
+// The same over whole images, in parallel.
 void apply_tone_curve(const Image& scene, const ToneCurve& curve, const TonemapDisplay& display, double saturation,
                       Image& relative);
 

@@ -23,40 +23,21 @@ double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std
 constexpr float kLog10Of2 = 0.301029996f;
 constexpr float kLog2Of10 = 3.32192809f;
 
-// A curve of luminance tabulated over log2 cd/m² (2^-24 .. 2^16, 64 samples
-// per stop), for per-channel operators whose curve is costly to evaluate.
-class LogLut {
-public:
-    template <class F>
-    explicit LogLut(F&& curve) : values_(kCount) {
-        for (int i = 0; i < kCount; ++i) values_[std::size_t(i)] = float(curve(std::exp2(kLo + double(i) / kPerStop)));
-        at_zero_ = float(curve(0.0));
-    }
-    float operator()(float nits) const {
-        if (!(nits > 0.0f)) return at_zero_;
-        const float f = (fast::log2(nits) - float(kLo)) * float(kPerStop);
-        if (f <= 0.0f) return values_.front();
-        if (f >= float(kCount - 1)) return values_.back();
-        const int i = int(f);
-        const float t = f - float(i);
-        return values_[std::size_t(i)] + (values_[std::size_t(i) + 1] - values_[std::size_t(i)]) * t;
-    }
-
-private:
-    static constexpr int kLo = -24, kPerStop = 64, kCount = (16 - kLo) * kPerStop + 1;
-    std::vector<float> values_;
-    float at_zero_ = 0;
-};
-
 template <class F>
-void for_each_pixel(const Image& in, Image& out, F&& f) {
-    const float* s = in.data();
-    float* d = out.data();
-    parallel_for_chunks(0, std::int64_t(in.pixel_count()), 1 << 14, [&](std::int64_t b, std::int64_t e) {
-        for (std::int64_t i = b; i < e; ++i) f(s + 3 * i, d + 3 * i);
-    });
+void for_each_pixel(const float* s, float* d, std::size_t n, F&& f) {
+    for (std::size_t i = 0; i < n; ++i) f(s + 3 * i, d + 3 * i);
 }
 }  // namespace
+
+float LogCurveTable::operator()(float nits) const {
+    if (!(nits > 0.0f)) return at_zero;
+    const float f = (fast::log2(nits) - float(kLo)) * float(kPerStop);
+    if (f <= 0.0f) return values.front();
+    if (f >= float(kCount - 1)) return values.back();
+    const int i = int(f);
+    const float t = f - float(i);
+    return values[std::size_t(i)] + (values[std::size_t(i) + 1] - values[std::size_t(i)]) * t;
+}
 
 void require_valid_scene(const Image& scene, const std::string& source) {
     if (scene.empty())
@@ -73,6 +54,12 @@ void require_valid_scene(const Image& scene, const std::string& source) {
     const int ch = scene.channels();
     parallel_for(0, chunks, [&](std::int64_t k) {
         const std::size_t b = n * std::size_t(k) / std::size_t(chunks), e = n * std::size_t(k + 1) / std::size_t(chunks);
+        // A branch-free pass first (NaN fails v >= 0, infinity fails v <= max); the
+        // scalar search runs only in a chunk that has a bad value.
+        bool ok = true;
+        if (ch != 4)
+            for (std::size_t i = b; i < e; ++i) ok &= v[i] >= 0.0f && v[i] <= std::numeric_limits<float>::max();
+        if (ok && ch != 4) return;
         for (std::size_t i = b; i < e; ++i) {
             if (ch == 4 && i % 4 == 3) continue;  // alpha is not light
             if (!(v[i] >= 0.0f) || !std::isfinite(v[i])) {
@@ -105,26 +92,43 @@ Image to_rgb(const Image& img) {
     return out;
 }
 
-SceneStats scene_stats(const Image& scene) { return scene_stats_of_luminance(luminance(scene)); }
+SceneStats scene_stats(const Image& scene) {
+    Image y;
+    return scan_scene(scene, y, nullptr);
+}
 
-SceneStats scene_stats_of_luminance(const Image& y) {
-    const float* v = y.data();
+SceneStats scan_scene(const Image& scene, Image& y, bool* valid) {
+    CD_ASSERT(scene.channels() == 3, "scan_scene: RGB scene expected");
+    if (y.width() != scene.width() || y.height() != scene.height() || y.channels() != 1)
+        y = Image(scene.width(), scene.height(), 1);
+    const auto w = luminance_weights(Primaries::rec709);
+    const float wr = float(w[0]), wg = float(w[1]), wb = float(w[2]);
+    const float* src = scene.data();
+    float* v = y.data();
     const std::size_t n = y.value_count();
     const std::int64_t chunks = std::int64_t(std::min<std::size_t>(64, std::max<std::size_t>(n, 1)));
     auto mins = std::vector<float>(std::size_t(chunks)), maxs = std::vector<float>(std::size_t(chunks));
     auto logs = std::vector<double>(std::size_t(chunks));
+    auto oks = std::vector<char>(std::size_t(chunks));
+    // One pass: validity (NaN fails v >= 0, infinity fails v <= max), luminance,
+    // its extremes and its log average (Reinhard et al.'s, offset for black pixels).
     parallel_for(0, chunks, [&](std::int64_t k) {
         const std::size_t b = n * std::size_t(k) / std::size_t(chunks), e = n * std::size_t(k + 1) / std::size_t(chunks);
         float lo = std::numeric_limits<float>::max(), hi = 0.0f;
+        bool ok = true;
         double sum = 0;
         float block[256];
         for (std::size_t s0 = b; s0 < e; s0 += 256) {
             const std::size_t m = std::min<std::size_t>(256, e - s0);
             for (std::size_t i = 0; i < m; ++i) {
-                const float x = v[s0 + i];
+                const float* p = src + 3 * (s0 + i);
+                ok &= p[0] >= 0.0f && p[0] <= std::numeric_limits<float>::max() && p[1] >= 0.0f &&
+                      p[1] <= std::numeric_limits<float>::max() && p[2] >= 0.0f && p[2] <= std::numeric_limits<float>::max();
+                const float x = wr * p[0] + wg * p[1] + wb * p[2];
+                v[s0 + i] = x;
                 lo = x > 0.0f ? std::min(lo, x) : lo;
                 hi = std::max(hi, x);
-                block[i] = fast::log2(1e-4f + x);  // Reinhard et al.'s log average, offset for black pixels
+                block[i] = fast::log2(1e-4f + x);
             }
             float part = 0;
             for (std::size_t i = 0; i < m; ++i) part += block[i];
@@ -133,6 +137,7 @@ SceneStats scene_stats_of_luminance(const Image& y) {
         mins[std::size_t(k)] = lo;
         maxs[std::size_t(k)] = hi;
         logs[std::size_t(k)] = sum;
+        oks[std::size_t(k)] = ok;
     });
     SceneStats s;
     s.max_nits = *std::max_element(maxs.begin(), maxs.end());
@@ -141,24 +146,39 @@ SceneStats scene_stats_of_luminance(const Image& y) {
     double sum = 0;
     for (double l : logs) sum += l;
     s.log_average_nits = std::exp2(sum / double(std::max<std::size_t>(n, 1)));
+    if (valid) *valid = std::all_of(oks.begin(), oks.end(), [](char c) { return c != 0; });
     return s;
+}
+
+namespace {
+PreparedOperator prepare_with(const Image& scene, const Image& y, const SceneStats& stats, const OperatorParams& params,
+                              const TonemapDisplay& display);
 }
 
 PreparedOperator prepare_operator(const Image& scene, const OperatorParams& params, const TonemapDisplay& display) {
     CD_ASSERT(scene.channels() == 3, "prepare_operator: RGB scene expected");
+    Image y;
+    const SceneStats stats = scan_scene(scene, y, nullptr);
+    return prepare_with(scene, y, stats, params, display);
+}
+
+namespace {
+PreparedOperator prepare_with(const Image& scene, const Image& y, const SceneStats& stats, const OperatorParams& params,
+                              const TonemapDisplay& display) {
+    (void)scene;
     PreparedOperator op;
     op.params = params;
     op.display = display;
-    const Image y = luminance(scene);
-    op.stats = scene_stats_of_luminance(y);
+    op.stats = stats;
     op.info["scene"] = {{"min_positive_nits", op.stats.min_positive_nits},
                         {"max_nits", op.stats.max_nits},
                         {"log_average_nits", op.stats.log_average_nits}};
     switch (params.op) {
         case Operator::display_adaptive: {
             const ContrastStatistics st = contrast_statistics(y.data(), y.width(), y.height(), display.pixels_per_degree,
-                                                              params.adaptive.node_spacing);
+                                                              params.adaptive.node_spacing, float(op.stats.min_positive_nits));
             op.curve = optimize_tone_curve(st, display, params.adaptive);
+            op.curve_lut = curve_lut(op.curve, params.adaptive.saturation);
             op.info["tone_curve"] = {{"bands_cpd", st.band_cpd},
                                      {"variables", op.curve.variables},
                                      {"equations", op.curve.equations},
@@ -174,6 +194,10 @@ PreparedOperator prepare_operator(const Image& scene, const OperatorParams& para
             peak = std::min(std::max(peak, op.bt2390_source_black + 1e-3), kPqPeakNits);
             op.bt2390_source_peak = peak;
             const curves::Bt2390 eetf(op.bt2390_source_black, peak, display.min_nits(), display.max_nits());
+            const double offset = display.min_nits(), gain = display.model.peak_nits - display.model.black_nits;
+            // The EETF gives displayed luminance; as display-relative light:
+            op.eetf_relative = LogCurveTable::build([&](double nits) { return (eetf(nits) - offset) / gain; });
+            op.eetf_nits = LogCurveTable::build([&](double nits) { return eetf(nits); });
             op.info["bt2390"] = {{"source_black_nits", op.bt2390_source_black},
                                  {"source_peak_nits", peak},
                                  {"knee_start_pq", eetf.knee_start()},
@@ -197,9 +221,9 @@ PreparedOperator prepare_operator(const Image& scene, const OperatorParams& para
     return op;
 }
 
-void map_to_relative(const PreparedOperator& op, const Image& scene, Image& rel) {
-    CD_ASSERT(scene.channels() == 3, "map_to_relative: RGB scene expected");
-    if (!rel.same_shape(scene)) rel = Image(scene.width(), scene.height(), 3);
+}  // namespace
+
+void map_pixels(const PreparedOperator& op, const float* scene, float* rel, std::size_t n) {
     const OperatorParams& p = op.params;
     const TonemapDisplay& d = op.display;
     const auto w = luminance_weights(Primaries::rec709);
@@ -207,19 +231,17 @@ void map_to_relative(const PreparedOperator& op, const Image& scene, Image& rel)
     const float scale = float(op.exposure_scale);
     auto clamp01 = [](float v) { return std::clamp(v, 0.0f, 1.0f); };
     switch (p.op) {
-        case Operator::display_adaptive: apply_tone_curve(scene, op.curve, d, p.adaptive.saturation, rel); return;
+        case Operator::display_adaptive: apply_tone_curve(op.curve_lut, d, scene, rel, n); return;
         case Operator::bt2390: {
-            const curves::Bt2390 eetf(op.bt2390_source_black, op.bt2390_source_peak, d.min_nits(), d.max_nits());
             const double offset = d.min_nits(), gain = d.model.peak_nits - d.model.black_nits;
-            // The EETF gives displayed luminance; as display-relative light:
-            const LogLut lut([&](double nits) { return (eetf(nits) - offset) / gain; });
+            const LogCurveTable& lut = op.eetf_relative;
             if (p.bt2390_apply == "rgb") {
-                for_each_pixel(scene, rel, [&](const float* s, float* o) {
+                for_each_pixel(scene, rel, n, [&](const float* s, float* o) {
                     for (int c = 0; c < 3; ++c) o[c] = clamp01(lut(s[c]));
                 });
             } else {
-                const LogLut lum([&](double nits) { return eetf(nits); });
-                for_each_pixel(scene, rel, [&](const float* s, float* o) {
+                const LogCurveTable& lum = op.eetf_nits;
+                for_each_pixel(scene, rel, n, [&](const float* s, float* o) {
                     const float y = wr * s[0] + wg * s[1] + wb * s[2];
                     const float k = y > 0.0f ? lum(y) / y : 0.0f;
                     for (int c = 0; c < 3; ++c)
@@ -231,7 +253,7 @@ void map_to_relative(const PreparedOperator& op, const Image& scene, Image& rel)
         case Operator::reinhard: {
             const double white = op.reinhard_white;
             const bool extended = p.reinhard_variant == "extended";
-            for_each_pixel(scene, rel, [&](const float* s, float* o) {
+            for_each_pixel(scene, rel, n, [&](const float* s, float* o) {
                 const double y = double(scale) * (wr * s[0] + wg * s[1] + wb * s[2]);
                 const double yd = extended ? curves::reinhard_extended(y, white) : curves::reinhard(y);
                 const double k = y > 0 ? yd / y : 0.0;
@@ -241,11 +263,11 @@ void map_to_relative(const PreparedOperator& op, const Image& scene, Image& rel)
         }
         case Operator::aces:
             if (p.aces_fit == "narkowicz") {
-                for_each_pixel(scene, rel, [&](const float* s, float* o) {
+                for_each_pixel(scene, rel, n, [&](const float* s, float* o) {
                     for (int c = 0; c < 3; ++c) o[c] = float(curves::aces_narkowicz(double(s[c] * scale)));
                 });
             } else {
-                for_each_pixel(scene, rel, [&](const float* s, float* o) {
+                for_each_pixel(scene, rel, n, [&](const float* s, float* o) {
                     const auto v = curves::aces_hill({double(s[0] * scale), double(s[1] * scale), double(s[2] * scale)});
                     for (int c = 0; c < 3; ++c) o[c] = float(v[std::size_t(c)]);
                 });
@@ -253,19 +275,19 @@ void map_to_relative(const PreparedOperator& op, const Image& scene, Image& rel)
             return;
         case Operator::hable: {
             const double bias = p.hable_exposure_bias, white = p.hable_white;
-            for_each_pixel(scene, rel, [&](const float* s, float* o) {
+            for_each_pixel(scene, rel, n, [&](const float* s, float* o) {
                 for (int c = 0; c < 3; ++c) o[c] = float(curves::hable(double(s[c] * scale), bias, white));
             });
             return;
         }
         case Operator::agx:
-            for_each_pixel(scene, rel, [&](const float* s, float* o) {
+            for_each_pixel(scene, rel, n, [&](const float* s, float* o) {
                 const auto v = curves::agx({double(s[0] * scale), double(s[1] * scale), double(s[2] * scale)});
                 for (int c = 0; c < 3; ++c) o[c] = clamp01(float(v[std::size_t(c)]));
             });
             return;
         case Operator::khronos_pbr_neutral:
-            for_each_pixel(scene, rel, [&](const float* s, float* o) {
+            for_each_pixel(scene, rel, n, [&](const float* s, float* o) {
                 const auto v = curves::khronos_pbr_neutral({double(s[0] * scale), double(s[1] * scale), double(s[2] * scale)});
                 for (int c = 0; c < 3; ++c) o[c] = clamp01(float(v[std::size_t(c)]));
             });
@@ -273,15 +295,31 @@ void map_to_relative(const PreparedOperator& op, const Image& scene, Image& rel)
     }
 }
 
+void map_to_relative(const PreparedOperator& op, const Image& scene, Image& rel) {
+    CD_ASSERT(scene.channels() == 3, "map_to_relative: RGB scene expected");
+    if (!rel.same_shape(scene)) rel = Image(scene.width(), scene.height(), 3);
+    const float* s = scene.data();
+    float* r = rel.data();
+    parallel_for_chunks(0, std::int64_t(scene.pixel_count()), 1 << 14, [&](std::int64_t b, std::int64_t e) {
+        map_pixels(op, s + 3 * b, r + 3 * b, std::size_t(e - b));
+    });
+}
+
+std::vector<float> displayed_luminance_table(const TonemapDisplay& d) {
+    const int max_code = d.max_code();
+    std::vector<float> shown(std::size_t(max_code) + 1);
+    for (int k = 0; k <= max_code; ++k) shown[std::size_t(k)] = float(d.model.luminance(double(k) / max_code));
+    return shown;
+}
+
 void encode_for_display(const Image& rel, const TonemapDisplay& d, CodeImage& codes, Image& appearance) {
     CD_ASSERT(rel.channels() == 3, "encode_for_display: RGB expected");
     if (codes.width() != rel.width() || codes.height() != rel.height() || codes.channels() != 3 || codes.bits() != d.bits)
         codes = CodeImage(rel.width(), rel.height(), 3, d.bits);
-    if (!appearance.same_shape(rel)) appearance = Image(rel.width(), rel.height(), 3);
+    if (&appearance != &rel && !appearance.same_shape(rel)) appearance = Image(rel.width(), rel.height(), 3);
     appearance.set_nits_per_unit(1.0f);
     const int max_code = d.max_code();
-    std::vector<float> shown(std::size_t(max_code) + 1);
-    for (int k = 0; k <= max_code; ++k) shown[std::size_t(k)] = float(d.model.luminance(double(k) / max_code));
+    const std::vector<float> shown = displayed_luminance_table(d);
     const float inv_gamma = float(1.0 / d.model.gamma), fmax = float(max_code);
     const float* r = rel.data();
     std::uint16_t* c = codes.data();
@@ -293,20 +331,35 @@ void encode_for_display(const Image& rel, const TonemapDisplay& d, CodeImage& co
 
 TonemapResult tonemap(const Image& scene_in, const OperatorParams& params, const TonemapDisplay& display) {
     validate(display);
-    require_valid_scene(scene_in, "scene");
+    if (scene_in.channels() != 3) require_valid_scene(scene_in, "scene");
     const Image rgb_copy = scene_in.channels() == 3 ? Image() : to_rgb(scene_in);
     const Image& scene = scene_in.channels() == 3 ? scene_in : rgb_copy;
     TonemapResult r;
     auto t0 = Clock::now();
-    r.op = prepare_operator(scene, params, display);
+    Image y;
+    bool valid = true;
+    const SceneStats stats = scan_scene(scene, y, &valid);
+    if (!valid) require_valid_scene(scene, "scene");  // names the first bad pixel
+    r.op = prepare_with(scene, y, stats, params, display);
     r.analysis_ms = ms_since(t0);
     t0 = Clock::now();
-    Image rel(scene.width(), scene.height(), 3);
-    map_to_relative(r.op, scene, rel);
+    // One pass: each chunk is mapped into the appearance buffer as
+    // display-relative light, then encoded in place (codes, and the luminance
+    // each code shows), so the frame is read once and no thread waits between.
+    r.codes = CodeImage(scene.width(), scene.height(), 3, display.bits);
+    r.appearance = Image(scene.width(), scene.height(), 3);
+    r.appearance.set_nits_per_unit(1.0f);
+    const std::vector<float> shown = displayed_luminance_table(display);
+    const float inv_gamma = float(1.0 / display.model.gamma), fmax = float(display.max_code());
+    const float* s = scene.data();
+    float* a = r.appearance.data();
+    std::uint16_t* c = r.codes.data();
+    parallel_for_chunks(0, std::int64_t(scene.pixel_count()), 1 << 14, [&](std::int64_t b, std::int64_t e) {
+        const std::size_t m = std::size_t(e - b);
+        map_pixels(r.op, s + 3 * b, a + 3 * b, m);
+        kernels::encode(a + 3 * b, c + 3 * b, a + 3 * b, 3 * m, inv_gamma, fmax, shown.data());
+    });
     r.mapping_ms = ms_since(t0);
-    t0 = Clock::now();
-    encode_for_display(rel, display, r.codes, r.appearance);
-    r.encoding_ms = ms_since(t0);
     return r;
 }
 

@@ -6,6 +6,7 @@
 //     --display model (peak − black)·(code/max)^gamma + black + reflected--> appearance (cd/m²)
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -29,7 +30,26 @@ struct SceneStats {
     double min_positive_nits = 0, max_nits = 0, log_average_nits = 0;
 };
 SceneStats scene_stats(const Image& scene_rgb_nits);
-SceneStats scene_stats_of_luminance(const Image& luminance_nits);
+// One pass over an RGB scene: its luminance into `y`, the statistics, and
+// (when `valid` is given) whether every value is finite and >= 0.
+SceneStats scan_scene(const Image& scene_rgb_nits, Image& y, bool* valid);
+
+// A curve of luminance tabulated over log2 cd/m² (2^-24 .. 2^16, 64 samples
+// per stop), for per-channel curves that are costly to evaluate per pixel.
+struct LogCurveTable {
+    std::vector<float> values;
+    float at_zero = 0;
+    template <class F>
+    static LogCurveTable build(F&& curve) {
+        LogCurveTable t;
+        t.values.resize(kCount);
+        for (int i = 0; i < kCount; ++i) t.values[std::size_t(i)] = float(curve(std::exp2(kLo + double(i) / kPerStop)));
+        t.at_zero = float(curve(0.0));
+        return t;
+    }
+    float operator()(float nits) const;
+    static constexpr int kLo = -24, kPerStop = 64, kCount = (16 - kLo) * kPerStop + 1;
+};
 
 // An operator with everything it derives from the scene: exposure, resolved
 // white points, the BT.2390 source range, the display-adaptive tone curve.
@@ -41,14 +61,20 @@ struct PreparedOperator {
     double reinhard_white = 0;    // resolved Lw (exposed units)
     double bt2390_source_peak = 0, bt2390_source_black = 0;
     ToneCurve curve;              // display_adaptive
+    CurveLut curve_lut;           // display_adaptive, as the pixel loop reads it
+    LogCurveTable eetf_relative;  // bt2390: nits -> display-relative light
+    LogCurveTable eetf_nits;      // bt2390: nits -> displayed nits
     Json info = Json::object();   // what was derived, for reports
 };
 PreparedOperator prepare_operator(const Image& scene_rgb_nits, const OperatorParams& params, const TonemapDisplay& display);
 // Display-relative linear light r in [0, 1] (3 channels) for each pixel.
 void map_to_relative(const PreparedOperator& op, const Image& scene_rgb_nits, Image& relative);
+// The same for `pixels` interleaved RGB values, single-threaded (callers split).
+void map_pixels(const PreparedOperator& op, const float* rgb, float* relative, std::size_t pixels);
 
 // Inverse EOTF and quantization: codes (3 channels at display.bits) and the
 // luminance the display then shows, reflection included (cd/m²).
+std::vector<float> displayed_luminance_table(const TonemapDisplay& display);  // shown[code], cd/m²
 void encode_for_display(const Image& relative, const TonemapDisplay& display, CodeImage& codes, Image& appearance);
 
 struct ToneCurveSample {
@@ -59,7 +85,7 @@ struct TonemapResult {
     PreparedOperator op;
     CodeImage codes;   // signals: display code values
     Image appearance;  // perceived: displayed luminance + ambient reflection, cd/m²
-    double analysis_ms = 0, mapping_ms = 0, encoding_ms = 0;
+    double analysis_ms = 0, mapping_ms = 0, encoding_ms = 0;  // mapping includes encoding (one pass)
     double total_ms() const { return analysis_ms + mapping_ms + encoding_ms; }
 };
 TonemapResult tonemap(const Image& scene_nits, const OperatorParams& params, const TonemapDisplay& display);
