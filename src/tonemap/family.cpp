@@ -159,9 +159,9 @@ void tonemap_section(const TonemapJob& job, const Image& scene, const std::strin
                                   st.log_average_nits));
     section.paragraph(display_text(job.display));
     section.paragraph(fmt::format(
-        "Operator {}: {:.1f} ms for the frame ({:.1f} ms analysis, {:.1f} ms mapping, {:.1f} ms encoding, {} threads). "
+        "Operator {}: {:.1f} ms for the frame ({:.1f} ms analysis, {:.1f} ms mapping and encoding, {} threads). "
         "Appearance against the scene: PU21-PSNR {:.2f} dB, PU21-SSIM {:.4f}, visible contrast distortion {:.3f} JND.",
-        job.op.label(), r.total_ms(), r.analysis_ms, r.mapping_ms, r.encoding_ms, thread_count(), eval.pu21_psnr,
+        job.op.label(), r.total_ms(), r.analysis_ms, r.mapping_ms, thread_count(), eval.pu21_psnr,
         eval.pu21_ssim, eval.contrast_distortion));
     if (job.op.op == Operator::display_adaptive)
         section.paragraph(fmt::format("Tone curve: {} segment rises under {} contrast terms, {} outer iterations{} "
@@ -175,12 +175,12 @@ void tonemap_section(const TonemapJob& job, const Image& scene, const std::strin
     data["display"] = to_json(job.display);
     data["operator"] = to_json(job.op);
     data["derived"] = r.op.info;
-    data["timing_ms"] = Json{{"analysis", r.analysis_ms}, {"mapping", r.mapping_ms}, {"encoding", r.encoding_ms},
+    data["timing_ms"] = Json{{"analysis", r.analysis_ms}, {"mapping_and_encoding", r.mapping_ms},
                              {"total", r.total_ms()}, {"threads", thread_count()}};
     data["metrics"] = to_json(eval);
     data["metrics_note"] = "scene (cd/m²) against the appearance (display + reflection, cd/m²): PU21-PSNR over RGB and "
                            "PU21-SSIM on luminance (peak 256), contrast distortion = RMS difference of Mantiuk'08 "
-                           "contrast responses over all pixels and bands";
+                           "contrast responses (CSF at each image's local background) over all pixels and bands";
 
     const double lo = std::max(st.min_positive_nits, 1e-4), hi = std::max(st.max_nits, lo * 10);
     std::vector<ComparedOperator> ops;

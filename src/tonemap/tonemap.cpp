@@ -455,10 +455,7 @@ Evaluation evaluate(const Image& scene_in, const TonemapResult& r) {
     Evaluation e;
     e.pu21_psnr = pu21_psnr(scene, r.appearance);
     e.pu21_ssim = pu21_ssim(scene, r.appearance);
-    e.contrast_distortion = contrast_distortion(scene, r.appearance, r.op.display,
-                                                r.op.params.op == Operator::display_adaptive
-                                                    ? r.op.params.adaptive.scene_adaptation_nits
-                                                    : DisplayAdaptiveParams{}.scene_adaptation_nits);
+    e.contrast_distortion = contrast_distortion(scene, r.appearance, r.op.display);
     const std::uint16_t* c = r.codes.data();
     const std::uint16_t top = std::uint16_t(r.codes.max_code());
     const std::size_t n = std::size_t(r.codes.width()) * std::size_t(r.codes.height());

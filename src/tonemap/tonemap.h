@@ -85,8 +85,9 @@ struct TonemapResult {
     PreparedOperator op;
     CodeImage codes;   // signals: display code values
     Image appearance;  // perceived: displayed luminance + ambient reflection, cd/m²
-    double analysis_ms = 0, mapping_ms = 0, encoding_ms = 0;  // mapping includes encoding (one pass)
-    double total_ms() const { return analysis_ms + mapping_ms + encoding_ms; }
+    double analysis_ms = 0;  // scene scan, statistics, tone curve
+    double mapping_ms = 0;   // mapping, inverse EOTF, quantization and appearance (one pass)
+    double total_ms() const { return analysis_ms + mapping_ms; }
 };
 TonemapResult tonemap(const Image& scene_nits, const OperatorParams& params, const TonemapDisplay& display);
 
@@ -96,15 +97,16 @@ TonemapResult tonemap(const Image& scene_nits, const OperatorParams& params, con
 std::vector<ToneCurveSample> tone_curve_samples(const PreparedOperator& op, double lo, double hi, int count = 97);
 
 // --- evaluation: the scene against what the viewer sees ---
-// Visible contrast distortion under the display-adaptive operator's own
-// visual model: the RMS difference, over all pixels and the frequency bands
-// of `display`'s viewer, between the contrast responses T(G, S) of the scene
-// and of the appearance (band-pass log luminance G; display-side sensitivity
-// at the appearance's local background, scene side at `scene_adaptation_nits`
-// or, when 0, the scene's local background). In transducer units (about 1 per
-// just-noticeable difference).
+// Visible contrast distortion under the display-adaptive operator's visual
+// model: the RMS difference, over all pixels and the frequency bands of
+// `display`'s viewer, between the contrast responses T(G, S) of the scene and
+// of the appearance (G the band-pass log luminance, S the CSF of the band at
+// each image's own local background; or, for the scene, at
+// `scene_adaptation_nits` when that is > 0, as the operator's objective can).
+// In transducer units (about 1 per just-noticeable difference); 0 for an
+// appearance equal to the scene.
 double contrast_distortion(const Image& scene_nits, const Image& appearance_nits, const TonemapDisplay& display,
-                           double scene_adaptation_nits = 1000.0);
+                           double scene_adaptation_nits = 0.0);
 
 struct Evaluation {
     double pu21_psnr = 0, pu21_ssim = 0, contrast_distortion = 0;
