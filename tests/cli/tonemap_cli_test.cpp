@@ -1,0 +1,156 @@
+// The tonemap family through the real binary: outputs, overrides, the
+// examples through `compdisp run`, the demo section, and every bad input the
+// issue names (exit code 2, one message naming file and field, no output).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "../core/test_util.h"
+#include "cli_util.h"
+#include "core/image_io.h"
+
+using namespace compdisp;
+using compdisp::test_util::fresh_temp_dir;
+using compdisp::test_util::write_bytes;
+namespace fs = std::filesystem;
+
+namespace {
+using Result = compdisp::test_util::CliResult;
+using compdisp::test_util::contains;
+using compdisp::test_util::run_cli;
+Result run(const std::string& args) { return run_cli("-q " + args); }
+nlohmann::json report(const fs::path& dir) { return nlohmann::json::parse(compdisp::test_util::read_bytes(dir / "report.json")); }
+const std::string kExamples = std::string(COMPDISP_SOURCE_DIR) + "/examples/tonemap/";
+
+// A small HDR scene in cd/m²: a log ramp 0.01 .. 5000 with a coloured band and a highlight.
+fs::path write_scene(const fs::path& dir, const std::string& name, float scale = 1.0f, float poison = 0.0f,
+                     bool use_poison = false) {
+    Image img(48, 27, 3);
+    for (int y = 0; y < img.height(); ++y)
+        for (int x = 0; x < img.width(); ++x) {
+            const float l = 0.01f * std::pow(5e5f, float(x) / float(img.width() - 1));
+            img.at(x, y, 0) = l * (y < 9 ? 1.2f : 1.0f) * scale;
+            img.at(x, y, 1) = l * scale;
+            img.at(x, y, 2) = l * (y >= 18 ? 1.3f : 0.9f) * scale;
+        }
+    img.at(40, 4, 1) = 9000.0f * scale;
+    if (use_poison) img.at(5, 7, 2) = poison;
+    write_exr(dir / name, img, ExrPixelType::float32);
+    return dir / name;
+}
+}  // namespace
+
+TEST(TonemapCli, WritesCodesAppearanceAndComparison) {
+    const auto dir = fresh_temp_dir();
+    const auto scene = write_scene(dir, "scene.exr");
+    const auto out = dir / "o";
+    const Result r = run("tonemap " + scene.string() + " --preset lcd_office -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const CodeImage codes = read_codes(out / "signals" / "tonemapped.png");
+    EXPECT_EQ(codes.width(), 48);
+    EXPECT_EQ(codes.bits(), 8);
+    EXPECT_TRUE(fs::exists(out / "perceived" / "appearance.png"));
+    const Image app = read_image(out / "perceived" / "appearance.exr");
+    // What the viewer sees stays inside lcd_office's range: 0.8 + 4/π .. 100 + 4/π cd/m² (half-float file).
+    const auto stats = compute_stats(app);
+    EXPECT_GE(stats.min, (0.8 + 4.0 / M_PI) * 0.999);
+    EXPECT_LE(stats.max, (100.0 + 4.0 / M_PI) * 1.001);
+    const auto doc = report(out);
+    const auto& s = doc["sections"][0]["data"];
+    EXPECT_EQ(s["operator"]["name"], "display_adaptive");
+    EXPECT_EQ(s["display"]["preset"], "lcd_office");
+    EXPECT_TRUE(s["derived"]["tone_curve"]["converged"].get<bool>());
+    EXPECT_EQ(s["comparison"].size(), 9u);
+    for (const auto& [name, v] : s["comparison"].items()) {
+        EXPECT_GT(v["metrics"]["pu21_ssim"].get<double>(), 0.0) << name;
+        EXPECT_TRUE(fs::exists(out / "perceived" / "compare" / "agx.png"));
+    }
+    EXPECT_TRUE(contains(compdisp::test_util::read_bytes(out / "report.html"), "<svg"));  // the tone-curve plot
+}
+
+TEST(TonemapCli, OperatorOverrideScaleAndRunDispatch) {
+    const auto dir = fresh_temp_dir();
+    // A relative file: values in units of 100 cd/m², told by --scale.
+    const auto scene = write_scene(dir, "relative.exr", 0.01f);
+    const Result r = run("tonemap " + scene.string() + " --operator hable --scale 100 --no-compare -o " + (dir / "o").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto s = report(dir / "o")["sections"][0]["data"];
+    EXPECT_EQ(s["operator"]["name"], "hable");
+    EXPECT_FALSE(s.contains("comparison"));
+    EXPECT_NEAR(s["derived"]["scene"]["max_nits"].get<double>(), 9000.0 * 0.7152 + 0.0, 3000.0);  // the highlight, in cd/m²
+    // Without a content file, `run` tone-maps the built-in HDR scene.
+    write_bytes(dir / "d.json", R"({"type": "tonemap", "display": {"preset": "crt", "bits": 6}, "operator": {"name": "agx"}, "compare": false})");
+    const Result d = run("run " + (dir / "d.json").string() + " " + scene.string() + " -o " + (dir / "r").string());
+    ASSERT_EQ(d.code, 0) << d.out;
+    EXPECT_EQ(read_codes(dir / "r" / "signals" / "tonemapped.png").bits(), 6);
+}
+
+TEST(TonemapCli, ExamplesRunThroughRun) {
+    const auto dir = fresh_temp_dir();
+    const auto scene = write_scene(dir, "scene.exr");
+    int i = 0;
+    for (const auto& e : fs::directory_iterator(kExamples)) {
+        const auto out = dir / fmt::format("e{}", i++);
+        const Result r = run("run " + e.path().string() + " " + scene.string() + " -o " + out.string());
+        EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.out;
+        EXPECT_TRUE(fs::exists(out / "signals" / "tonemapped.png")) << e.path();
+        EXPECT_TRUE(fs::exists(out / "perceived" / "appearance.exr")) << e.path();
+    }
+    EXPECT_GE(i, 5);
+}
+
+TEST(TonemapCli, DemoSection) {
+    const auto dir = fresh_temp_dir();
+    const Result r = run("demo --quick --only tonemap -o " + (dir / "d").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto doc = report(dir / "d");
+    ASSERT_EQ(doc["sections"].size(), 2u);  // the quick demo: lcd_office and lcd_bright
+    EXPECT_TRUE(contains(doc["sections"][0]["title"].get<std::string>(), "lcd_office"));
+    EXPECT_TRUE(fs::exists(dir / "d" / "signals" / "tonemap" / "lcd_bright" / "tonemapped.png"));
+}
+
+TEST(TonemapCli, BadInputIsOneErrorAndNoOutput) {
+    const auto dir = fresh_temp_dir();
+    const auto good = write_scene(dir, "good.exr");
+    const auto negative = write_scene(dir, "negative.exr", 1.0f, -3.0f, true);
+    const auto nan = write_scene(dir, "nan.exr", 1.0f, std::nanf(""), true);
+    const auto inf = write_scene(dir, "inf.exr", 1.0f, INFINITY, true);
+    write_bytes(dir / "op.json", R"({"type": "tonemap", "operator": {"name": "drago03"}})");
+    write_bytes(dir / "preset.json", R"({"type": "tonemap", "display": {"preset": "oled_tv"}})");
+    write_bytes(dir / "black.json", R"({"type": "tonemap", "display": {"peak_nits": 100, "black_nits": 100}})");
+    write_bytes(dir / "black2.json", R"({"type": "tonemap", "display": {"preset": "crt", "black_nits": 120}})");
+    write_bytes(dir / "peak0.json", R"({"type": "tonemap", "display": {"peak_nits": 0}})");
+    write_bytes(dir / "peakneg.json", R"({"type": "tonemap", "display": {"peak_nits": -5}})");
+    write_bytes(dir / "typo.json", R"({"type": "tonemap", "operator": {"name": "hable", "contrast_enhancement": 2}})");
+    CodeImage png(8, 8, 3, 8);
+    write_png(dir / "ldr.png", png);
+    struct Case { std::string args, expect; };
+    const std::string g = good.string() + " ";
+    const std::vector<Case> cases = {
+        {"tonemap " + negative.string(), "negative.exr: pixel (5, 7) channel 2: negative luminance; allowed: finite values >= 0"},
+        {"tonemap " + nan.string(), "nan.exr"},
+        {"tonemap " + inf.string(), "inf.exr"},
+        {"tonemap " + g + "--operator drago03", "--operator: unknown tone-mapping operator; allowed: display_adaptive, bt2390"},
+        {"tonemap " + g + "--display " + (dir / "op.json").string(), "op.json: /operator/name: unknown tone-mapping operator"},
+        {"tonemap " + g + "--preset oled", "--preset: unknown display preset; allowed: lcd_office, lcd, lcd_bright, crt"},
+        {"tonemap " + g + "--display " + (dir / "preset.json").string(), "preset.json: /display/preset: unknown display preset"},
+        {"tonemap " + g + "--display " + (dir / "black.json").string(), "black.json: /display/black_nits: the black level must be below the peak; allowed: below peak_nits (100 cd/m²)"},
+        {"tonemap " + g + "--display " + (dir / "black2.json").string(), "/display/black_nits: the black level must be below the peak"},
+        {"tonemap " + g + "--display " + (dir / "peak0.json").string(), "peak0.json: /display/peak_nits: value out of range"},
+        {"tonemap " + g + "--display " + (dir / "peakneg.json").string(), "peakneg.json: /display/peak_nits: value out of range"},
+        {"tonemap " + g + "--display " + (dir / "typo.json").string(), "typo.json: /operator/contrast_enhancement: unknown key"},
+        {"tonemap " + g + "--scale 0", "--scale: bad luminance scale; allowed: a positive number"},
+        {"tonemap " + (dir / "ldr.png").string(), "ldr.png: pixel format: tone mapping needs scene-referred linear light"},
+        {"run " + (dir / "black.json").string() + " " + good.string(), "/display/black_nits: the black level must be below the peak"},
+        {"run " + (dir / "op.json").string(), "/operator/name: unknown tone-mapping operator"},
+    };
+    for (const auto& c : cases) {
+        const auto out = dir / "out";
+        const Result r = run(c.args + " -o " + out.string());
+        EXPECT_EQ(r.code, 2) << c.args << "\n" << r.out;
+        EXPECT_TRUE(contains(r.out, c.expect)) << "expected: " << c.expect << "\ngot: " << r.out;
+        EXPECT_FALSE(fs::exists(out)) << c.args;
+    }
+}
