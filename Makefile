@@ -33,6 +33,8 @@ bench: build
 	$(BUILD)/bench/bench_bitdepth
 	$(BUILD)/bench/bench_patterns
 	bench/compare_imagemagick.sh $(BUILD)
+	$(BUILD)/bench/bench_tonemap
+	bench/compare_pfstmo.sh $(BUILD) lcd_office lcd lcd_bright crt
 
 sanitize: deps
 	cmake -S . -B $(BUILD)-asan $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Debug -DCOMPDISP_SANITIZE=ON -DCOMPDISP_BUILD_BENCH=OFF
