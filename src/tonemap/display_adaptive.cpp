@@ -76,21 +76,17 @@ void blur_rows(const float* in, float* out, int w, int base, int ra, int rb, int
                    k1 * (s[mirror(c - step, w)] + s[mirror(c + step, w)]) + k2 * s[c];
         };
         for (int c = 0; c < lo; ++c) edge(c);
-        for (int c = lo; c < hi; ++c)
-            d[c] = k0 * (s[c - 2 * step] + s[c + 2 * step]) + k1 * (s[c - step] + s[c + step]) + k2 * s[c];
+        kernels::blur_row_interior(s, d, lo, hi, step);
         for (int c = hi; c < w; ++c) edge(c);
     }
 }
 // Vertical pass for image rows [ra, rb) of an image of height h, mirrored at
 // its borders; `in` and `out` point at row `base` and hold every row referenced.
 void blur_columns(const float* in, float* out, int w, int h, int base, int ra, int rb, int step) {
-    const float k0 = kKernel[0], k1 = kKernel[1], k2 = kKernel[2];
     auto row = [&](int r) { return in + std::size_t(mirror(r, h) - base) * std::size_t(w); };
-    for (int r = ra; r < rb; ++r) {
-        const float *a = row(r - 2 * step), *b = row(r - step), *c = row(r), *d = row(r + step), *e = row(r + 2 * step);
-        float* o = out + std::size_t(r - base) * std::size_t(w);
-        for (int x = 0; x < w; ++x) o[x] = k0 * (a[x] + e[x]) + k1 * (b[x] + d[x]) + k2 * c[x];
-    }
+    for (int r = ra; r < rb; ++r)
+        kernels::blur_column_row(row(r - 2 * step), row(r - step), row(r), row(r + step), row(r + 2 * step),
+                                 out + std::size_t(r - base) * std::size_t(w), std::size_t(w));
 }
 }  // namespace
 

@@ -14,6 +14,44 @@ constexpr float kLog10Of2 = 0.301029996f;
     for (std::size_t i = 0; i < n; ++i) out[i] = fast::log2(std::min(std::max(in[i], lo), hi)) * kLog10Of2;
 }
 
+constexpr float kK0 = 0.05f, kK1 = 0.25f, kK2 = 0.4f;  // the pyramid kernel (display_adaptive.h)
+
+[[gnu::always_inline]] inline void column_body(const float* a, const float* b, const float* c, const float* d,
+                                               const float* e, float* o, std::size_t n) {
+    for (std::size_t x = 0; x < n; ++x) o[x] = kK0 * (a[x] + e[x]) + kK1 * (b[x] + d[x]) + kK2 * c[x];
+}
+
+[[gnu::always_inline]] inline void row_body(const float* s, float* d, int lo, int hi, int step) {
+    for (int c = lo; c < hi; ++c)
+        d[c] = kK0 * (s[c - 2 * step] + s[c + 2 * step]) + kK1 * (s[c - step] + s[c + step]) + kK2 * s[c];
+}
+
+[[gnu::always_inline]] inline ScanResult scan_body(const float* src, float* v, std::size_t n, float wr, float wg, float wb) {
+    constexpr std::size_t kBlock = 256;
+    constexpr float kMax = 3.40282347e38f;
+    alignas(32) float block[kBlock];
+    float lo = kMax, hi = 0.0f;
+    int bad = 0;
+    double sum = 0;
+    for (std::size_t s0 = 0; s0 < n; s0 += kBlock) {
+        const std::size_t m = std::min(kBlock, n - s0);
+        for (std::size_t i = 0; i < m; ++i) {
+            const float* p = src + 3 * (s0 + i);
+            // NaN fails v >= 0 and infinity fails v <= max; bitwise & keeps it branch-free.
+            bad |= int(!(p[0] >= 0.0f) | !(p[0] <= kMax) | !(p[1] >= 0.0f) | !(p[1] <= kMax) | !(p[2] >= 0.0f) | !(p[2] <= kMax));
+            const float x = wr * p[0] + wg * p[1] + wb * p[2];
+            v[s0 + i] = x;
+            lo = std::min(lo, x > 0.0f ? x : kMax);
+            hi = std::max(hi, x);
+            block[i] = fast::log2(1e-4f + x);
+        }
+        float part = 0;
+        for (std::size_t i = 0; i < m; ++i) part += block[i];
+        sum += double(part);
+    }
+    return {lo, hi, sum, bad == 0};
+}
+
 [[gnu::always_inline]] inline void bin_body(const BinParams& p, const float* high, const float* low, std::size_t n,
                                             std::uint32_t* hist) {
     constexpr std::size_t kBlock = 256;
@@ -26,10 +64,11 @@ constexpr float kLog10Of2 = 0.301029996f;
             const float l = low[s0 + i], g = high[s0 + i] - l;
             const float xf = l * p.inv_delta + p.x_origin, gf = g * p.inv_delta + p.g_origin;
             const bool inside = xf >= 0.0f && xf < xmax && gf >= 0.0f && gf < gmax;
-            std::int32_t gi = std::int32_t(gf);
+            // Clamped before the integer conversion (out-of-range conversions are undefined).
+            std::int32_t gi = std::int32_t(std::min(std::max(gf, 0.0f), gmax));
             gi = g > p.threshold && g < p.half_bin ? p.centre + 1 : gi;
             gi = g < -p.threshold && g > -p.half_bin ? p.centre - 1 : gi;
-            const std::int32_t flat = gi * p.x_count + std::int32_t(xf);
+            const std::int32_t flat = gi * p.x_count + std::int32_t(std::min(std::max(xf, 0.0f), xmax));
             idx[i] = inside ? flat : -1;
         }
         for (std::size_t i = 0; i < m; ++i)
@@ -89,6 +128,14 @@ constexpr float kLog10Of2 = 0.301029996f;
 [[gnu::target("avx2,fma")]] void log10_avx2(const float* in, float* out, std::size_t n, float lo, float hi) {
     log10_body(in, out, n, lo, hi);
 }
+[[gnu::target("avx2,fma")]] void column_avx2(const float* a, const float* b, const float* c, const float* d,
+                                             const float* e, float* o, std::size_t n) {
+    column_body(a, b, c, d, e, o, n);
+}
+[[gnu::target("avx2,fma")]] void row_avx2(const float* s, float* d, int lo, int hi, int step) { row_body(s, d, lo, hi, step); }
+[[gnu::target("avx2,fma")]] ScanResult scan_avx2(const float* src, float* v, std::size_t n, float wr, float wg, float wb) {
+    return scan_body(src, v, n, wr, wg, wb);
+}
 [[gnu::target("avx2,fma")]] void bin_avx2(const BinParams& p, const float* high, const float* low, std::size_t n,
                                           std::uint32_t* hist) {
     bin_body(p, high, low, n, hist);
@@ -118,6 +165,28 @@ void log10_clamped(const float* in, float* out, std::size_t n, float lo, float h
     if (use_avx2()) return log10_avx2(in, out, n, lo, hi);
 #endif
     log10_body(in, out, n, lo, hi);
+}
+
+void blur_column_row(const float* a, const float* b, const float* c, const float* d, const float* e, float* out,
+                     std::size_t n) {
+#if defined(__x86_64__)
+    if (use_avx2()) return column_avx2(a, b, c, d, e, out, n);
+#endif
+    column_body(a, b, c, d, e, out, n);
+}
+
+void blur_row_interior(const float* in, float* out, int lo, int hi, int step) {
+#if defined(__x86_64__)
+    if (use_avx2()) return row_avx2(in, out, lo, hi, step);
+#endif
+    row_body(in, out, lo, hi, step);
+}
+
+ScanResult scan_rgb(const float* rgb, float* y, std::size_t pixels, float wr, float wg, float wb) {
+#if defined(__x86_64__)
+    if (use_avx2()) return scan_avx2(rgb, y, pixels, wr, wg, wb);
+#endif
+    return scan_body(rgb, y, pixels, wr, wg, wb);
 }
 
 void bin_contrasts(const BinParams& p, const float* high, const float* low, std::size_t n, std::uint32_t* hist) {

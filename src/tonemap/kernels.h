@@ -14,6 +14,24 @@ bool use_avx2();
 // out[i] = log10(clamp(in[i], lo, hi)).
 void log10_clamped(const float* in, float* out, std::size_t n, float lo, float hi);
 
+// One tap row of the pyramid's 5-tap kernel [k0 k1 k2 k1 k0] at spacing
+// `step`: out[x] = k0(a[x] + e[x]) + k1(b[x] + d[x]) + k2 c[x] for x in [0, n)
+// (the vertical pass: five input rows); and the horizontal pass of one row
+// for x in [lo, hi), which needs in[x ± 2·step] inside the row.
+void blur_column_row(const float* a, const float* b, const float* c, const float* d, const float* e, float* out,
+                     std::size_t n);
+void blur_row_interior(const float* in, float* out, int lo, int hi, int step);
+
+// Luminance of interleaved RGB (`pixels` of them) into y, with its smallest
+// positive and largest value, the sum of log2(1e-4 + Y), and whether every
+// channel is finite and >= 0.
+struct ScanResult {
+    float min_positive, max;
+    double log2_sum;
+    bool valid;
+};
+ScanResult scan_rgb(const float* rgb, float* y, std::size_t pixels, float wr, float wg, float wb);
+
 // Contrast histogram of one band: for each pixel the background bin
 // floor(low·inv_delta + x_origin) and the contrast bin
 // floor((high − low)·inv_delta + g_origin), contrasts above `threshold` but

@@ -114,30 +114,11 @@ SceneStats scan_scene(const Image& scene, Image& y, bool* valid) {
     // its extremes and its log average (Reinhard et al.'s, offset for black pixels).
     parallel_for(0, chunks, [&](std::int64_t k) {
         const std::size_t b = n * std::size_t(k) / std::size_t(chunks), e = n * std::size_t(k + 1) / std::size_t(chunks);
-        float lo = std::numeric_limits<float>::max(), hi = 0.0f;
-        bool ok = true;
-        double sum = 0;
-        float block[256];
-        for (std::size_t s0 = b; s0 < e; s0 += 256) {
-            const std::size_t m = std::min<std::size_t>(256, e - s0);
-            for (std::size_t i = 0; i < m; ++i) {
-                const float* p = src + 3 * (s0 + i);
-                ok &= p[0] >= 0.0f && p[0] <= std::numeric_limits<float>::max() && p[1] >= 0.0f &&
-                      p[1] <= std::numeric_limits<float>::max() && p[2] >= 0.0f && p[2] <= std::numeric_limits<float>::max();
-                const float x = wr * p[0] + wg * p[1] + wb * p[2];
-                v[s0 + i] = x;
-                lo = x > 0.0f ? std::min(lo, x) : lo;
-                hi = std::max(hi, x);
-                block[i] = fast::log2(1e-4f + x);
-            }
-            float part = 0;
-            for (std::size_t i = 0; i < m; ++i) part += block[i];
-            sum += double(part);
-        }
-        mins[std::size_t(k)] = lo;
-        maxs[std::size_t(k)] = hi;
-        logs[std::size_t(k)] = sum;
-        oks[std::size_t(k)] = ok;
+        const kernels::ScanResult r = kernels::scan_rgb(src + 3 * b, v + b, e - b, wr, wg, wb);
+        mins[std::size_t(k)] = r.min_positive;
+        maxs[std::size_t(k)] = r.max;
+        logs[std::size_t(k)] = r.log2_sum;
+        oks[std::size_t(k)] = r.valid;
     });
     SceneStats s;
     s.max_nits = *std::max_element(maxs.begin(), maxs.end());
