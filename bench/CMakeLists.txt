@@ -9,3 +9,5 @@ target_link_libraries(bench_patterns PRIVATE compdisp::bitdepth benchmark::bench
 
 add_executable(bench_hdr bench_hdr.cpp)
 target_link_libraries(bench_hdr PRIVATE compdisp::hdr benchmark::benchmark compdisp::warnings)
+add_executable(bench_tonemap bench_tonemap.cpp)
+target_link_libraries(bench_tonemap PRIVATE compdisp::tonemap benchmark::benchmark compdisp::warnings)

@@ -31,3 +31,6 @@ add_dependencies(cli_tests compdisp)
 
 compdisp_test(hdr_tests SOURCES hdr/hdr_test.cpp hdr/hdr_flip_test.cpp LIBS compdisp::hdr)
 target_compile_definitions(hdr_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/tonemap_cli_test.cpp LIBS compdisp::core)
+
+compdisp_test(tonemap_tests SOURCES tonemap/operators_test.cpp tonemap/display_adaptive_test.cpp LIBS compdisp::tonemap)

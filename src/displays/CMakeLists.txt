@@ -15,3 +15,4 @@ add_library(compdisp::families ALIAS compdisp_families)
 target_link_libraries(compdisp_families
   PUBLIC compdisp::displays
   PRIVATE compdisp::bitdepth compdisp::hdr compdisp::warnings)
+  PRIVATE compdisp::bitdepth compdisp::tonemap compdisp::warnings)

@@ -1,6 +1,7 @@
 #include "displays/bitdepth/family.h"
 #include "displays/hdr/family.h"
 #include "displays/registry.h"
+#include "tonemap/family.h"
 
 namespace compdisp {
 
@@ -11,6 +12,7 @@ void register_builtin_families() {
     // One line per display family (docs/architecture.md, "How a display family plugs in").
     bitdepth::register_family();
     hdr::register_family();
+    tonemap::register_family();
 }
 
 }  // namespace compdisp
