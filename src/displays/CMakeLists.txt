@@ -7,10 +7,11 @@ target_link_libraries(compdisp_displays
 
 # One library per display family.
 add_subdirectory(bitdepth)
+add_subdirectory(lightfield)
 
 # register_builtin_families(): links every family into the CLI.
 add_library(compdisp_families builtin_families.cpp)
 add_library(compdisp::families ALIAS compdisp_families)
 target_link_libraries(compdisp_families
   PUBLIC compdisp::displays
-  PRIVATE compdisp::bitdepth compdisp::warnings)
+  PRIVATE compdisp::bitdepth compdisp::lightfield compdisp::warnings)

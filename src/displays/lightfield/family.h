@@ -1,0 +1,37 @@
+// The `lightfield` display family: entry points used by the CLI and the registry.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+
+#include "core/config.h"
+#include "core/lightfield.h"
+#include "core/output_dir.h"
+#include "core/progress.h"
+#include "displays/lightfield/params.h"
+#include "report/report.h"
+
+namespace compdisp {
+struct DemoContext;
+}
+
+namespace compdisp::lightfield {
+
+struct RunOptions {
+    bool compare_all = false;  // every display type on the same light field
+};
+
+// Loads LF_DIR (a folder of views, or a folder with lightfield.json, or a
+// manifest); the built-in demo scene when none.
+LightField load_content(const std::optional<std::filesystem::path>& content, LightFieldDisplay& d);
+
+void run(const Config& display_file, const std::optional<std::filesystem::path>& content, const RunOptions& options,
+         OutputDir& out, Report& report, const ProgressCallback& progress);
+
+// `compdisp lightfield synth SCENE.json -o LF_DIR`.
+void synth(const Config& scene_file, OutputDir& out, const ProgressCallback& progress);
+
+void demo(DemoContext& ctx);
+void register_family();
+
+}  // namespace compdisp::lightfield

@@ -1,0 +1,105 @@
+#include "displays/lightfield/geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/error.h"
+
+namespace compdisp::lightfield {
+
+Shift make_shift(double dx, double dy) {
+    Shift s;
+    const double fx = std::floor(dx), fy = std::floor(dy);
+    s.ax = int(fx);
+    s.ay = int(fy);
+    s.wx1 = float(dx - fx);
+    s.wx0 = 1.0f - s.wx1;
+    s.wy1 = float(dy - fy);
+    s.wy0 = 1.0f - s.wy1;
+    return s;
+}
+
+Shift opposite(const Shift& s) {
+    // Forward taps t and t+1 with weights w0, w1 become taps -t-1 and -t with
+    // weights w1, w0 (a whole-pixel shift keeps one tap).
+    Shift o;
+    if (s.wx1 == 0.0f) {
+        o.ax = -s.ax, o.wx0 = s.wx0, o.wx1 = 0.0f;
+    } else {
+        o.ax = -s.ax - 1, o.wx0 = s.wx1, o.wx1 = s.wx0;
+    }
+    if (s.wy1 == 0.0f) {
+        o.ay = -s.ay, o.wy0 = s.wy0, o.wy1 = 0.0f;
+    } else {
+        o.ay = -s.ay - 1, o.wy0 = s.wy1, o.wy1 = s.wy0;
+    }
+    return o;
+}
+
+// Cloned for AVX2+FMA: the interior loop is two unaligned loads and two FMAs
+// per 8 outputs.
+[[gnu::target_clones("arch=x86-64-v3", "default")]]
+void blend_row_add(float* dst, int i0, int i1, const float* src, int lo, int hi, int a, float w0, float w1) {
+    if (i1 <= i0 || hi <= lo) return;
+    auto tap = [&](int t) { return t >= lo && t < hi ? src[t] : 0.0f; };
+    // Both taps inside for i in [lo - a, hi - a - 1).
+    const int in0 = std::clamp(lo - a, i0, i1);
+    const int in1 = std::clamp(hi - a - 1, in0, i1);
+    for (int i = i0; i < in0; ++i) dst[i] += w0 * tap(i + a) + w1 * tap(i + a + 1);
+    const float* s0 = src + a;
+    const float* s1 = src + a + 1;
+    for (int i = in0; i < in1; ++i) dst[i] += w0 * s0[i] + w1 * s1[i];
+    for (int i = in1; i < i1; ++i) dst[i] += w0 * tap(i + a) + w1 * tap(i + a + 1);
+}
+
+void sample_row_add(float* dst, int i0, int i1, int j, const PlaneRef& src, const Shift& s) {
+    const int lo = src.valid.x, hi = src.valid.x + src.valid.width;
+    const int r0 = src.valid.y, r1 = src.valid.y + src.valid.height;
+    const int row = j + s.ay;
+    if (s.wy0 != 0.0f && row >= r0 && row < r1)
+        blend_row_add(dst, i0, i1, src.row(row), lo, hi, s.ax, s.wy0 * s.wx0, s.wy0 * s.wx1);
+    if (s.wy1 != 0.0f && row + 1 >= r0 && row + 1 < r1)
+        blend_row_add(dst, i0, i1, src.row(row + 1), lo, hi, s.ax, s.wy1 * s.wx0, s.wy1 * s.wx1);
+}
+
+std::vector<ViewDirection> RayGeometry::grid_views(int rows, int cols, double fov_x_deg, double fov_y_deg) {
+    auto slope = [](int i, int n, double fov) {
+        if (n <= 1) return 0.0;
+        const double half = std::tan(fov * 0.5 * std::numbers::pi / 180.0);
+        return -half + 2.0 * half * double(i) / double(n - 1);
+    };
+    std::vector<ViewDirection> v;
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) v.push_back({slope(c, cols, fov_x_deg), slope(r, rows, fov_y_deg)});
+    return v;
+}
+
+RayGeometry::RayGeometry(int width, int height, double pitch_mm, std::vector<ViewDirection> views,
+                         std::vector<double> depths_mm)
+    : width_(width), height_(height), pitch_(pitch_mm), views_(std::move(views)), depths_(std::move(depths_mm)) {
+    CD_ASSERT(width > 0 && height > 0 && pitch_mm > 0 && !views_.empty(), "ray geometry {}x{} pitch {}", width, height,
+              pitch_mm);
+    const int K = layer_count();
+    for (int v = 0; v < view_count(); ++v) {
+        int x0 = 0, x1 = width_, y0 = 0, y1 = height_;
+        for (int k = 0; k < K; ++k) {
+            const Shift s = make_shift(offset_x(v, k), offset_y(v, k));
+            shifts_.push_back(s);
+            // Taps i+ax (and i+ax+1 when weighted) must lie in [0, width).
+            x0 = std::max(x0, -s.ax);
+            x1 = std::min(x1, width_ - s.ax - (s.wx1 != 0.0f ? 1 : 0));
+            y0 = std::max(y0, -s.ay);
+            y1 = std::min(y1, height_ - s.ay - (s.wy1 != 0.0f ? 1 : 0));
+        }
+        valid_.push_back({x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)});
+    }
+}
+
+std::size_t RayGeometry::valid_rays() const {
+    std::size_t n = 0;
+    for (const auto& r : valid_) n += std::size_t(r.width) * std::size_t(r.height);
+    return n;
+}
+
+}  // namespace compdisp::lightfield

@@ -1,0 +1,69 @@
+// Generate and simulate for every display method of the family, one colour
+// channel at a time (channels are independent in every model, and solving them
+// in turn keeps one channel's ray-sized buffers in memory, not three).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "core/image.h"
+#include "core/lightfield.h"
+#include "core/progress.h"
+#include "core/quantize.h"
+#include "displays/lightfield/geometry.h"
+#include "displays/lightfield/params.h"
+#include "solvers/solver.h"
+
+namespace compdisp::lightfield {
+
+// The ray geometry of display d for light field lf (its grid of views, the
+// display's field of view and layer depths).
+RayGeometry make_geometry(const LightFieldDisplay& d, int width, int height, int rows, int cols);
+
+// Channel c of every view as linear light, view-major planes.
+std::vector<float> channel_planes(const LightField& lf, int c);
+
+struct ChannelResult {
+    std::vector<std::vector<float>> layers;  // [m * K + k]: planes in [0, 1] (transmittance, or angle / (π/2))
+    std::vector<double> psnr;                // linear-light PSNR of the initial guess and every iterate
+    int iterations = 0;
+    solvers::SolveStatus status = solvers::SolveStatus::not_run;
+};
+
+// Solves one channel: `target` is the channel's view planes in linear light.
+ChannelResult solve_channel(const LightFieldDisplay& d, const RayGeometry& g, std::span<const float> target,
+                            const ProgressCallback& progress, const std::string& stage);
+
+// The layer images of a display ([m][k], linear values in [0, 1] per channel)
+// and the drive signals quantized at the layer bit depth through the response.
+struct Solution {
+    int frames = 1, layers = 0;
+    std::vector<Image> values;       // [m * K + k]
+    std::vector<CodeImage> codes;    // the same, as drive codes
+    std::vector<Image> quantized;    // codes back to values: what the display shows
+    std::vector<double> psnr_history;  // over channels, per iteration
+    int iterations = 0;
+    std::string status;
+    double solve_seconds = 0;
+    double brightness = 1.0;  // β: the light field the display aims at is β·L
+};
+
+Solution generate(const LightFieldDisplay& d, const LightField& lf, const ProgressCallback& progress);
+
+// Codes = round(value^(1/γ) · max), shown values = (code / max)^γ.
+void quantize_solution(const LightFieldDisplay& d, Solution& s);
+
+// What the display shows in the given directions: one linear image per
+// direction, and the rays of each image that the display covers (1/0).
+struct Rendered {
+    std::vector<Image> views;
+    std::vector<Rect> valid;
+};
+Rendered simulate(const LightFieldDisplay& d, const Solution& s, int width, int height,
+                  const std::vector<ViewDirection>& directions);
+
+// The target light field sampled at an arbitrary direction (views interpolated
+// linearly between the grid's neighbours, clamped at its edges).
+Image interpolate_view(const LightField& lf, const LightFieldDisplay& d, ViewDirection dir);
+
+}  // namespace compdisp::lightfield

@@ -1,0 +1,271 @@
+#include "displays/lightfield/operators.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/parallel.h"
+
+namespace compdisp::lightfield {
+
+using solvers::ResidualNorm;
+
+namespace {
+
+PlaneRef layer_plane(const RayGeometry& g, const float* data) {
+    return {data, g.width(), 0, {0, 0, g.width(), g.height()}};
+}
+PlaneRef view_plane(const RayGeometry& g, const float* data, int v) {
+    return {data, g.width(), 0, g.valid(v)};
+}
+
+// One ray row of P x: the sum of every layer's samples over the valid columns.
+void forward_row(const RayGeometry& g, const float* x, int v, int j, float* row) {
+    std::fill(row, row + g.width(), 0.0f);
+    const Rect& r = g.valid(v);
+    if (j < r.y || j >= r.y + r.height) return;
+    for (int k = 0; k < g.layer_count(); ++k)
+        sample_row_add(row, r.x, r.x + r.width, j, layer_plane(g, x + std::size_t(k) * g.plane_size()), g.shift(v, k));
+}
+
+double sum_in_order(const std::vector<double>& parts) {
+    double s = 0;
+    for (double p : parts) s += p;
+    return s;
+}
+
+}  // namespace
+
+void LayerStackOperator::apply(std::span<const float> x, std::span<float> y) const {
+    CD_ASSERT(x.size() == cols() && y.size() == rows(), "layer stack operator sizes");
+    const int H = g_.height();
+    parallel_for_chunks(0, std::int64_t(g_.view_count()) * H, 32, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t row = b; row < e; ++row)
+            forward_row(g_, x.data(), int(row / H), int(row % H), y.data() + std::size_t(row) * g_.width());
+    });
+}
+
+void LayerStackOperator::apply_adjoint(std::span<const float> y, std::span<float> x) const {
+    CD_ASSERT(x.size() == cols() && y.size() == rows(), "layer stack operator sizes");
+    const int H = g_.height(), W = g_.width();
+    parallel_for_chunks(0, std::int64_t(g_.layer_count()) * H, 8, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t lr = b; lr < e; ++lr) {
+            const int k = int(lr / H), n = int(lr % H);
+            float* out = x.data() + std::size_t(lr) * W;
+            std::fill(out, out + W, 0.0f);
+            for (int v = 0; v < g_.view_count(); ++v)
+                sample_row_add(out, 0, W, n, view_plane(g_, y.data() + std::size_t(v) * g_.plane_size(), v),
+                               opposite(g_.shift(v, k)));
+        }
+    });
+}
+
+ResidualNorm LayerStackOperator::weighted_residual(std::span<const float> x, std::span<const float> b,
+                                                   std::span<const float> w, std::span<float> r) const {
+    CD_ASSERT(x.size() == cols() && r.size() == rows() && b.size() == rows() && w.size() == rows(), "residual sizes");
+    const int H = g_.height(), W = g_.width();
+    const std::int64_t total = std::int64_t(g_.view_count()) * H;
+    constexpr std::int64_t grain = 32;
+    std::vector<double> sums((total + grain - 1) / grain, 0.0), counts(sums.size(), 0.0);
+    parallel_for_chunks(0, total, grain, [&](std::int64_t s, std::int64_t e) {
+        double ss = 0, n = 0;
+        for (std::int64_t row = s; row < e; ++row) {
+            const std::size_t off = std::size_t(row) * W;
+            float* rr = r.data() + off;
+            forward_row(g_, x.data(), int(row / H), int(row % H), rr);
+            const float* bb = b.data() + off;
+            const float* ww = w.data() + off;
+            float row_ss = 0, row_n = 0;
+            for (int i = 0; i < W; ++i) {
+                const float d = bb[i] - rr[i];
+                const float on = ww[i] > 0.0f ? 1.0f : 0.0f;
+                row_ss += on * d * d;
+                row_n += on;
+                rr[i] = ww[i] * d;
+            }
+            ss += row_ss;
+            n += row_n;
+        }
+        sums[s / grain] = ss;
+        counts[s / grain] = n;
+    });
+    return {sum_in_order(sums), sum_in_order(counts)};
+}
+
+void SingleLayerOperator::apply(std::span<const float> x, std::span<float> y) const {
+    const int H = g_.height(), W = g_.width();
+    parallel_for(0, std::int64_t(g_.view_count()) * H, [&](std::int64_t row) {
+        const int v = int(row / H), j = int(row % H);
+        float* out = y.data() + std::size_t(row) * W;
+        std::fill(out, out + W, 0.0f);
+        const Rect& r = g_.valid(v);
+        if (j < r.y || j >= r.y + r.height) return;
+        sample_row_add(out, r.x, r.x + r.width, j, layer_plane(g_, x.data()), g_.shift(v, k_));
+    });
+}
+
+void SingleLayerOperator::apply_adjoint(std::span<const float> y, std::span<float> x) const {
+    const int H = g_.height(), W = g_.width();
+    parallel_for(0, H, [&](std::int64_t n) {
+        float* out = x.data() + std::size_t(n) * W;
+        std::fill(out, out + W, 0.0f);
+        for (int v = 0; v < g_.view_count(); ++v)
+            sample_row_add(out, 0, W, int(n), view_plane(g_, y.data() + std::size_t(v) * g_.plane_size(), v),
+                           opposite(g_.shift(v, k_)));
+    });
+}
+
+std::vector<float> valid_ray_weights(const RayGeometry& g) {
+    std::vector<float> w(std::size_t(g.view_count()) * g.plane_size(), 0.0f);
+    for (int v = 0; v < g.view_count(); ++v) {
+        const Rect& r = g.valid(v);
+        for (int j = r.y; j < r.y + r.height; ++j)
+            std::fill_n(w.begin() + std::ptrdiff_t(std::size_t(v) * g.plane_size() + std::size_t(j) * g.width() + r.x),
+                        r.width, 1.0f);
+    }
+    return w;
+}
+
+namespace {
+
+// Per-thread rows for one ray row of the factor model: every layer's samples
+// for every frame, then the products.
+struct RayRowScratch {
+    std::vector<float> samples;  // [m][k][W]
+    std::vector<float> model;    // L̃ row
+    RayRowScratch(int frames, int layers, int width)
+        : samples(std::size_t(frames) * layers * width), model(std::size_t(width)) {}
+};
+
+// Samples every layer of every frame on ray row j of view v over columns
+// [c0, c1) and forms L̃ there; returns Σ (scale·b − L̃)² over those columns.
+double model_row(const RayGeometry& g, const solvers::Factors& f, int v, int j, int c0, int c1, const float* target,
+                 float scale, RayRowScratch& s) {
+    const int W = g.width(), K = g.layer_count(), M = f.frames;
+    std::fill(s.model.begin() + c0, s.model.begin() + c1, 0.0f);
+    const float inv_m = 1.0f / float(M);
+    for (int m = 0; m < M; ++m) {
+        float* prod = nullptr;
+        for (int k = 0; k < K; ++k) {
+            float* row = s.samples.data() + (std::size_t(m) * K + k) * W;
+            std::fill(row + c0, row + c1, 0.0f);
+            sample_row_add(row, c0, c1, j, layer_plane(g, f.at(m, k).data()), g.shift(v, k));
+            prod = row;
+        }
+        // L̃ += (1/M) Π_k samples.
+        float* acc = s.model.data();
+        for (int i = c0; i < c1; ++i) {
+            float p = inv_m;
+            for (int k = 0; k < K; ++k) p *= s.samples[(std::size_t(m) * K + k) * W + i];
+            acc[i] += p;
+        }
+        (void)prod;
+    }
+    double err = 0;
+    for (int i = c0; i < c1; ++i) {
+        const float d = scale * target[i] - s.model[i];
+        err += double(d) * d;
+    }
+    return err;
+}
+
+}  // namespace
+
+ResidualNorm LayerFactorModel::update_terms(int k, const solvers::Factors& f, float target_scale,
+                                            std::vector<std::vector<float>>& numerator,
+                                            std::vector<std::vector<float>>& denominator) const {
+    const int W = g_.width(), H = g_.height(), K = g_.layer_count(), M = frames_;
+    CD_ASSERT(int(numerator.size()) == M && int(denominator.size()) == M, "update terms per frame");
+    constexpr int band = 16;
+    const int bands = (H + band - 1) / band;
+    std::vector<double> err(bands, 0.0);
+    parallel_for(0, bands, [&](std::int64_t bi) {
+        const int n0 = int(bi) * band, n1 = std::min(H, n0 + band);
+        RayRowScratch s(M, K, W);
+        // N_m and D_m for the ray rows of one view that this band gathers from.
+        const int span_rows = (n1 - n0) + 1;
+        std::vector<float> nd(std::size_t(2) * M * span_rows * W);
+        for (int v = 0; v < g_.view_count(); ++v) {
+            const Shift back = opposite(g_.shift(v, k));
+            const Rect& r = g_.valid(v);
+            const int j0 = std::max(n0 + back.ay, r.y), j1 = std::min(n1 + back.ay + 1, r.y + r.height);
+            if (j1 <= j0) continue;
+            const int c0 = r.x, c1 = r.x + r.width;
+            for (int j = j0; j < j1; ++j) {
+                const float* tgt = target_.data() + std::size_t(v) * g_.plane_size() + std::size_t(j) * W;
+                const double e = model_row(g_, f, v, j, c0, c1, tgt, target_scale, s);
+                // Each valid ray row is owned by exactly one band (see docs/lightfield.md).
+                if (j < n1 + back.ay) err[bi] += e;
+                for (int m = 0; m < M; ++m) {
+                    float* nrow = nd.data() + ((std::size_t(2 * m) * span_rows) + (j - j0)) * W;
+                    float* drow = nd.data() + ((std::size_t(2 * m + 1) * span_rows) + (j - j0)) * W;
+                    for (int i = c0; i < c1; ++i) {
+                        float q = 1.0f;
+                        for (int l = 0; l < K; ++l)
+                            if (l != k) q *= s.samples[(std::size_t(m) * K + l) * W + i];
+                        nrow[i] = tgt[i] * q;
+                        drow[i] = s.model[i] * q;
+                    }
+                }
+            }
+            for (int m = 0; m < M; ++m) {
+                const PlaneRef np{nd.data() + std::size_t(2 * m) * span_rows * W, W, j0, {c0, j0, c1 - c0, j1 - j0}};
+                const PlaneRef dp{nd.data() + std::size_t(2 * m + 1) * span_rows * W, W, j0, {c0, j0, c1 - c0, j1 - j0}};
+                for (int n = n0; n < n1; ++n) {
+                    sample_row_add(numerator[m].data() + std::size_t(n) * W, 0, W, n, np, back);
+                    sample_row_add(denominator[m].data() + std::size_t(n) * W, 0, W, n, dp, back);
+                }
+            }
+        }
+    });
+    return {sum_in_order(err), double(g_.valid_rays())};
+}
+
+ResidualNorm LayerFactorModel::error(const solvers::Factors& f, float target_scale) const {
+    const int W = g_.width(), H = g_.height();
+    const std::int64_t total = std::int64_t(g_.view_count()) * H;
+    std::vector<double> err(std::size_t(total), 0.0);
+    parallel_for_chunks(0, total, 16, [&](std::int64_t b, std::int64_t e) {
+        RayRowScratch s(frames_, g_.layer_count(), W);
+        for (std::int64_t row = b; row < e; ++row) {
+            const int v = int(row / H), j = int(row % H);
+            const Rect& r = g_.valid(v);
+            if (j < r.y || j >= r.y + r.height) continue;
+            const float* tgt = target_.data() + std::size_t(row) * W;
+            err[std::size_t(row)] = model_row(g_, f, v, j, r.x, r.x + r.width, tgt, target_scale, s);
+        }
+    });
+    return {sum_in_order(err), double(g_.valid_rays())};
+}
+
+std::vector<float> render_views(const RayGeometry& g, const std::vector<std::vector<const float*>>& layers,
+                                Combine combine) {
+    const int W = g.width(), H = g.height(), K = g.layer_count();
+    const int M = int(layers.size());
+    CD_ASSERT(M >= 1, "render needs a frame");
+    for (const auto& fr : layers) CD_ASSERT(int(fr.size()) == K, "render: {} layers for {}", fr.size(), K);
+    std::vector<float> out(std::size_t(g.view_count()) * g.plane_size(), 0.0f);
+    parallel_for(0, std::int64_t(g.view_count()) * H, [&](std::int64_t row) {
+        const int v = int(row / H), j = int(row % H);
+        const Rect& r = g.valid(v);
+        if (j < r.y || j >= r.y + r.height) return;
+        float* dst = out.data() + std::size_t(row) * W;
+        std::vector<float> sample(static_cast<std::size_t>(W)), acc(static_cast<std::size_t>(W));
+        for (int m = 0; m < M; ++m) {
+            std::fill(acc.begin(), acc.end(), combine == Combine::product ? 1.0f : 0.0f);
+            for (int k = 0; k < K; ++k) {
+                std::fill(sample.begin(), sample.end(), 0.0f);
+                sample_row_add(sample.data(), r.x, r.x + r.width, j, layer_plane(g, layers[m][k]), g.shift(v, k));
+                for (int i = r.x; i < r.x + r.width; ++i)
+                    acc[i] = combine == Combine::product ? acc[i] * sample[i] : acc[i] + sample[i];
+            }
+            for (int i = r.x; i < r.x + r.width; ++i) {
+                const float s = combine == Combine::product ? acc[i] : std::sin(acc[i]) * std::sin(acc[i]);
+                dst[i] += s / float(M);
+            }
+        }
+    });
+    return out;
+}
+
+}  // namespace compdisp::lightfield

@@ -1,0 +1,85 @@
+// The per-channel operators of a layered light field display over a RayGeometry.
+// Vectors are planes of width x height floats: rays view-major ([view][row][col]),
+// layers layer-major ([layer][row][col]); one colour channel at a time.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "displays/lightfield/geometry.h"
+#include "solvers/linear_operator.h"
+#include "solvers/ntf.h"
+
+namespace compdisp::lightfield {
+
+// P: the sum over layers of each ray's bilinear layer samples, on the valid rays
+// (other rays are 0). The log-transmittance of Layered 3D and the rotation
+// angle of a polarization field are both P applied to the layers.
+class LayerStackOperator : public solvers::LinearOperator {
+public:
+    explicit LayerStackOperator(const RayGeometry& g) : g_(g) {}
+    std::size_t rows() const override { return std::size_t(g_.view_count()) * g_.plane_size(); }
+    std::size_t cols() const override { return std::size_t(g_.layer_count()) * g_.plane_size(); }
+    void apply(std::span<const float> x, std::span<float> y) const override;
+    void apply_adjoint(std::span<const float> y, std::span<float> x) const override;
+    solvers::ResidualNorm weighted_residual(std::span<const float> x, std::span<const float> b,
+                                            std::span<const float> w, std::span<float> r) const override;
+    const RayGeometry& geometry() const { return g_; }
+
+private:
+    const RayGeometry& g_;
+};
+
+// P_k: one layer's samples on the valid rays (the factor operators of a tensor
+// display; used to check the fused model against the reference one).
+class SingleLayerOperator : public solvers::LinearOperator {
+public:
+    SingleLayerOperator(const RayGeometry& g, int layer) : g_(g), k_(layer) {}
+    std::size_t rows() const override { return std::size_t(g_.view_count()) * g_.plane_size(); }
+    std::size_t cols() const override { return g_.plane_size(); }
+    void apply(std::span<const float> x, std::span<float> y) const override;
+    void apply_adjoint(std::span<const float> y, std::span<float> x) const override;
+
+private:
+    const RayGeometry& g_;
+    int k_;
+};
+
+// 1 on the valid rays, 0 elsewhere (the ray weights of the factor models).
+std::vector<float> valid_ray_weights(const RayGeometry& g);
+
+// The tensor display (and HR3D, its two-layer case): L̃ = (1/M) Σ_m Π_k P_k f_k^m
+// with weight 1 on the valid rays, the update terms computed in one fused pass
+// per layer: bands of layer rows gather from the ray rows they need, which are
+// computed on the fly, so no ray-sized vector besides the target exists.
+class LayerFactorModel : public solvers::FactorModel {
+public:
+    // target: the view planes of one channel (view_count() * plane_size()).
+    LayerFactorModel(const RayGeometry& g, int frames, std::span<const float> target)
+        : g_(g), frames_(frames), target_(target) {}
+    int factor_count() const override { return g_.layer_count(); }
+    int frame_count() const override { return frames_; }
+    std::size_t factor_size(int) const override { return g_.plane_size(); }
+    solvers::ResidualNorm update_terms(int k, const solvers::Factors& f, float target_scale,
+                                       std::vector<std::vector<float>>& numerator,
+                                       std::vector<std::vector<float>>& denominator) const override;
+    solvers::ResidualNorm error(const solvers::Factors& f, float target_scale) const override;
+
+private:
+    const RayGeometry& g_;
+    int frames_;
+    std::span<const float> target_;
+};
+
+// How layer values combine along a ray.
+enum class Combine {
+    product,       // attenuation: the product of transmittances, averaged over frames
+    sin2_of_sum,   // polarization rotation between crossed polarizers: sin²(Σ θ)
+};
+
+// Renders every view of `g` from layer planes layers[m][k] (one channel):
+// view-major planes, 0 outside each view's valid rays.
+std::vector<float> render_views(const RayGeometry& g, const std::vector<std::vector<const float*>>& layers,
+                                Combine combine);
+
+}  // namespace compdisp::lightfield

@@ -1,0 +1,68 @@
+// The display description of the `lightfield` family (docs/lightfield.md):
+// a stack of layers in front of a backlight, optionally time-multiplexed.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/lightfield.h"
+
+namespace compdisp::lightfield {
+
+enum class Method {
+    layered3d,         // attenuation layers, log-domain SART (Wetzstein et al. 2011)
+    polarization,      // polarization-rotating layers between crossed polarizers, SART on angles (2011)
+    hr3d,              // two attenuation layers x T frames, weighted NMF (Lanman et al. 2010)
+    tensor,            // N layers x M frames (+ directional backlight), weighted NTF (Wetzstein et al. 2012)
+    parallax_barrier,  // conventional: rear interlaced views behind a slit mask
+    lenslet,           // conventional: integral imaging, a lens per n x n panel pixels
+};
+std::vector<std::string> method_names();
+std::string method_name(Method m);
+Method method_from_name(const std::string& name, const std::string& file, const std::string& field);
+
+struct SolverParams {
+    std::string name = "sart";    // layered3d: sart | projected_gradient; polarization: sart; hr3d/tensor: ntf
+    int iterations = 15;          // [1, 10000]
+    double tolerance_db = 0.0;    // stop when an iteration gains less (0: never)
+    double brightness = 1.0;      // β: the display reproduces β·L, (0, 1]
+    double min_transmittance = 0.001;  // layered3d: lower box constraint t_min, (0, 1)
+    unsigned seed = 1;            // hr3d/tensor: the seeded random start
+    bool track_psnr = true;       // linear-light PSNR of every iterate in the report (one extra forward pass)
+};
+
+struct LightFieldDisplay {
+    std::string source;
+    Method method = Method::layered3d;
+    std::vector<double> depths_mm;     // layer depths, rear to front, positive towards the viewer
+    double pitch_mm = 0.25;            // layer pixel pitch
+    std::optional<std::pair<int, int>> resolution;  // layer width, height; default: the light field's views
+    int frames = 1;                    // time-multiplexed frames (hr3d, tensor)
+    bool directional_backlight = false;  // tensor: a directional backlight mode
+    int backlight_angular = 4;         // its angular samples per axis (lens of n x n backlight pixels)
+    int layer_bits = 8;                // drive signal bit depth
+    double layer_gamma = 1.0;          // response: transmittance (or rotation / (π/2)) = code^gamma
+    double fov_x_deg = 10.0, fov_y_deg = 10.0;  // field of view spanned by the views
+    bool fov_given = false;
+    std::optional<std::pair<int, int>> views;   // rows, cols the display is designed for (must match the light field)
+    int barrier_views = 8;             // parallax barrier: views per slit; lenslet: pixels per lens (each axis)
+    std::optional<double> peak_nits;   // backlight luminance; enables PU21-PSNR
+    SolverParams solver;
+
+    int layer_count() const { return int(depths_mm.size()); }
+    double thickness_mm() const;
+};
+
+LightFieldDisplay parse_display(const ConfigNode& root);
+Json to_json(const LightFieldDisplay& d);
+
+// Checks the display against a light field (view grid, resolution, how far the
+// outer views shift the outer layers); throws UserError naming the field.
+void validate(const LightFieldDisplay& d, const LightField& lf);
+
+// The defaults of a method (what the compare table runs).
+LightFieldDisplay default_display(Method m, int layers, int frames);
+
+}  // namespace compdisp::lightfield

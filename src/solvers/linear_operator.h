@@ -1,0 +1,34 @@
+// A matrix-free linear operator A: R^cols -> R^rows. Solvers only ever apply A
+// and its transpose; no matrix is stored (a light field display's rays x pixels
+// matrix would need gigabytes).
+#pragma once
+
+#include <cstddef>
+#include <span>
+
+namespace compdisp::solvers {
+
+// Squared residual of a weighted residual evaluation: sum of (b - Ax)^2 over the
+// rows whose weight is positive, and how many such rows there are.
+struct ResidualNorm {
+    double sum_squares = 0;
+    double rows = 0;
+};
+
+class LinearOperator {
+public:
+    virtual ~LinearOperator() = default;
+    virtual std::size_t rows() const = 0;
+    virtual std::size_t cols() const = 0;
+    // y = A x (x has cols() entries, y rows()).
+    virtual void apply(std::span<const float> x, std::span<float> y) const = 0;
+    // x = A^T y.
+    virtual void apply_adjoint(std::span<const float> y, std::span<float> x) const = 0;
+    // r = w * (b - A x) element-wise; returns the unweighted residual norm over
+    // rows with w > 0. Operators override it to fuse the passes (the default
+    // applies A, then combines).
+    virtual ResidualNorm weighted_residual(std::span<const float> x, std::span<const float> b,
+                                           std::span<const float> w, std::span<float> r) const;
+};
+
+}  // namespace compdisp::solvers

@@ -1,0 +1,65 @@
+#include "solvers/sart.h"
+
+#include <algorithm>
+
+#include "core/error.h"
+#include "core/parallel.h"
+
+namespace compdisp::solvers {
+
+namespace {
+constexpr std::int64_t kGrain = 1 << 16;
+
+void invert_nonzero(std::vector<float>& v) {
+    parallel_for_chunks(0, std::int64_t(v.size()), kGrain, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t i = b; i < e; ++i) v[i] = v[i] != 0.0f ? 1.0f / v[i] : 0.0f;
+    });
+}
+}  // namespace
+
+void Sart::prepare() {
+    const std::vector<float> ones_x(op_.cols(), 1.0f);
+    w_.assign(op_.rows(), 0.0f);
+    op_.apply(ones_x, w_);
+    invert_nonzero(w_);
+    const std::vector<float> ones_y(op_.rows(), 1.0f);
+    v_.assign(op_.cols(), 0.0f);
+    op_.apply_adjoint(ones_y, v_);
+    invert_nonzero(v_);
+}
+
+SolveStatus Sart::solve(std::span<const float> b, std::span<float> x) {
+    CD_ASSERT(b.size() == op_.rows() && x.size() == op_.cols(), "SART sizes: b {} of {}, x {} of {}", b.size(),
+              op_.rows(), x.size(), op_.cols());
+    if (w_.size() != op_.rows() || v_.size() != op_.cols()) prepare();
+    begin();
+    residual_.resize(op_.rows());
+    update_.resize(op_.cols());
+    const float lo = lower_, hi = upper_;
+    const std::int64_t n = std::int64_t(x.size());
+    parallel_for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
+        for (std::int64_t i = s; i < e; ++i) x[i] = std::clamp(x[i], lo, hi);
+    });
+    const bool own_metric = !settings_.error_metric;
+    auto score = [&](const ResidualNorm& r) {
+        return own_metric ? residual_psnr(r.sum_squares, r.rows, settings_.error_peak) : settings_.error_metric(x);
+    };
+    ResidualNorm norm = op_.weighted_residual(x, b, w_, residual_);
+    if (record(0, score(norm))) return status_;
+    for (int k = 1;; ++k) {
+        op_.apply_adjoint(residual_, update_);
+        const float* v = v_.data();
+        const float* u = update_.data();
+        float* xs = x.data();
+        parallel_for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
+            for (std::int64_t i = s; i < e; ++i) xs[i] = std::clamp(xs[i] + v[i] * u[i], lo, hi);
+        });
+        // The residual of the new iterate is both this iteration's error and the
+        // next iteration's input.
+        norm = op_.weighted_residual(x, b, w_, residual_);
+        if (record(k, score(norm))) break;
+    }
+    return status_;
+}
+
+}  // namespace compdisp::solvers
