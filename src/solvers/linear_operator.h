@@ -27,6 +27,12 @@ public:
     // r = w * (b - A x) element-wise; returns the unweighted residual norm over
     // rows with w > 0. Operators override it to fuse the passes (the default
     // applies A, then combines).
+    // A·1 (the row sums) when the operator knows them in closed form; returns
+    // false when not (callers then apply A to a vector of ones).
+    virtual bool row_sums(std::span<float> out) const {
+        (void)out;
+        return false;
+    }
     virtual ResidualNorm weighted_residual(std::span<const float> x, std::span<const float> b,
                                            std::span<const float> w, std::span<float> r) const;
 };

@@ -18,13 +18,16 @@ void invert_nonzero(std::vector<float>& v) {
 }  // namespace
 
 void Sart::prepare() {
-    const std::vector<float> ones_x(op_.cols(), 1.0f);
-    w_.assign(op_.rows(), 0.0f);
-    op_.apply(ones_x, w_);
+    w_.resize(op_.rows());
+    if (!op_.row_sums(w_)) {
+        const std::vector<float> ones_x(op_.cols(), 1.0f);
+        op_.apply(ones_x, w_);
+    }
     invert_nonzero(w_);
-    const std::vector<float> ones_y(op_.rows(), 1.0f);
-    v_.assign(op_.cols(), 0.0f);
-    op_.apply_adjoint(ones_y, v_);
+    // The residual buffer holds the ones for Aᵀ·1 (no extra ray-sized vector).
+    residual_.assign(op_.rows(), 1.0f);
+    v_.resize(op_.cols());
+    op_.apply_adjoint(residual_, v_);
     invert_nonzero(v_);
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 
 #include "core/error.h"
@@ -37,30 +38,63 @@ Shift opposite(const Shift& s) {
     return o;
 }
 
-// Cloned for AVX2+FMA: the interior loop is two unaligned loads and two FMAs
-// per 8 outputs.
-[[gnu::target_clones("arch=x86-64-v3", "default")]]
-void blend_row_add(float* dst, int i0, int i1, const float* src, int lo, int hi, int a, float w0, float w1) {
-    if (i1 <= i0 || hi <= lo) return;
-    auto tap = [&](int t) { return t >= lo && t < hi ? src[t] : 0.0f; };
-    // Both taps inside for i in [lo - a, hi - a - 1).
+namespace {
+
+// dst[i] += a0·S0(i+a) + a1·S0(i+a+1) + b0·S1(i+a) + b1·S1(i+a+1), zero outside
+// [lo, hi): the two rows of a bilinear sample in one pass over dst.
+template <int Dummy>
+inline void blend2_body(float* __restrict dst, int i0, int i1, const float* __restrict r0, const float* __restrict r1,
+                        int lo, int hi, int a, float a0, float a1, float b0, float b1) {
+    auto tap = [&](const float* r, int t) { return t >= lo && t < hi ? r[t] : 0.0f; };
     const int in0 = std::clamp(lo - a, i0, i1);
     const int in1 = std::clamp(hi - a - 1, in0, i1);
-    for (int i = i0; i < in0; ++i) dst[i] += w0 * tap(i + a) + w1 * tap(i + a + 1);
-    const float* s0 = src + a;
-    const float* s1 = src + a + 1;
-    for (int i = in0; i < in1; ++i) dst[i] += w0 * s0[i] + w1 * s1[i];
-    for (int i = in1; i < i1; ++i) dst[i] += w0 * tap(i + a) + w1 * tap(i + a + 1);
+    for (int i = i0; i < in0; ++i)
+        dst[i] += a0 * tap(r0, i + a) + a1 * tap(r0, i + a + 1) + b0 * tap(r1, i + a) + b1 * tap(r1, i + a + 1);
+    const float* p0 = r0 + a;
+    const float* p1 = r1 + a;
+    for (int i = in0; i < in1; ++i) dst[i] += a0 * p0[i] + a1 * p0[i + 1] + b0 * p1[i] + b1 * p1[i + 1];
+    for (int i = in1; i < i1; ++i)
+        dst[i] += a0 * tap(r0, i + a) + a1 * tap(r0, i + a + 1) + b0 * tap(r1, i + a) + b1 * tap(r1, i + a + 1);
+}
+
+void blend2_default(float* dst, int i0, int i1, const float* r0, const float* r1, int lo, int hi, int a, float a0,
+                    float a1, float b0, float b1) {
+    blend2_body<0>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
+}
+
+// AVX2 + FMA: four unaligned loads and four FMAs per 8 outputs.
+[[gnu::target("avx2,fma")]] void blend2_avx2(float* dst, int i0, int i1, const float* r0, const float* r1, int lo,
+                                             int hi, int a, float a0, float a1, float b0, float b1) {
+    blend2_body<1>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
+}
+
+using Blend2 = void (*)(float*, int, int, const float*, const float*, int, int, int, float, float, float, float);
+Blend2 pick_blend2() {
+    const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+                      std::getenv("COMPDISP_NO_AVX2") == nullptr;
+    return avx2 ? &blend2_avx2 : &blend2_default;
+}
+const Blend2 blend2 = pick_blend2();
+
+}  // namespace
+
+void blend_row_add(float* dst, int i0, int i1, const float* src, int lo, int hi, int a, float w0, float w1) {
+    if (i1 <= i0 || hi <= lo) return;
+    blend2(dst, i0, i1, src, src, lo, hi, a, w0, w1, 0.0f, 0.0f);
 }
 
 void sample_row_add(float* dst, int i0, int i1, int j, const PlaneRef& src, const Shift& s) {
     const int lo = src.valid.x, hi = src.valid.x + src.valid.width;
+    if (i1 <= i0 || hi <= lo) return;
     const int r0 = src.valid.y, r1 = src.valid.y + src.valid.height;
     const int row = j + s.ay;
-    if (s.wy0 != 0.0f && row >= r0 && row < r1)
-        blend_row_add(dst, i0, i1, src.row(row), lo, hi, s.ax, s.wy0 * s.wx0, s.wy0 * s.wx1);
-    if (s.wy1 != 0.0f && row + 1 >= r0 && row + 1 < r1)
-        blend_row_add(dst, i0, i1, src.row(row + 1), lo, hi, s.ax, s.wy1 * s.wx0, s.wy1 * s.wx1);
+    const bool top = s.wy0 != 0.0f && row >= r0 && row < r1;
+    const bool bottom = s.wy1 != 0.0f && row + 1 >= r0 && row + 1 < r1;
+    if (!top && !bottom) return;
+    const float* p0 = top ? src.row(row) : src.row(row + 1);
+    const float* p1 = bottom ? src.row(row + 1) : p0;
+    const float t = top ? s.wy0 : 0.0f, b = bottom ? s.wy1 : 0.0f;
+    blend2(dst, i0, i1, p0, p1, lo, hi, s.ax, t * s.wx0, t * s.wx1, b * s.wx0, b * s.wx1);
 }
 
 std::vector<ViewDirection> RayGeometry::grid_views(int rows, int cols, double fov_x_deg, double fov_y_deg) {

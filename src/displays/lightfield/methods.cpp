@@ -77,8 +77,24 @@ std::vector<float> channel_planes(const LightField& lf, int c) {
     return out;
 }
 
+struct SolveWorkspace::State {
+    const RayGeometry* geometry = nullptr;
+    std::unique_ptr<LayerStackOperator> op;
+    std::unique_ptr<solvers::Sart> sart;
+    std::vector<float> b;
+};
+SolveWorkspace::SolveWorkspace() : state(std::make_unique<State>()) {}
+SolveWorkspace::~SolveWorkspace() = default;
+
 ChannelResult solve_channel(const LightFieldDisplay& d, const RayGeometry& g, std::span<const float> target,
-                            const ProgressCallback& progress, const std::string& stage) {
+                            const ProgressCallback& progress, const std::string& stage, SolveWorkspace* workspace) {
+    SolveWorkspace local;
+    SolveWorkspace::State& ws = workspace ? *workspace->state : *local.state;
+    if (ws.geometry != &g) {
+        ws.geometry = &g;
+        ws.op = std::make_unique<LayerStackOperator>(g);
+        ws.sart.reset();
+    }
     ChannelResult res;
     const std::size_t plane = g.plane_size();
     const int K = g.layer_count();
@@ -90,11 +106,12 @@ ChannelResult solve_channel(const LightFieldDisplay& d, const RayGeometry& g, st
     settings.stage = stage;
     if (d.method == Method::layered3d || d.method == Method::polarization) {
         const bool polar = d.method == Method::polarization;
-        LayerStackOperator op(g);
+        const LayerStackOperator& op = *ws.op;
         // Layered 3D: log L = P log t with log t in [log t_min, 0]; the darkest
         // reachable value is t_min^K. Polarization: θ̄ = asin(√L), θ in [0, π/2].
         const float floor_log = float(K * std::log(d.solver.min_transmittance));
-        std::vector<float> b(target.size());
+        std::vector<float>& b = ws.b;
+        b.resize(target.size());
         parallel_for_chunks(0, std::int64_t(b.size()), 1 << 16, [&](std::int64_t s, std::int64_t e) {
             for (std::int64_t i = s; i < e; ++i) {
                 const float l = std::clamp(beta * target[i], 0.0f, 1.0f);
@@ -115,7 +132,8 @@ ChannelResult solve_channel(const LightFieldDisplay& d, const RayGeometry& g, st
             pg.solve(b, x);
             res.psnr = pg.error(), res.iterations = pg.iterations(), res.status = pg.status();
         } else {
-            solvers::Sart sart(op);
+            if (!ws.sart) ws.sart = std::make_unique<solvers::Sart>(op);
+            solvers::Sart& sart = *ws.sart;
             sart.set_bounds(lo, hi);
             sart.set_settings(settings);
             sart.solve(b, x);
@@ -262,10 +280,11 @@ Solution generate(const LightFieldDisplay& d, const LightField& lf, const Progre
         s.values.assign(std::size_t(planes_per_channel), Image(W, H, C));
         std::vector<std::vector<double>> histories;
         std::vector<std::string> statuses;
+        SolveWorkspace workspace;
         for (int c = 0; c < C; ++c) {
             const auto target = channel_planes(lf, c);
             const std::string stage = fmt::format("{} channel {}/{}", method_name(d.method), c + 1, C);
-            ChannelResult r = solve_channel(d, g, target, progress, stage);
+            ChannelResult r = solve_channel(d, g, target, progress, stage, &workspace);
             for (int p = 0; p < planes_per_channel; ++p) {
                 Image& img = s.values[std::size_t(p)];
                 const auto& src = r.layers[std::size_t(p)];

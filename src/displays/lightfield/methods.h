@@ -3,6 +3,7 @@
 // in turn keeps one channel's ray-sized buffers in memory, not three).
 #pragma once
 
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -30,9 +31,19 @@ struct ChannelResult {
     solvers::SolveStatus status = solvers::SolveStatus::not_run;
 };
 
+// Buffers that the channels of one geometry share: the operator, SART's row and
+// column weights (computed once) and the right-hand side.
+struct SolveWorkspace {
+    SolveWorkspace();
+    ~SolveWorkspace();
+    struct State;
+    std::unique_ptr<State> state;
+};
+
 // Solves one channel: `target` is the channel's view planes in linear light.
 ChannelResult solve_channel(const LightFieldDisplay& d, const RayGeometry& g, std::span<const float> target,
-                            const ProgressCallback& progress, const std::string& stage);
+                            const ProgressCallback& progress, const std::string& stage,
+                            SolveWorkspace* workspace = nullptr);
 
 // The layer images of a display ([m][k], linear values in [0, 1] per channel)
 // and the drive signals quantized at the layer bit depth through the response.

@@ -47,16 +47,19 @@ void LayerStackOperator::apply(std::span<const float> x, std::span<float> y) con
 
 void LayerStackOperator::apply_adjoint(std::span<const float> y, std::span<float> x) const {
     CD_ASSERT(x.size() == cols() && y.size() == rows(), "layer stack operator sizes");
-    const int H = g_.height(), W = g_.width();
-    parallel_for_chunks(0, std::int64_t(g_.layer_count()) * H, 8, [&](std::int64_t b, std::int64_t e) {
-        for (std::int64_t lr = b; lr < e; ++lr) {
-            const int k = int(lr / H), n = int(lr % H);
-            float* out = x.data() + std::size_t(lr) * W;
-            std::fill(out, out + W, 0.0f);
-            for (int v = 0; v < g_.view_count(); ++v)
-                sample_row_add(out, 0, W, n, view_plane(g_, y.data() + std::size_t(v) * g_.plane_size(), v),
-                               opposite(g_.shift(v, k)));
-        }
+    const int H = g_.height(), W = g_.width(), K = g_.layer_count();
+    // Row n of every layer in turn: the ray rows the K layers gather from lie
+    // within a few rows of each other, so each ray plane streams from memory once
+    // per pass instead of once per layer.
+    parallel_for_chunks(0, H, 4, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t n = b; n < e; ++n)
+            for (int k = 0; k < K; ++k) {
+                float* out = x.data() + std::size_t(k) * g_.plane_size() + std::size_t(n) * W;
+                std::fill(out, out + W, 0.0f);
+                for (int v = 0; v < g_.view_count(); ++v)
+                    sample_row_add(out, 0, W, int(n), view_plane(g_, y.data() + std::size_t(v) * g_.plane_size(), v),
+                                   opposite(g_.shift(v, k)));
+            }
     });
 }
 
@@ -90,6 +93,22 @@ ResidualNorm LayerStackOperator::weighted_residual(std::span<const float> x, std
         counts[s / grain] = n;
     });
     return {sum_in_order(sums), sum_in_order(counts)};
+}
+
+bool LayerStackOperator::row_sums(std::span<float> out) const {
+    CD_ASSERT(out.size() == rows(), "row sums size");
+    const int H = g_.height(), W = g_.width();
+    const float K = float(g_.layer_count());
+    parallel_for_chunks(0, std::int64_t(g_.view_count()) * H, 64, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t row = b; row < e; ++row) {
+            const int v = int(row / H), j = int(row % H);
+            const Rect& r = g_.valid(v);
+            float* o = out.data() + std::size_t(row) * W;
+            std::fill(o, o + W, 0.0f);
+            if (j >= r.y && j < r.y + r.height) std::fill(o + r.x, o + r.x + r.width, K);
+        }
+    });
+    return true;
 }
 
 void SingleLayerOperator::apply(std::span<const float> x, std::span<float> y) const {

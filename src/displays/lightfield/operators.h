@@ -24,6 +24,8 @@ public:
     void apply_adjoint(std::span<const float> y, std::span<float> x) const override;
     solvers::ResidualNorm weighted_residual(std::span<const float> x, std::span<const float> b,
                                             std::span<const float> w, std::span<float> r) const override;
+    // K on the valid rays (every layer's bilinear weights sum to 1 there), 0 elsewhere.
+    bool row_sums(std::span<float> out) const override;
     const RayGeometry& geometry() const { return g_; }
 
 private:

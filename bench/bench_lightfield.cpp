@@ -1,0 +1,131 @@
+// The Layered 3D reference problem of issue 5 (7x7 views of 384x512 RGB, 5
+// layers over 16.7 mm, 10° field of view, 15 SART iterations) and a tensor
+// display (3 layers x 3 frames, 50 NTF iterations) on the same light field, plus
+// the operator passes alone for the bandwidth comparison. Counters: seconds per
+// iteration, the bytes an iteration must move (analytic, see
+// docs/performance.md), and the process's peak RSS.
+#include <sys/resource.h>
+
+#include <benchmark/benchmark.h>
+
+#include "displays/lightfield/methods.h"
+#include "displays/lightfield/operators.h"
+#include "displays/lightfield/synth.h"
+#include "solvers/sart.h"
+
+using namespace compdisp;
+using namespace compdisp::lightfield;
+
+namespace {
+
+constexpr int kW = 512, kH = 384, kN = 7;
+constexpr double kPitch = 0.25;  // a 128 x 96 mm display
+
+const LightField& reference_lf() {
+    static const LightField lf = [] {
+        Scene s = demo_scene(kW, kH, kN, kN);
+        s.pitch_mm = kPitch;
+        s.supersample = 1;
+        return render_scene(s);
+    }();
+    return lf;
+}
+
+const std::vector<std::vector<float>>& reference_targets() {
+    static const std::vector<std::vector<float>> t = [] {
+        std::vector<std::vector<float>> v;
+        for (int c = 0; c < 3; ++c) v.push_back(channel_planes(reference_lf(), c));
+        return v;
+    }();
+    return t;
+}
+
+double peak_rss_mib() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_maxrss) / 1024.0;
+}
+
+LightFieldDisplay display(Method m, int layers, int frames, int iterations) {
+    LightFieldDisplay d = default_display(m, layers, frames);
+    d.pitch_mm = kPitch;
+    d.solver.iterations = iterations;
+    d.solver.track_psnr = false;
+    return d;
+}
+
+void solve_all_channels(benchmark::State& state, const LightFieldDisplay& d, double bytes_per_iteration) {
+    const RayGeometry g = make_geometry(d, kW, kH, kN, kN);
+    const auto& targets = reference_targets();
+    double psnr = 0;
+    for (auto _ : state) {
+        SolveWorkspace ws;
+        for (int c = 0; c < 3; ++c) {
+            const ChannelResult r = solve_channel(d, g, targets[std::size_t(c)], {}, "bench", &ws);
+            psnr += r.psnr.back();
+            benchmark::DoNotOptimize(r.layers.data());
+        }
+    }
+    const double its = double(state.iterations()) * d.solver.iterations;
+    state.counters["s_per_iteration"] = benchmark::Counter(its, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    state.counters["bytes_per_iteration"] = bytes_per_iteration;
+    state.counters["bytes_per_second"] = benchmark::Counter(bytes_per_iteration * its, benchmark::Counter::kIsRate);
+    state.counters["final_psnr_solver_domain"] = psnr / (3.0 * double(state.iterations()));
+    state.counters["peak_rss_MiB"] = peak_rss_mib();
+}
+
+// Per channel and SART iteration: the fused forward + residual reads b and W and
+// writes r (3 ray planes), the adjoint reads r (1); layers are cache-resident.
+void BM_Layered3D_Reference_Sart15(benchmark::State& state) {
+    const LightFieldDisplay d = display(Method::layered3d, 5, 1, 15);
+    const double rays = double(kN * kN) * kW * kH;
+    solve_all_channels(state, d, 3 * 4.0 * rays * 4.0);
+}
+BENCHMARK(BM_Layered3D_Reference_Sart15)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+
+void BM_Layered3D_Reference_ProjectedGradient15(benchmark::State& state) {
+    LightFieldDisplay d = display(Method::layered3d, 5, 1, 15);
+    d.solver.name = "projected_gradient";
+    const double rays = double(kN * kN) * kW * kH;
+    solve_all_channels(state, d, 3 * 4.0 * rays * 5.0);
+}
+BENCHMARK(BM_Layered3D_Reference_ProjectedGradient15)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+
+// Per channel, layer pass and NTF iteration: the target is read once (plus a
+// 1/16 halo); everything else is computed on the fly.
+void BM_Tensor3x3_Reference_Ntf50(benchmark::State& state) {
+    const LightFieldDisplay d = display(Method::tensor, 3, 3, 50);
+    const double rays = double(kN * kN) * kW * kH;
+    solve_all_channels(state, d, 3 * 3 * 4.0 * rays * (17.0 / 16.0));
+}
+BENCHMARK(BM_Tensor3x3_Reference_Ntf50)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+
+void BM_LayerStack_Forward(benchmark::State& state) {
+    const LightFieldDisplay d = display(Method::layered3d, 5, 1, 1);
+    const RayGeometry g = make_geometry(d, kW, kH, kN, kN);
+    LayerStackOperator op(g);
+    std::vector<float> x(op.cols(), -0.1f), y(op.rows());
+    for (auto _ : state) {
+        op.apply(x, y);
+        benchmark::DoNotOptimize(y.data());
+    }
+    state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(op.rows() * 4));
+}
+BENCHMARK(BM_LayerStack_Forward)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_LayerStack_Adjoint(benchmark::State& state) {
+    const LightFieldDisplay d = display(Method::layered3d, 5, 1, 1);
+    const RayGeometry g = make_geometry(d, kW, kH, kN, kN);
+    LayerStackOperator op(g);
+    std::vector<float> x(op.cols()), y(op.rows(), 0.5f);
+    for (auto _ : state) {
+        op.apply_adjoint(y, x);
+        benchmark::DoNotOptimize(x.data());
+    }
+    state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(op.rows() * 4));
+}
+BENCHMARK(BM_LayerStack_Adjoint)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
