@@ -30,3 +30,4 @@ target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdis
 add_dependencies(cli_tests compdisp)
 
 compdisp_test(solvers_tests SOURCES solvers/solvers_test.cpp LIBS compdisp::lightfield compdisp::solvers)
+compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp LIBS compdisp::lightfield)

@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "solvers/loops.h"
 
 namespace compdisp::solvers {
 
@@ -58,7 +59,7 @@ SolveStatus MultiplicativeNtf::solve(Factors& f) {
                 float* x = f.at(m, k).data();
                 const float* nu = num[m].data();
                 const float* de = den[m].data();
-                parallel_for_chunks(0, std::int64_t(f.at(m, k).size()), 1 << 15, [&](std::int64_t s, std::int64_t e) {
+                for_chunks(0, std::int64_t(f.at(m, k).size()), 1 << 15, [&](std::int64_t s, std::int64_t e) {
                     for (std::int64_t i = s; i < e; ++i) x[i] = std::clamp(x[i] * (beta * nu[i]) / (de[i] + eps), lo, hi);
                 });
             }

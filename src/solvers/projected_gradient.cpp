@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "solvers/loops.h"
 
 namespace compdisp::solvers {
 
@@ -60,7 +61,7 @@ SolveStatus ProjectedGradient::solve(std::span<const float> b, std::span<float> 
         const float* base = momentum_ ? point.data() : x.data();
         float* xs = x.data();
         const float* g = grad.data();
-        parallel_for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
+        for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
             for (std::int64_t i = s; i < e; ++i) xs[i] = std::clamp(base[i] + step * g[i], lo, hi);
         });
         norm = op_.weighted_residual(x, b, w_, residual);

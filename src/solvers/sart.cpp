@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "solvers/loops.h"
 
 namespace compdisp::solvers {
 
@@ -11,7 +12,7 @@ namespace {
 constexpr std::int64_t kGrain = 1 << 16;
 
 void invert_nonzero(std::vector<float>& v) {
-    parallel_for_chunks(0, std::int64_t(v.size()), kGrain, [&](std::int64_t b, std::int64_t e) {
+    for_chunks(0, std::int64_t(v.size()), kGrain, [&](std::int64_t b, std::int64_t e) {
         for (std::int64_t i = b; i < e; ++i) v[i] = v[i] != 0.0f ? 1.0f / v[i] : 0.0f;
     });
 }
@@ -40,7 +41,7 @@ SolveStatus Sart::solve(std::span<const float> b, std::span<float> x) {
     update_.resize(op_.cols());
     const float lo = lower_, hi = upper_;
     const std::int64_t n = std::int64_t(x.size());
-    parallel_for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
+    for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
         for (std::int64_t i = s; i < e; ++i) x[i] = std::clamp(x[i], lo, hi);
     });
     const bool own_metric = !settings_.error_metric;
@@ -54,7 +55,7 @@ SolveStatus Sart::solve(std::span<const float> b, std::span<float> x) {
         const float* v = v_.data();
         const float* u = update_.data();
         float* xs = x.data();
-        parallel_for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
+        for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
             for (std::int64_t i = s; i < e; ++i) xs[i] = std::clamp(xs[i] + v[i] * u[i], lo, hi);
         });
         // The residual of the new iterate is both this iteration's error and the

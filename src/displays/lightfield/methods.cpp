@@ -8,6 +8,7 @@
 #include "core/color.h"
 #include "core/error.h"
 #include "core/parallel.h"
+#include "solvers/loops.h"
 #include "displays/lightfield/operators.h"
 #include "solvers/ntf.h"
 #include "solvers/projected_gradient.h"
@@ -27,7 +28,7 @@ double mapped_psnr(const RayGeometry& g, std::span<const float> x, std::span<con
     const int W = g.width(), H = g.height(), K = g.layer_count();
     const std::int64_t total = std::int64_t(g.view_count()) * H;
     std::vector<double> err(std::size_t(total), 0.0);
-    parallel_for_chunks(0, total, 16, [&](std::int64_t b, std::int64_t e) {
+    solvers::for_rows(total, std::int64_t(W) * K, 16, [&](std::int64_t b, std::int64_t e) {
         std::vector<float> row(static_cast<std::size_t>(W));
         for (std::int64_t r = b; r < e; ++r) {
             const int v = int(r / H), j = int(r % H);
@@ -112,7 +113,7 @@ ChannelResult solve_channel(const LightFieldDisplay& d, const RayGeometry& g, st
         const float floor_log = float(K * std::log(d.solver.min_transmittance));
         std::vector<float>& b = ws.b;
         b.resize(target.size());
-        parallel_for_chunks(0, std::int64_t(b.size()), 1 << 16, [&](std::int64_t s, std::int64_t e) {
+        solvers::for_chunks(0, std::int64_t(b.size()), 1 << 16, [&](std::int64_t s, std::int64_t e) {
             for (std::int64_t i = s; i < e; ++i) {
                 const float l = std::clamp(beta * target[i], 0.0f, 1.0f);
                 b[i] = polar ? std::asin(std::sqrt(l)) : std::max(floor_log, std::log(std::max(l, 1e-30f)));

@@ -5,10 +5,12 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "solvers/loops.h"
 
 namespace compdisp::lightfield {
 
 using solvers::ResidualNorm;
+using solvers::for_rows;
 
 namespace {
 
@@ -38,8 +40,8 @@ double sum_in_order(const std::vector<double>& parts) {
 
 void LayerStackOperator::apply(std::span<const float> x, std::span<float> y) const {
     CD_ASSERT(x.size() == cols() && y.size() == rows(), "layer stack operator sizes");
-    const int H = g_.height();
-    parallel_for_chunks(0, std::int64_t(g_.view_count()) * H, 32, [&](std::int64_t b, std::int64_t e) {
+    const int H = g_.height(), W = g_.width();
+    for_rows(std::int64_t(g_.view_count()) * H, std::int64_t(W) * g_.layer_count(), 32, [&](std::int64_t b, std::int64_t e) {
         for (std::int64_t row = b; row < e; ++row)
             forward_row(g_, x.data(), int(row / H), int(row % H), y.data() + std::size_t(row) * g_.width());
     });
@@ -51,7 +53,7 @@ void LayerStackOperator::apply_adjoint(std::span<const float> y, std::span<float
     // Row n of every layer in turn: the ray rows the K layers gather from lie
     // within a few rows of each other, so each ray plane streams from memory once
     // per pass instead of once per layer.
-    parallel_for_chunks(0, H, 4, [&](std::int64_t b, std::int64_t e) {
+    for_rows(H, std::int64_t(W) * K * g_.view_count(), 4, [&](std::int64_t b, std::int64_t e) {
         for (std::int64_t n = b; n < e; ++n)
             for (int k = 0; k < K; ++k) {
                 float* out = x.data() + std::size_t(k) * g_.plane_size() + std::size_t(n) * W;
@@ -70,7 +72,7 @@ ResidualNorm LayerStackOperator::weighted_residual(std::span<const float> x, std
     const std::int64_t total = std::int64_t(g_.view_count()) * H;
     constexpr std::int64_t grain = 32;
     std::vector<double> sums((total + grain - 1) / grain, 0.0), counts(sums.size(), 0.0);
-    parallel_for_chunks(0, total, grain, [&](std::int64_t s, std::int64_t e) {
+    for_rows(total, std::int64_t(W) * g_.layer_count(), grain, [&](std::int64_t s, std::int64_t e) {
         double ss = 0, n = 0;
         for (std::int64_t row = s; row < e; ++row) {
             const std::size_t off = std::size_t(row) * W;
@@ -198,7 +200,8 @@ ResidualNorm LayerFactorModel::update_terms(int k, const solvers::Factors& f, fl
     constexpr int band = 16;
     const int bands = (H + band - 1) / band;
     std::vector<double> err(bands, 0.0);
-    parallel_for(0, bands, [&](std::int64_t bi) {
+    for_rows(bands, std::int64_t(W) * band * g_.view_count() * K * M, 1, [&](std::int64_t bb, std::int64_t be) {
+      for (std::int64_t bi = bb; bi < be; ++bi) {
         const int n0 = int(bi) * band, n1 = std::min(H, n0 + band);
         RayRowScratch s(M, K, W);
         // N_m and D_m for the ray rows of one view that this band gathers from.
@@ -236,6 +239,7 @@ ResidualNorm LayerFactorModel::update_terms(int k, const solvers::Factors& f, fl
                 }
             }
         }
+      }
     });
     return {sum_in_order(err), double(g_.valid_rays())};
 }
@@ -244,7 +248,7 @@ ResidualNorm LayerFactorModel::error(const solvers::Factors& f, float target_sca
     const int W = g_.width(), H = g_.height();
     const std::int64_t total = std::int64_t(g_.view_count()) * H;
     std::vector<double> err(std::size_t(total), 0.0);
-    parallel_for_chunks(0, total, 16, [&](std::int64_t b, std::int64_t e) {
+    for_rows(total, std::int64_t(W) * g_.layer_count() * frames_, 16, [&](std::int64_t b, std::int64_t e) {
         RayRowScratch s(frames_, g_.layer_count(), W);
         for (std::int64_t row = b; row < e; ++row) {
             const int v = int(row / H), j = int(row % H);
