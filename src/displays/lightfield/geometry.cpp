@@ -42,39 +42,44 @@ namespace {
 
 // dst[i] += a0·S0(i+a) + a1·S0(i+a+1) + b0·S1(i+a) + b1·S1(i+a+1), zero outside
 // [lo, hi): the two rows of a bilinear sample in one pass over dst.
-template <int Dummy>
+template <bool Set>
 inline void blend2_body(float* __restrict dst, int i0, int i1, const float* __restrict r0, const float* __restrict r1,
                         int lo, int hi, int a, float a0, float a1, float b0, float b1) {
     auto tap = [&](const float* r, int t) { return t >= lo && t < hi ? r[t] : 0.0f; };
     const int in0 = std::clamp(lo - a, i0, i1);
     const int in1 = std::clamp(hi - a - 1, in0, i1);
+    auto out = [&](int i, float v) {
+        if constexpr (Set) dst[i] = v;
+        else dst[i] += v;
+    };
     for (int i = i0; i < in0; ++i)
-        dst[i] += a0 * tap(r0, i + a) + a1 * tap(r0, i + a + 1) + b0 * tap(r1, i + a) + b1 * tap(r1, i + a + 1);
+        out(i, a0 * tap(r0, i + a) + a1 * tap(r0, i + a + 1) + b0 * tap(r1, i + a) + b1 * tap(r1, i + a + 1));
     const float* p0 = r0 + a;
     const float* p1 = r1 + a;
-    for (int i = in0; i < in1; ++i) dst[i] += a0 * p0[i] + a1 * p0[i + 1] + b0 * p1[i] + b1 * p1[i + 1];
+    for (int i = in0; i < in1; ++i) out(i, a0 * p0[i] + a1 * p0[i + 1] + b0 * p1[i] + b1 * p1[i + 1]);
     for (int i = in1; i < i1; ++i)
-        dst[i] += a0 * tap(r0, i + a) + a1 * tap(r0, i + a + 1) + b0 * tap(r1, i + a) + b1 * tap(r1, i + a + 1);
+        out(i, a0 * tap(r0, i + a) + a1 * tap(r0, i + a + 1) + b0 * tap(r1, i + a) + b1 * tap(r1, i + a + 1));
 }
 
+template <bool Set>
 void blend2_default(float* dst, int i0, int i1, const float* r0, const float* r1, int lo, int hi, int a, float a0,
                     float a1, float b0, float b1) {
-    blend2_body<0>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
+    blend2_body<Set>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
 }
 
 // AVX2 + FMA: four unaligned loads and four FMAs per 8 outputs.
+template <bool Set>
 [[gnu::target("avx2,fma")]] void blend2_avx2(float* dst, int i0, int i1, const float* r0, const float* r1, int lo,
                                              int hi, int a, float a0, float a1, float b0, float b1) {
-    blend2_body<1>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
+    blend2_body<Set>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
 }
 
 using Blend2 = void (*)(float*, int, int, const float*, const float*, int, int, int, float, float, float, float);
-Blend2 pick_blend2() {
-    const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-                      std::getenv("COMPDISP_NO_AVX2") == nullptr;
-    return avx2 ? &blend2_avx2 : &blend2_default;
+bool use_avx2() {
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
 }
-const Blend2 blend2 = pick_blend2();
+const Blend2 blend2 = use_avx2() ? &blend2_avx2<false> : &blend2_default<false>;
+const Blend2 blend2_set = use_avx2() ? &blend2_avx2<true> : &blend2_default<true>;
 
 }  // namespace
 
@@ -95,6 +100,23 @@ void sample_row_add(float* dst, int i0, int i1, int j, const PlaneRef& src, cons
     const float* p1 = bottom ? src.row(row + 1) : p0;
     const float t = top ? s.wy0 : 0.0f, b = bottom ? s.wy1 : 0.0f;
     blend2(dst, i0, i1, p0, p1, lo, hi, s.ax, t * s.wx0, t * s.wx1, b * s.wx0, b * s.wx1);
+}
+
+void sample_row_set(float* dst, int i0, int i1, int j, const PlaneRef& src, const Shift& s) {
+    if (i1 <= i0) return;
+    const int lo = src.valid.x, hi = src.valid.x + src.valid.width;
+    const int r0 = src.valid.y, r1 = src.valid.y + src.valid.height;
+    const int row = j + s.ay;
+    const bool top = s.wy0 != 0.0f && row >= r0 && row < r1;
+    const bool bottom = s.wy1 != 0.0f && row + 1 >= r0 && row + 1 < r1;
+    if (hi <= lo || (!top && !bottom)) {
+        std::fill(dst + i0, dst + i1, 0.0f);
+        return;
+    }
+    const float* p0 = top ? src.row(row) : src.row(row + 1);
+    const float* p1 = bottom ? src.row(row + 1) : p0;
+    const float t = top ? s.wy0 : 0.0f, b = bottom ? s.wy1 : 0.0f;
+    blend2_set(dst, i0, i1, p0, p1, lo, hi, s.ax, t * s.wx0, t * s.wx1, b * s.wx0, b * s.wx1);
 }
 
 std::vector<ViewDirection> RayGeometry::grid_views(int rows, int cols, double fov_x_deg, double fov_y_deg) {

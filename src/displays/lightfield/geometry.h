@@ -40,6 +40,8 @@ void blend_row_add(float* dst, int i0, int i1, const float* src, int lo, int hi,
 
 // dst[i] += bilinear sample of `src` at (i, j) + shift, for i in [i0, i1).
 void sample_row_add(float* dst, int i0, int i1, int j, const PlaneRef& src, const Shift& s);
+// dst[i] = the same sample (no read of dst).
+void sample_row_set(float* dst, int i0, int i1, int j, const PlaneRef& src, const Shift& s);
 
 struct ViewDirection {
     double vx = 0, vy = 0;  // tan θx, tan θy

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "core/error.h"
 #include "core/parallel.h"
@@ -23,11 +24,18 @@ PlaneRef view_plane(const RayGeometry& g, const float* data, int v) {
 
 // One ray row of P x: the sum of every layer's samples over the valid columns.
 void forward_row(const RayGeometry& g, const float* x, int v, int j, float* row) {
-    std::fill(row, row + g.width(), 0.0f);
     const Rect& r = g.valid(v);
-    if (j < r.y || j >= r.y + r.height) return;
-    for (int k = 0; k < g.layer_count(); ++k)
-        sample_row_add(row, r.x, r.x + r.width, j, layer_plane(g, x + std::size_t(k) * g.plane_size()), g.shift(v, k));
+    if (j < r.y || j >= r.y + r.height || r.width == 0) {
+        std::fill(row, row + g.width(), 0.0f);
+        return;
+    }
+    std::fill(row, row + r.x, 0.0f);
+    std::fill(row + r.x + r.width, row + g.width(), 0.0f);
+    for (int k = 0; k < g.layer_count(); ++k) {
+        const PlaneRef layer = layer_plane(g, x + std::size_t(k) * g.plane_size());
+        if (k == 0) sample_row_set(row, r.x, r.x + r.width, j, layer, g.shift(v, k));
+        else sample_row_add(row, r.x, r.x + r.width, j, layer, g.shift(v, k));
+    }
 }
 
 double sum_in_order(const std::vector<double>& parts) {
@@ -150,44 +158,106 @@ std::vector<float> valid_ray_weights(const RayGeometry& g) {
 namespace {
 
 // Per-thread rows for one ray row of the factor model: every layer's samples
-// for every frame, then the products.
+// for every frame, the product of the other layers per frame, and L̃.
 struct RayRowScratch {
     std::vector<float> samples;  // [m][k][W]
+    std::vector<float> others;   // [m][W]: Π_{l≠k} samples
     std::vector<float> model;    // L̃ row
     RayRowScratch(int frames, int layers, int width)
-        : samples(std::size_t(frames) * layers * width), model(std::size_t(width)) {}
+        : samples(std::size_t(frames) * layers * width), others(std::size_t(frames) * width), model(std::size_t(width)) {}
 };
 
 // Samples every layer of every frame on ray row j of view v over columns
-// [c0, c1) and forms L̃ there; returns Σ (scale·b − L̃)² over those columns.
-double model_row(const RayGeometry& g, const solvers::Factors& f, int v, int j, int c0, int c1, const float* target,
-                 float scale, RayRowScratch& s) {
+// [c0, c1), forms the other layers' product for layer `k` (k < 0: none) and L̃
+// there; returns Σ (scale·b − L̃)² over those columns. Every inner loop runs
+// over contiguous columns, so it vectorizes.
+template <int Dummy>
+inline double model_row_body(const RayGeometry& g, const solvers::Factors& f, int v, int j, int c0, int c1, int k,
+                             const float* __restrict target, float scale, RayRowScratch& s) {
     const int W = g.width(), K = g.layer_count(), M = f.frames;
-    std::fill(s.model.begin() + c0, s.model.begin() + c1, 0.0f);
+    const int n = c1 - c0;
+    float* __restrict model = s.model.data() + c0;
+    std::fill(model, model + n, 0.0f);
     const float inv_m = 1.0f / float(M);
     for (int m = 0; m < M; ++m) {
-        float* prod = nullptr;
-        for (int k = 0; k < K; ++k) {
-            float* row = s.samples.data() + (std::size_t(m) * K + k) * W;
-            std::fill(row + c0, row + c1, 0.0f);
-            sample_row_add(row, c0, c1, j, layer_plane(g, f.at(m, k).data()), g.shift(v, k));
-            prod = row;
+        for (int l = 0; l < K; ++l) {
+            float* row = s.samples.data() + (std::size_t(m) * K + l) * W;
+            sample_row_set(row, c0, c1, j, {f.at(m, l).data(), W, 0, {0, 0, W, g.height()}}, g.shift(v, l));
         }
-        // L̃ += (1/M) Π_k samples.
-        float* acc = s.model.data();
-        for (int i = c0; i < c1; ++i) {
-            float p = inv_m;
-            for (int k = 0; k < K; ++k) p *= s.samples[(std::size_t(m) * K + k) * W + i];
-            acc[i] += p;
+        float* __restrict q = s.others.data() + std::size_t(m) * W + c0;
+        std::fill(q, q + n, inv_m);
+        for (int l = 0; l < K; ++l) {
+            if (l == k) continue;
+            const float* __restrict sl = s.samples.data() + (std::size_t(m) * K + l) * W + c0;
+            for (int i = 0; i < n; ++i) q[i] *= sl[i];
         }
-        (void)prod;
+        if (k >= 0) {
+            const float* __restrict sk = s.samples.data() + (std::size_t(m) * K + k) * W + c0;
+            for (int i = 0; i < n; ++i) model[i] += q[i] * sk[i];
+        } else {
+            for (int i = 0; i < n; ++i) model[i] += q[i];
+        }
     }
+    const float* __restrict t = target + c0;
     double err = 0;
-    for (int i = c0; i < c1; ++i) {
-        const float d = scale * target[i] - s.model[i];
-        err += double(d) * d;
+    for (int i = 0; i < n; ++i) {
+        const float d = scale * t[i] - model[i];
+        err += double(d * d);
     }
     return err;
+}
+
+// N_m = b·Q_m and D_m = L̃·Q_m with Q_m = M·others (the 1/M of L̃ cancels in the ratio,
+// but the reference keeps Q unscaled, so scale back).
+template <int Dummy>
+inline void terms_row_body(int M, int W, int c0, int c1, const float* __restrict target, const RayRowScratch& s,
+                           float* const* nrows, float* const* drows) {
+    const float mf = float(M);
+    for (int m = 0; m < M; ++m) {
+        const float* __restrict q = s.others.data() + std::size_t(m) * W;
+        const float* __restrict l = s.model.data();
+        float* __restrict nr = nrows[m];
+        float* __restrict dr = drows[m];
+        for (int i = c0; i < c1; ++i) {
+            const float qm = mf * q[i];
+            nr[i] = target[i] * qm;
+            dr[i] = l[i] * qm;
+        }
+    }
+}
+
+double model_row_default(const RayGeometry& g, const solvers::Factors& f, int v, int j, int c0, int c1, int k,
+                         const float* target, float scale, RayRowScratch& s) {
+    return model_row_body<0>(g, f, v, j, c0, c1, k, target, scale, s);
+}
+[[gnu::target("avx2,fma")]] double model_row_avx2(const RayGeometry& g, const solvers::Factors& f, int v, int j, int c0,
+                                                  int c1, int k, const float* target, float scale, RayRowScratch& s) {
+    return model_row_body<1>(g, f, v, j, c0, c1, k, target, scale, s);
+}
+void terms_row_default(int M, int W, int c0, int c1, const float* target, const RayRowScratch& s, float* const* n,
+                       float* const* d) {
+    terms_row_body<0>(M, W, c0, c1, target, s, n, d);
+}
+[[gnu::target("avx2,fma")]] void terms_row_avx2(int M, int W, int c0, int c1, const float* target,
+                                                const RayRowScratch& s, float* const* n, float* const* d) {
+    terms_row_body<1>(M, W, c0, c1, target, s, n, d);
+}
+
+bool use_avx2() {
+    static const bool yes =
+        __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
+    return yes;
+}
+
+double model_row(const RayGeometry& g, const solvers::Factors& f, int v, int j, int c0, int c1, int k,
+                 const float* target, float scale, RayRowScratch& s) {
+    return use_avx2() ? model_row_avx2(g, f, v, j, c0, c1, k, target, scale, s)
+                      : model_row_default(g, f, v, j, c0, c1, k, target, scale, s);
+}
+void terms_row(int M, int W, int c0, int c1, const float* target, const RayRowScratch& s, float* const* n,
+               float* const* d) {
+    if (use_avx2()) terms_row_avx2(M, W, c0, c1, target, s, n, d);
+    else terms_row_default(M, W, c0, c1, target, s, n, d);
 }
 
 }  // namespace
@@ -207,6 +277,7 @@ ResidualNorm LayerFactorModel::update_terms(int k, const solvers::Factors& f, fl
         // N_m and D_m for the ray rows of one view that this band gathers from.
         const int span_rows = (n1 - n0) + 1;
         std::vector<float> nd(std::size_t(2) * M * span_rows * W);
+        std::vector<float*> nrows(static_cast<std::size_t>(M)), drows(static_cast<std::size_t>(M));
         for (int v = 0; v < g_.view_count(); ++v) {
             const Shift back = opposite(g_.shift(v, k));
             const Rect& r = g_.valid(v);
@@ -215,20 +286,14 @@ ResidualNorm LayerFactorModel::update_terms(int k, const solvers::Factors& f, fl
             const int c0 = r.x, c1 = r.x + r.width;
             for (int j = j0; j < j1; ++j) {
                 const float* tgt = target_.data() + std::size_t(v) * g_.plane_size() + std::size_t(j) * W;
-                const double e = model_row(g_, f, v, j, c0, c1, tgt, target_scale, s);
+                const double e = model_row(g_, f, v, j, c0, c1, k, tgt, target_scale, s);
                 // Each valid ray row is owned by exactly one band (see docs/lightfield.md).
                 if (j < n1 + back.ay) err[bi] += e;
                 for (int m = 0; m < M; ++m) {
-                    float* nrow = nd.data() + ((std::size_t(2 * m) * span_rows) + (j - j0)) * W;
-                    float* drow = nd.data() + ((std::size_t(2 * m + 1) * span_rows) + (j - j0)) * W;
-                    for (int i = c0; i < c1; ++i) {
-                        float q = 1.0f;
-                        for (int l = 0; l < K; ++l)
-                            if (l != k) q *= s.samples[(std::size_t(m) * K + l) * W + i];
-                        nrow[i] = tgt[i] * q;
-                        drow[i] = s.model[i] * q;
-                    }
+                    nrows[std::size_t(m)] = nd.data() + ((std::size_t(2 * m) * span_rows) + (j - j0)) * W;
+                    drows[std::size_t(m)] = nd.data() + ((std::size_t(2 * m + 1) * span_rows) + (j - j0)) * W;
                 }
+                terms_row(M, W, c0, c1, tgt, s, nrows.data(), drows.data());
             }
             for (int m = 0; m < M; ++m) {
                 const PlaneRef np{nd.data() + std::size_t(2 * m) * span_rows * W, W, j0, {c0, j0, c1 - c0, j1 - j0}};
@@ -255,7 +320,7 @@ ResidualNorm LayerFactorModel::error(const solvers::Factors& f, float target_sca
             const Rect& r = g_.valid(v);
             if (j < r.y || j >= r.y + r.height) continue;
             const float* tgt = target_.data() + std::size_t(row) * W;
-            err[std::size_t(row)] = model_row(g_, f, v, j, r.x, r.x + r.width, tgt, target_scale, s);
+            err[std::size_t(row)] = model_row(g_, f, v, j, r.x, r.x + r.width, -1, tgt, target_scale, s);
         }
     });
     return {sum_in_order(err), double(g_.valid_rays())};
