@@ -32,6 +32,7 @@ bench: build
 	$(BUILD)/bench/bench_core
 	$(BUILD)/bench/bench_bitdepth
 	$(BUILD)/bench/bench_patterns
+	$(BUILD)/bench/bench_lightfield
 	bench/compare_imagemagick.sh $(BUILD)
 
 sanitize: deps
