@@ -97,6 +97,18 @@ TEST(LightfieldCli, EveryDisplayExampleRuns) {
         // The scene beside the light field is the reference of the untrained views.
         EXPECT_EQ(data["novel_views"]["between"]["reference"], "scene rendered in this direction");
     }
+    // The Layered 3D example measures the depth-of-field curve: stripes far from the
+    // stack keep less resolution than stripes inside it.
+    {
+        const auto l3d = report(dir / "o_layered3d.json");
+        const auto& dof = l3d["sections"][0]["data"]["dof_curve"];
+        const auto& cut = dof["cutoff_cycles_per_mm"];
+        ASSERT_EQ(cut.size(), 9u);
+        EXPECT_GT(cut[4].get<double>(), cut[0].get<double>());
+        EXPECT_GT(cut[4].get<double>(), cut[8].get<double>());
+        EXPECT_GE(cut[3].get<double>(), cut[1].get<double>());
+        EXPECT_GT(dof["transfer"][4][0].get<double>(), 0.9);  // coarse stripes on the display plane: kept
+    }
     // The solver examples keep a PSNR history that rises.
     const auto doc = report(dir / "o_tensor.json");
     const auto& h = doc["sections"][0]["data"]["psnr_per_iteration"];

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "core/color.h"
 #include "core/error.h"
@@ -195,6 +196,99 @@ Table view_table(const LightField& lf, const std::vector<double>& psnr) {
     return t;
 }
 
+// Depth of field: for planes of stripes at several distances from the display
+// centre and several spatial frequencies, the fraction of the stripes' contrast
+// that the display reproduces (all views, amplitude of the reconstruction at the
+// stripes' frequency in plane coordinates over that of the target), and per
+// distance the highest frequency up to which every frequency keeps >= 50 % contrast.
+struct DofResult {
+    std::vector<double> depths_mm, frequencies, cutoff;  // cycles/mm
+    std::vector<std::vector<double>> transfer;           // [depth][frequency]
+};
+
+double stripe_amplitude(const Image& img, const Rect& r, double pitch, double depth, double vx, double freq, bool linear_in) {
+    double c = 0, s = 0, n = 0;
+    for (int j = r.y; j < r.y + r.height; ++j)
+        for (int i = r.x; i < r.x + r.width; ++i) {
+            const double x = (i + 0.5 - 0.5 * img.width()) * pitch + depth * vx;
+            const double v = linear_in ? img.at(i, j, 0) : srgb_to_linear(img.at(i, j, 0));
+            c += v * std::cos(2 * std::numbers::pi * freq * x);
+            s += v * std::sin(2 * std::numbers::pi * freq * x);
+            n += 1;
+        }
+    return n > 0 ? 2 * std::hypot(c, s) / n : 0.0;
+}
+
+DofResult dof_curve(const LightFieldDisplay& base, int width, int height, int views, int iterations) {
+    DofResult res;
+    LightFieldDisplay d = base;
+    d.solver.iterations = iterations;
+    d.solver.track_psnr = false;
+    const double t = std::max(base.thickness_mm(), 1.0);
+    for (double f : {-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0}) res.depths_mm.push_back(f * t);
+    const double nyquist = 0.5 / base.pitch_mm;
+    for (double f : {1.0 / 16, 1.0 / 8, 1.0 / 4, 3.0 / 8, 1.0 / 2, 3.0 / 4}) res.frequencies.push_back(f * nyquist);
+    const double lo = linear_to_srgb(0.25f), hi = linear_to_srgb(0.75f);
+    for (double z : res.depths_mm) {
+        std::vector<double> row;
+        double cutoff = 0;
+        bool kept = true;  // every lower frequency kept >= 50 % (aliased stripes can score high again beyond)
+        for (double f : res.frequencies) {
+            Scene s;
+            s.rows = s.cols = views;
+            s.width = width, s.height = height, s.pitch_mm = base.pitch_mm, s.supersample = 2;
+            s.fov_x_deg = base.fov_x_deg, s.fov_y_deg = base.fov_y_deg;
+            s.planes = {{z, {0, 0}, {1e6, 1e6}, Texture::stripes, 1.0 / f, {{{lo, lo, lo}, {hi, hi, hi}}}, 1}};
+            const LightField lf = render_scene(s);
+            try {
+                validate(d, lf);
+            } catch (const UserError&) {
+                row.push_back(std::nan(""));
+                kept = false;
+                continue;
+            }
+            const Solution sol = generate(d, lf, {});
+            const auto dirs = RayGeometry::grid_views(views, views, d.fov_x_deg, d.fov_y_deg);
+            const Rendered r = simulate(d, sol, width, height, dirs);
+            double rec = 0, tgt = 0;
+            for (std::size_t v = 0; v < dirs.size(); ++v) {
+                rec += stripe_amplitude(r.views[v], r.valid[v], d.pitch_mm, z, dirs[v].vx, f, true);
+                tgt += sol.brightness * stripe_amplitude(lf.views()[v], r.valid[v], d.pitch_mm, z, dirs[v].vx, f, false);
+            }
+            const double ratio = tgt > 0 ? rec / tgt : 0.0;
+            row.push_back(ratio);
+            kept = kept && ratio >= 0.5;
+            if (kept) cutoff = f;
+        }
+        res.transfer.push_back(row);
+        res.cutoff.push_back(cutoff);
+    }
+    return res;
+}
+
+void add_dof(ReportSection& section, const DofResult& dof, const std::string& label) {
+    Plot p{"Depth of field: highest spatial frequency reproduced at >= 50% contrast", "plane distance from the display centre (mm)",
+           "frequency (cycles/mm)", {}};
+    PlotSeries s{label, dof.depths_mm, dof.cutoff};
+    p.series.push_back(s);
+    section.plot(p);
+    Table t;
+    t.header.push_back("distance (mm) \\ cycles/mm");
+    for (double f : dof.frequencies) t.header.push_back(format_number(f, 3));
+    for (std::size_t i = 0; i < dof.depths_mm.size(); ++i) {
+        std::vector<std::string> row{format_number(dof.depths_mm[i], 3)};
+        for (double v : dof.transfer[i]) row.push_back(std::isfinite(v) ? format_number(v, 2) : "—");
+        t.rows.push_back(std::move(row));
+    }
+    section.paragraph("Contrast transfer (reproduced / target stripe amplitude over all views) per plane distance and frequency:");
+    section.table(std::move(t));
+    Json& j = section.data()["dof_curve"];
+    j["depths_mm"] = dof.depths_mm;
+    j["frequencies_cycles_per_mm"] = dof.frequencies;
+    j["cutoff_cycles_per_mm"] = dof.cutoff;
+    j["transfer"] = dof.transfer;
+}
+
 struct CompareEntry {
     std::string label;
     LightFieldDisplay display;
@@ -291,6 +385,11 @@ void run_display(const LightFieldDisplay& d, const LightField& lf, const std::op
     data["status"] = s.status;
     data["solve_seconds"] = s.solve_seconds;
     data["light_field"] = {{"rows", lf.rows()}, {"cols", lf.cols()}, {"width", lf.width()}, {"height", lf.height()}};
+    if (d.dof_curve) {
+        if (progress) progress("lightfield depth of field", 0.0);
+        add_dof(section, dof_curve(d, 64, 48, std::min(5, std::max(lf.rows(), lf.cols())), std::min(d.solver.iterations, 15)),
+                method_name(d.method));
+    }
 }
 
 std::optional<Scene> scene_beside(const std::optional<fs::path>& content) {
@@ -355,6 +454,7 @@ void demo(DemoContext& ctx) {
     Scene scene = demo_scene(W, H, N, N);
     LightFieldDisplay base = default_display(Method::layered3d, 5, 1);
     base.pitch_mm = scene.pitch_mm;
+    base.dof_curve = !ctx.quick;
     base.source = "built-in demo display";
     const LightField lf = render_scene(scene);
     fs::create_directories(root / "perceived" / "lightfield" / "scene");

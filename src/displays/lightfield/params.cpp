@@ -137,6 +137,7 @@ LightFieldDisplay parse_display(const ConfigNode& root) {
     }
     d.barrier_views = root.child("baseline").integer("views", d.barrier_views, 2, 32);
 
+    d.dof_curve = root.child("evaluate").boolean("dof_curve", d.dof_curve);
     const ConfigNode s = root.child("solver");
     SolverParams& p = d.solver;
     const std::string def = default_solver(d.method);

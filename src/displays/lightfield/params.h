@@ -50,6 +50,7 @@ struct LightFieldDisplay {
     int barrier_views = 8;             // parallax barrier: views per slit; lenslet: pixels per lens (each axis)
     std::optional<double> peak_nits;   // backlight luminance; enables PU21-PSNR
     SolverParams solver;
+    bool dof_curve = false;            // evaluate.dof_curve: measure the depth-of-field curve (extra small solves)
 
     int layer_count() const { return int(depths_mm.size()); }
     double thickness_mm() const;
