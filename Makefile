@@ -33,6 +33,7 @@ bench: build
 	$(BUILD)/bench/bench_bitdepth
 	$(BUILD)/bench/bench_patterns
 	$(BUILD)/bench/bench_hdr
+	$(BUILD)/bench/bench_lightfield
 	bench/compare_imagemagick.sh $(BUILD)
 	$(BUILD)/bench/bench_tonemap
 	bench/compare_pfstmo.sh $(BUILD) lcd_office lcd lcd_bright crt

@@ -34,3 +34,7 @@ target_compile_definitions(hdr_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOUR
 compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/tonemap_cli_test.cpp LIBS compdisp::core)
 
 compdisp_test(tonemap_tests SOURCES tonemap/operators_test.cpp tonemap/display_adaptive_test.cpp LIBS compdisp::tonemap)
+compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/lightfield_cli_test.cpp LIBS compdisp::core)
+
+compdisp_test(solvers_tests SOURCES solvers/solvers_test.cpp LIBS compdisp::lightfield compdisp::solvers)
+compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp LIBS compdisp::lightfield)

@@ -31,5 +31,6 @@ void add_demo_command(CLI::App& app, const GlobalOptions& global);
 void add_bitdepth_command(CLI::App& app, const GlobalOptions& global);
 void add_hdr_command(CLI::App& app, const GlobalOptions& global);
 void add_tonemap_command(CLI::App& app, const GlobalOptions& global);
+void add_lightfield_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace compdisp::cli

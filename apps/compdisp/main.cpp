@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
     cli::add_bitdepth_command(app, global);
     cli::add_hdr_command(app, global);
     cli::add_tonemap_command(app, global);
+    cli::add_lightfield_command(app, global);
 
     try {
         app.parse(argc, argv);

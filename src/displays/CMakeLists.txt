@@ -8,6 +8,7 @@ target_link_libraries(compdisp_displays
 # One library per display family.
 add_subdirectory(bitdepth)
 add_subdirectory(hdr)
+add_subdirectory(lightfield)
 
 # register_builtin_families(): links every family into the CLI.
 add_library(compdisp_families builtin_families.cpp)
@@ -16,3 +17,4 @@ target_link_libraries(compdisp_families
   PUBLIC compdisp::displays
   PRIVATE compdisp::bitdepth compdisp::hdr compdisp::warnings)
   PRIVATE compdisp::bitdepth compdisp::tonemap compdisp::warnings)
+  PRIVATE compdisp::bitdepth compdisp::lightfield compdisp::warnings)

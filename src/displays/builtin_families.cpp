@@ -1,5 +1,6 @@
 #include "displays/bitdepth/family.h"
 #include "displays/hdr/family.h"
+#include "displays/lightfield/family.h"
 #include "displays/registry.h"
 #include "tonemap/family.h"
 
@@ -13,6 +14,7 @@ void register_builtin_families() {
     bitdepth::register_family();
     hdr::register_family();
     tonemap::register_family();
+    lightfield::register_family();
 }
 
 }  // namespace compdisp
