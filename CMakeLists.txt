@@ -65,6 +65,7 @@ find_package(Eigen3 3.3 CONFIG REQUIRED)
 add_subdirectory(src/core)
 add_subdirectory(src/perception)
 add_subdirectory(src/report)
+add_subdirectory(src/render)
 add_subdirectory(src/displays)
 add_subdirectory(apps/compdisp)
 
