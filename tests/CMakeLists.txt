@@ -32,3 +32,6 @@ add_dependencies(cli_tests compdisp)
 compdisp_test(render_tests SOURCES render/camera_test.cpp render/raycaster_test.cpp render/gl_test.cpp
   LIBS compdisp::render compdisp::perception)
 target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+compdisp_test(multiplanar_tests SOURCES multiplanar/generate_test.cpp LIBS compdisp::multiplanar)
+target_include_directories(multiplanar_tests PRIVATE ${PROJECT_SOURCE_DIR})

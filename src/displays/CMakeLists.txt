@@ -7,6 +7,7 @@ target_link_libraries(compdisp_displays
 
 # One library per display family.
 add_subdirectory(bitdepth)
+add_subdirectory(multiplanar)
 
 # register_builtin_families(): links every family into the CLI.
 add_library(compdisp_families builtin_families.cpp)

@@ -1,0 +1,100 @@
+// Generating facet images for an eye position, two ways:
+//  (a) multi-pass: one render pass per facet with its Kooima off-axis projection;
+//  (b) single pass (Harish & Narayanan, TVCG 2013): triangles binned to facets
+//      on the CPU in parallel (frustum culling per facet), one draw per
+//      material that pre-warps each (triangle, facet) pair by the facet's
+//      homography from a virtual camera's image plane into its tile of a quilt
+//      image, clip distances keeping it inside the tile, and a depth-correcting
+//      fragment stage (the homography leaves the virtual camera's depth, so the
+//      fragment writes the facet's own depth z_f = d·a_f from the view ray d).
+// Both write the same quilt layout, so their pixels compare directly.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/image.h"
+#include "displays/multiplanar/facets.h"
+#include "render/context.h"
+#include "render/framebuffer.h"
+#include "render/scene.h"
+#include "render/scene_renderer.h"
+
+namespace compdisp::multiplanar {
+
+// Which facets the eye sees from the front (lit); throws UserError naming
+// `file`/`field` when the eye is on a facet's plane (within `tolerance` of the
+// facet size) or in front of none of them.
+std::vector<bool> visible_facets(const std::vector<Facet>& facets, const Vec3& eye, const std::string& file,
+                                 const std::string& field, double tolerance = 1e-6);
+
+// Tiles of facets packed into quilt images (shelf packing, rows of tiles).
+struct QuiltTile {
+    int facet = 0;
+    int quilt = 0;
+    Rect rect;  // GL window coordinates (origin bottom-left) inside the quilt
+};
+struct QuiltLayout {
+    std::vector<std::pair<int, int>> sizes;  // per quilt: width, height
+    std::vector<QuiltTile> tiles;            // one per facet, in facet order
+};
+QuiltLayout layout_quilts(const std::vector<Facet>& facets, int max_size);
+
+// The (triangle, facet) pairs whose facet frustum the triangle may touch.
+// Pairs are ordered by triangle (so material groups stay contiguous) and, per
+// triangle, by facet. `lit` selects the facets; ids are facet indices.
+struct Bins {
+    std::vector<std::uint32_t> triangle;  // triangle index into the WorldScene
+    std::vector<std::uint32_t> facet;     // facet index
+    std::size_t size() const { return triangle.size(); }
+};
+Bins bin_triangles(const render::WorldScene& scene, const std::vector<Facet>& facets, const std::vector<bool>& lit,
+                   const Vec3& eye, double near_z);
+
+struct FrameTiming {
+    double binning_ms = 0;  // CPU, single pass only
+    double upload_ms = 0;   // CPU->GPU copies of the bins
+    double gpu_ms = 0;      // GPU timestamps around the draws
+    double wall_ms = 0;     // everything, until the GPU finished (glFinish)
+    std::size_t passes = 0;           // draw passes (facets for multi-pass, 1 per quilt for single)
+    std::size_t triangles_drawn = 0;  // triangles submitted (x facets for multi-pass)
+};
+
+class FacetRenderer {
+public:
+    FacetRenderer(render::GlContext& gl, std::vector<Facet> facets, const render::WorldScene& scene, double near_z,
+                  double far_z);
+    ~FacetRenderer();
+    FacetRenderer(const FacetRenderer&) = delete;
+    FacetRenderer& operator=(const FacetRenderer&) = delete;
+
+    // A new frame of the same (animated) scene.
+    void update_scene(const render::WorldScene& scene);
+
+    FrameTiming render_multi_pass(const Vec3& eye, const std::vector<bool>& lit);
+    FrameTiming render_single_pass(const Vec3& eye, const std::vector<bool>& lit);
+
+    // Per facet, linear RGB; pixels outside the facet polygon and unlit facets are black.
+    std::vector<Image> read_facets(const std::vector<bool>& lit) const;
+    Image read_quilt(int quilt) const;
+    const QuiltLayout& layout() const { return layout_; }
+    const std::vector<Facet>& facets() const { return facets_; }
+    // The quilt textures (for simulation: facets drawn as textured polygons).
+    GLuint quilt_texture(int quilt) const { return quilts_[quilt].color_texture(); }
+
+private:
+    void clear_quilts();
+    render::GlContext& gl_;
+    std::vector<Facet> facets_;
+    const render::WorldScene* scene_;
+    double near_, far_;
+    QuiltLayout layout_;
+    std::vector<render::Framebuffer> quilts_;
+    std::unique_ptr<render::SceneRenderer> renderer_;
+    render::ShaderProgram multi_program_, single_program_;
+    GLuint bin_elements_ = 0, bin_facets_ = 0, facet_data_ = 0;
+    std::size_t bin_capacity_ = 0;
+};
+
+}  // namespace compdisp::multiplanar

@@ -1,0 +1,163 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "core/error.h"
+#include "core/quantize.h"
+#include "core/color.h"
+#include "displays/multiplanar/generate.h"
+#include "perception/metrics.h"
+#include "render/raycaster.h"
+#include "tests/render/render_test_util.h"
+
+using namespace compdisp;
+using namespace compdisp::multiplanar;
+using namespace compdisp::render;
+
+namespace {
+// Fraction of pixels whose 8-bit sRGB codes agree within `tolerance` in every channel.
+double fraction_within(const Image& a, const Image& b, int tolerance) {
+    std::size_t ok = 0;
+    for (int y = 0; y < a.height(); ++y)
+        for (int x = 0; x < a.width(); ++x) {
+            bool same = true;
+            for (int c = 0; c < 3; ++c) {
+                const long ca = std::lround(linear_to_srgb(std::clamp(a.at(x, y, c), 0.0f, 1.0f)) * 255);
+                const long cb = std::lround(linear_to_srgb(std::clamp(b.at(x, y, c), 0.0f, 1.0f)) * 255);
+                same = same && std::abs(ca - cb) <= tolerance;
+            }
+            ok += same;
+        }
+    return double(ok) / double(a.pixel_count());
+}
+}  // namespace
+
+TEST(Facets, PresetsHaveTheRightCountsAndArePlanarAndOutward) {
+    const std::vector<std::pair<std::string, std::size_t>> presets = {
+        {"cube", 5}, {"dodecahedron", 12}, {"icosahedron", 20}, {"sphere120", 120}, {"sphere1024", 1024}};
+    for (const auto& [name, count] : presets) {
+        const auto facets = make_preset(name, 0.3, Vec3(0.1, 0, 0), 16, "test", "preset");
+        EXPECT_EQ(facets.size(), count) << name;
+        for (const auto& f : facets) {
+            EXPECT_GT(f.normal().dot(f.centroid() - Vec3(0.1, 0, 0)), 0) << name;  // outward
+            for (const auto& p : f.polygon) EXPECT_NEAR(f.normal().dot(p - f.rect.pa), 0, 1e-9) << name;
+            EXPECT_TRUE(f.contains(f.centroid()));
+        }
+    }
+}
+
+TEST(Facets, DegenerateAndNonPlanarCornersAreUserErrors) {
+    const Vec3 up(0, 1, 0);
+    EXPECT_THROW(make_facet({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, 8, up, "f.json", "/facets/0"), UserError);
+    EXPECT_THROW(make_facet({{0, 0, 0}, {0, 0, 0}, {0, 1, 0}}, 8, up, "f.json", "/facets/0"), UserError);
+    try {
+        make_facet({{0, 0, 0}, {1, 0, 0}, {1, 1, 0.01}, {0, 1, 0}}, 8, up, "f.json", "/facets/2");
+        FAIL();
+    } catch (const UserError& e) {
+        EXPECT_EQ(e.where().field, "/facets/2");
+        EXPECT_NE(std::string(e.what()).find("non-planar"), std::string::npos);
+    }
+}
+
+TEST(Facets, EyeOnAFacetPlaneOrBehindAllIsAUserError) {
+    const auto cube = make_preset("cube", 0.3, Vec3::Zero(), 16, "t", "p");
+    EXPECT_THROW(visible_facets(cube, Vec3(0.1, 0.0, 0.15), "t", "eye"), UserError);  // on the front face's plane
+    const std::vector<Facet> one = {cube.front()};
+    EXPECT_THROW(visible_facets(one, Vec3(0, 0, -1), "t", "eye"), UserError);
+    const auto lit = visible_facets(cube, Vec3(0.2, 0.3, 1.0), "t", "eye");
+    EXPECT_TRUE(lit[0]);   // front
+    EXPECT_TRUE(lit[1]);   // +x
+    EXPECT_FALSE(lit[2]);  // back
+    EXPECT_FALSE(lit[3]);  // -x
+    EXPECT_TRUE(lit[4]);   // top
+}
+
+// Binning is conservative: every triangle that the ray caster sees through a
+// facet's pixel is in that facet's bin.
+TEST(Binning, KeepsEveryTriangleSeenThroughAFacet) {
+    const Scene s = builtin_scene("depths", 0.12);
+    const WorldScene w = flatten(s);
+    const auto facets = make_preset("icosahedron", 0.2, Vec3::Zero(), 24, "t", "p");
+    const Vec3 eye(0.15, 0.2, 0.7);
+    const auto lit = visible_facets(facets, eye, "t", "eye");
+    const Bins bins = bin_triangles(w, facets, lit, eye, 0.01);
+    std::set<std::pair<std::uint32_t, std::uint32_t>> pairs;
+    for (std::size_t i = 0; i < bins.size(); ++i) pairs.insert({bins.triangle[i], bins.facet[i]});
+    EXPECT_LT(bins.size(), w.triangle_count() * 8);  // culling removes most pairs
+    const RayCaster rc(w);
+    int checked = 0;
+    for (std::size_t f = 0; f < facets.size(); ++f) {
+        if (!lit[f]) continue;
+        for (int y = 0; y < facets[f].height; y += 3)
+            for (int x = 0; x < facets[f].width; x += 3) {
+                const Vec3 p = facets[f].rect.point_at((x + 0.5) / facets[f].width, (y + 0.5) / facets[f].height);
+                const auto hit = rc.intersect(eye, (p - eye).normalized());
+                if (!hit) continue;
+                ++checked;
+                EXPECT_TRUE(pairs.count({hit->triangle, std::uint32_t(f)})) << "facet " << f << " triangle " << hit->triangle;
+            }
+    }
+    EXPECT_GT(checked, 200);
+}
+
+TEST(Quilt, TilesDoNotOverlapAndFit) {
+    const auto facets = make_preset("sphere120", 0.3, Vec3::Zero(), 20, "t", "p");
+    const QuiltLayout q = layout_quilts(facets, 128);
+    EXPECT_GT(q.sizes.size(), 1u);
+    for (std::size_t i = 0; i < q.tiles.size(); ++i) {
+        const auto& a = q.tiles[i];
+        EXPECT_LE(a.rect.x + a.rect.width, q.sizes[a.quilt].first);
+        EXPECT_LE(a.rect.y + a.rect.height, q.sizes[a.quilt].second);
+        for (std::size_t j = i + 1; j < q.tiles.size(); ++j) {
+            const auto& b = q.tiles[j];
+            if (a.quilt != b.quilt) continue;
+            const bool apart = a.rect.x + a.rect.width <= b.rect.x || b.rect.x + b.rect.width <= a.rect.x ||
+                               a.rect.y + a.rect.height <= b.rect.y || b.rect.y + b.rect.height <= a.rect.y;
+            EXPECT_TRUE(apart) << i << " " << j;
+        }
+    }
+}
+
+class FacetGeneration : public ::testing::TestWithParam<std::string> {};
+
+// The single pass (binning + homography pre-warp + depth correction) and one
+// pass per facet give the same pixels, and both match the ray caster.
+TEST_P(FacetGeneration, SinglePassMatchesMultiPassAndRayCaster) {
+    auto& gl = test_util::gl_context();
+    const std::string preset = GetParam();
+    const Scene s = builtin_scene("depths", 0.12);
+    const WorldScene w = flatten(s, 0.3);
+    const int pixels = preset == "cube" ? 64 : preset == "dodecahedron" ? 40 : 24;
+    const auto facets = make_preset(preset, preset == "cube" ? 0.3 : 0.2, Vec3::Zero(), pixels, "t", "p");
+    const Vec3 eye(0.25, 0.3, 0.8);
+    const auto lit = visible_facets(facets, eye, "t", "eye");
+    FacetRenderer renderer(gl, facets, w, 0.01, 10.0);
+    renderer.render_multi_pass(eye, lit);
+    const auto multi = renderer.read_facets(lit);
+    const FrameTiming t = renderer.render_single_pass(eye, lit);
+    const auto single = renderer.read_facets(lit);
+    EXPECT_EQ(t.passes, 1u);
+    const RayCaster rc(w);
+    std::size_t pixels_total = 0;
+    double agree = 0, min_psnr = 1e9;
+    for (std::size_t f = 0; f < facets.size(); ++f) {
+        if (!lit[f]) continue;
+        const double frac = fraction_within(multi[f], single[f], 1);
+        agree += frac * double(multi[f].pixel_count());
+        pixels_total += multi[f].pixel_count();
+        Image truth = rc.render_screen(facets[f].rect, facets[f].width, facets[f].height, eye, 0.01);
+        for (int y = 0; y < truth.height(); ++y)
+            for (int x = 0; x < truth.width(); ++x)
+                if (!facets[f].pixel_inside(x, y))
+                    for (int c = 0; c < 3; ++c) truth.at(x, y, c) = 0;
+        const double p = psnr(truth, single[f], 1.0);
+        min_psnr = std::min(min_psnr, p);
+        EXPECT_GT(p, 28.0) << preset << " facet " << f;
+    }
+    std::printf("%s: %.5f of pixels within 1 code, min facet PSNR vs ray caster %.2f dB\n", preset.c_str(),
+                agree / double(pixels_total), min_psnr);
+    EXPECT_GE(agree / double(pixels_total), 0.999) << preset;
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, FacetGeneration, ::testing::Values("cube", "dodecahedron", "sphere120"));
