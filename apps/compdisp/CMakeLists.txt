@@ -1,4 +1,4 @@
-add_executable(compdisp main.cpp cmd_info.cpp cmd_compare.cpp cmd_run.cpp cmd_demo.cpp cmd_bitdepth.cpp finish_output.cpp)
-target_link_libraries(compdisp PRIVATE compdisp::families compdisp::bitdepth compdisp::displays compdisp::perception compdisp::report compdisp::core
+add_executable(compdisp main.cpp cmd_info.cpp cmd_compare.cpp cmd_run.cpp cmd_demo.cpp cmd_bitdepth.cpp cmd_multiplanar.cpp finish_output.cpp)
+target_link_libraries(compdisp PRIVATE compdisp::families compdisp::bitdepth compdisp::multiplanar compdisp::displays compdisp::perception compdisp::report compdisp::core
   CLI11::CLI11 compdisp::warnings)
 target_include_directories(compdisp PRIVATE ${PROJECT_SOURCE_DIR})

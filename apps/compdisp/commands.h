@@ -29,5 +29,6 @@ void add_compare_command(CLI::App& app, const GlobalOptions& global);
 void add_run_command(CLI::App& app, const GlobalOptions& global);
 void add_demo_command(CLI::App& app, const GlobalOptions& global);
 void add_bitdepth_command(CLI::App& app, const GlobalOptions& global);
+void add_multiplanar_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace compdisp::cli

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
     cli::add_run_command(app, global);
     cli::add_demo_command(app, global);
     cli::add_bitdepth_command(app, global);
+    cli::add_multiplanar_command(app, global);
 
     try {
         app.parse(argc, argv);

@@ -14,4 +14,4 @@ add_library(compdisp_families builtin_families.cpp)
 add_library(compdisp::families ALIAS compdisp_families)
 target_link_libraries(compdisp_families
   PUBLIC compdisp::displays
-  PRIVATE compdisp::bitdepth compdisp::warnings)
+  PRIVATE compdisp::bitdepth compdisp::multiplanar compdisp::warnings)

@@ -1,4 +1,5 @@
 #include "displays/bitdepth/family.h"
+#include "displays/multiplanar/family.h"
 #include "displays/registry.h"
 
 namespace compdisp {
@@ -9,6 +10,7 @@ void register_builtin_families() {
     done = true;
     // One line per display family (docs/architecture.md, "How a display family plugs in").
     bitdepth::register_family();
+    multiplanar::register_family();
 }
 
 }  // namespace compdisp

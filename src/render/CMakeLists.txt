@@ -6,5 +6,5 @@ add_library(compdisp_render context.cpp shader.cpp framebuffer.cpp camera.cpp sc
   scene_renderer.cpp head_track.cpp)
 add_library(compdisp::render ALIAS compdisp_render)
 target_link_libraries(compdisp_render
-  PUBLIC compdisp::core Eigen3::Eigen OpenGL::OpenGL OpenGL::EGL
+  PUBLIC compdisp::core Eigen3::Eigen OpenGL::OpenGL OpenGL::EGL ${CMAKE_DL_LIBS}
   PRIVATE tinyobjloader::tinyobjloader compdisp::warnings)

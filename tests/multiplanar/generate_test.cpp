@@ -62,7 +62,10 @@ TEST(Facets, DegenerateAndNonPlanarCornersAreUserErrors) {
 
 TEST(Facets, EyeOnAFacetPlaneOrBehindAllIsAUserError) {
     const auto cube = make_preset("cube", 0.3, Vec3::Zero(), 16, "t", "p");
-    EXPECT_THROW(visible_facets(cube, Vec3(0.1, 0.0, 0.15), "t", "eye"), UserError);  // on the front face's plane
+    EXPECT_THROW(visible_facets(cube, Vec3(0.1, 0.0, 0.15), "t", "eye"), UserError);  // on the front face
+    const auto edge_on = visible_facets(cube, Vec3(0.15, 0.25, 0.9), "t", "eye");    // in the +x face's plane, beside it
+    EXPECT_FALSE(edge_on[1]);
+    EXPECT_TRUE(edge_on[0]);
     const std::vector<Facet> one = {cube.front()};
     EXPECT_THROW(visible_facets(one, Vec3(0, 0, -1), "t", "eye"), UserError);
     const auto lit = visible_facets(cube, Vec3(0.2, 0.3, 1.0), "t", "eye");

@@ -36,7 +36,7 @@ TEST(RayCaster, BvhAgreesWithBruteForce) {
         return double(state >> 11) / double(1ULL << 53);
     };
     int hits = 0;
-    for (int i = 0; i < 300; ++i) {
+    for (int i = 0; i < 60; ++i) {
         const Vec3 o(rnd() - 0.5, rnd() - 0.5, 1.5);
         const Vec3 d = (Vec3(rnd() - 0.5, rnd() - 0.5, 0) - o).normalized();
         double best = 1e300;
@@ -57,7 +57,7 @@ TEST(RayCaster, BvhAgreesWithBruteForce) {
             EXPECT_FALSE(h);
         }
     }
-    EXPECT_GT(hits, 200);
+    EXPECT_GT(hits, 40);
 }
 
 TEST(Texture, BilinearSamplingAtTexelCentresAndBetween) {

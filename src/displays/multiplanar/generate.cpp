@@ -24,10 +24,16 @@ std::vector<bool> visible_facets(const std::vector<Facet>& facets, const Vec3& e
         const Facet& f = facets[i];
         const double d = f.rect.eye_distance(eye);
         const double size = std::max(f.rect.width(), f.rect.height());
-        if (std::abs(d) <= tolerance * size)
-            throw_user_error(file, field, fmt::format("an eye off the plane of every facet (|distance| > {:.3g})", tolerance * size),
-                             fmt::format("[{:.6g}, {:.6g}, {:.6g}], {:.3g} from facet {}'s plane", eye.x(), eye.y(), eye.z(), d, i),
-                             "the eye is on the surface of the display");
+        if (std::abs(d) <= tolerance * size) {
+            // In the facet's plane: on the panel itself is an error; beside it the
+            // facet is seen edge-on and shows nothing.
+            if (f.contains(eye - d * f.normal(), tolerance * size))
+                throw_user_error(file, field, "an eye off the surface of the display",
+                                 fmt::format("[{:.6g}, {:.6g}, {:.6g}], on facet {}", eye.x(), eye.y(), eye.z(), i),
+                                 "the eye is on the surface of the display");
+            lit[i] = false;
+            continue;
+        }
         lit[i] = d > 0;
         any = any || lit[i];
     }

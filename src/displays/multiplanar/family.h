@@ -1,0 +1,35 @@
+// The `multiplanar` family: view-dependent images for displays made of planar
+// facets (Harish & Narayanan, TVCG 2013 / VRCAI 2009). docs/multiplanar.md.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+
+#include "core/config.h"
+#include "core/output_dir.h"
+#include "core/progress.h"
+#include "displays/registry.h"
+#include "render/camera.h"
+#include "render/scene.h"
+#include "report/report.h"
+
+namespace compdisp::multiplanar {
+
+struct RunOptions {
+    std::optional<render::Vec3> eye;              // --eye: overrides the viewer
+    std::optional<std::filesystem::path> track;   // --track: overrides the viewer
+    std::optional<std::string> method;            // --method
+};
+
+// `scene`: a scene JSON, an OBJ, or "builtin:NAME"; none: the display's "scene", else the built-in "depths".
+void run(const Config& display, const std::optional<std::filesystem::path>& scene, const RunOptions& options,
+         OutputDir& out, Report& report, ProgressCallback progress);
+void demo(DemoContext& ctx);
+void register_family();
+
+// The scene for a display: from a path (JSON, OBJ, "builtin:NAME") or the
+// built-in one sized to the display (extent 0.8 x its radius, at its centre).
+render::Scene load_content(const std::optional<std::filesystem::path>& path, const render::Vec3& center,
+                           double radius);
+
+}  // namespace compdisp::multiplanar

@@ -1,0 +1,65 @@
+// The display description of the `multiplanar` family (docs/multiplanar.md):
+// the facets (a preset or a list of corners), the panel bit depth, the viewer
+// (a fixed eye, a tracked head path, or a scripted orbit), the content scene,
+// and what to simulate and evaluate.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "displays/multiplanar/facets.h"
+#include "render/head_track.h"
+
+namespace compdisp::multiplanar {
+
+enum class Method { single_pass, multi_pass };
+std::string method_name(Method m);
+
+struct ViewerSettings {
+    // Exactly one source of eye positions.
+    std::optional<Vec3> eye;                   // "eye": [x, y, z]
+    std::optional<render::HeadTrack> track;    // "track": file (CSV or JSON) or "orbit": {...}
+    std::string track_source;                  // the file or "orbit"
+    double fps = 30;             // frames per second rendered along a track, [1, 1000]
+    double latency_ms = 0;       // tracker-to-display latency the eye is predicted over, [0, 1000]
+    int max_frames = 120;        // cap on frames along a track, [1, 100000]
+    std::string source_field;    // JSON path of the viewer, for messages
+};
+
+struct SimulateSettings {
+    int image_size = 256;        // the viewer's camera image, longer side, [16, 4096]
+    int supersample = 2;         // per axis, [1, 4]
+    std::optional<Vec3> third_person_eye;  // default: beside and above the display
+};
+
+struct EvaluateSettings {
+    bool raskar = true;          // compare against projective texture mapping from a virtual plane
+    int virtual_resolution = 0;  // the virtual plane image's longer side; 0 = 4 x the mean facet size
+    int seam_band = 6;           // window size along facet edges for the seam measure, [3, 32] px
+};
+
+struct MultiplanarDisplay {
+    std::vector<Facet> facets;
+    std::string preset;          // "" when facets are listed
+    Vec3 center{0, 0, 0};
+    double radius = 0.15;        // bounding radius of the facets (derived)
+    int panel_bits = 8;          // [1, 16]
+    double near_z = 0.01, far_z = 100;  // clip planes (world units), 0 < near < far
+    Method method = Method::single_pass;
+    ViewerSettings viewer;
+    SimulateSettings simulate;
+    EvaluateSettings evaluate;
+    const Json* scene = nullptr;  // "scene": an object, or a file name (string); null: built-in
+    std::optional<ConfigNode> scene_node;
+    std::string source;
+};
+
+MultiplanarDisplay parse_display(const ConfigNode& root);
+
+// Eye positions per frame (time, eye): one for a fixed eye; along a track at
+// `fps` with prediction over the latency.
+std::vector<render::HeadSample> viewer_frames(const MultiplanarDisplay& d);
+
+}  // namespace compdisp::multiplanar
