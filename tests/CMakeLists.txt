@@ -25,7 +25,8 @@ compdisp_test(report_tests SOURCES report/report_test.cpp LIBS compdisp::report)
 compdisp_test(bitdepth_tests SOURCES bitdepth/patterns_test.cpp bitdepth/mixing_test.cpp LIBS compdisp::bitdepth)
 
 # CLI tests run the real binary: bad input, messages, exit codes, no partial output.
-compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp LIBS compdisp::core)
+compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/multiplanar_cli_test.cpp LIBS compdisp::core)
+target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests compdisp)
 

@@ -297,6 +297,13 @@ Scene load_obj(const std::filesystem::path& path) {
             Vec3 p[3];
             for (int k = 0; k < 3; ++k) {
                 const auto& i = idx[f * 3 + k];
+                const auto vertex_count = attrib.vertices.size() / 3;
+                if (i.vertex_index < 0 || std::size_t(i.vertex_index) >= vertex_count ||
+                    (i.normal_index >= 0 && std::size_t(i.normal_index) >= attrib.normals.size() / 3) ||
+                    (i.texcoord_index >= 0 && std::size_t(i.texcoord_index) >= attrib.texcoords.size() / 2))
+                    throw_user_error(path.string(), fmt::format("mesh: shape {} face {}", shape.name, f),
+                                     fmt::format("vertex indices 1..{}", vertex_count), fmt::format("{}", i.vertex_index + 1),
+                                     "mesh does not load: a face refers to a vertex that does not exist");
                 p[k] = Vec3(attrib.vertices[3 * i.vertex_index], attrib.vertices[3 * i.vertex_index + 1],
                             attrib.vertices[3 * i.vertex_index + 2]);
             }

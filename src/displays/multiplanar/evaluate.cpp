@@ -195,6 +195,7 @@ FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<b
         for (const auto& p : f.polygon) radius = std::max(radius, p.norm());
     const double tol = 1e-6 * std::max(radius, 1e-3);
     double psnr_sum = 0, seam_sq = 0, seam_mse = 0, reproj_sq = 0;
+    std::vector<double> seam_values;
     std::size_t seam_px = 0;
     int lit_count = 0;
     e.psnr_min = 1e9;
@@ -266,6 +267,7 @@ FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<b
                 if (!d.valid) continue;
                 ++e.seam_windows;
                 seam_sq += d.magnitude() * d.magnitude();
+                seam_values.push_back(d.magnitude());
                 e.seam_max_px = std::max(e.seam_max_px, d.magnitude());
             }
         }
@@ -282,6 +284,10 @@ FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<b
     }
     e.psnr_mean = lit_count ? psnr_sum / lit_count : 0;
     if (lit_count == 0) e.psnr_min = 0;
+    if (!seam_values.empty()) {
+        std::sort(seam_values.begin(), seam_values.end());
+        e.seam_p95_px = seam_values[std::min(seam_values.size() - 1, std::size_t(0.95 * double(seam_values.size())))];
+    }
     e.seam_rms_px = e.seam_windows ? std::sqrt(seam_sq / e.seam_windows) : 0;
     e.seam_psnr = seam_px ? psnr_from_mse(seam_mse / double(seam_px)) : 0;
     e.reprojection_rms_px = e.reprojection_tiles ? std::sqrt(reproj_sq / e.reprojection_tiles) : 0;

@@ -44,6 +44,7 @@ std::vector<Image> projective_texture_facets(render::GlContext& gl, const render
 struct FacetErrors {
     double psnr_min = 0, psnr_mean = 0;        // dB over lit pixels of lit facets, peak 1 (linear)
     double seam_max_px = 0, seam_rms_px = 0;   // LK displacement in windows along shared edges
+    double seam_p95_px = 0;                    // its 95th percentile (robust to single silhouette pixels)
     double seam_psnr = 0;                      // PSNR over pixels within the seam band
     double reprojection_rms_px = 0, reprojection_max_px = 0;  // LK displacement over tiles
     int seam_windows = 0, reprojection_tiles = 0;             // windows with enough texture

@@ -53,7 +53,7 @@ std::string fmt_eye(const Vec3& e) { return fmt::format("({:.3f}, {:.3f}, {:.3f}
 
 Json errors_json(const FacetErrors& e) {
     return {{"facet_psnr_min_db", e.psnr_min},       {"facet_psnr_mean_db", e.psnr_mean},
-            {"seam_error_max_px", e.seam_max_px},    {"seam_error_rms_px", e.seam_rms_px},
+            {"seam_error_max_px", e.seam_max_px},    {"seam_error_rms_px", e.seam_rms_px}, {"seam_error_p95_px", e.seam_p95_px},
             {"seam_psnr_db", e.seam_psnr},           {"seam_windows", e.seam_windows},
             {"reprojection_rms_px", e.reprojection_rms_px}, {"reprojection_max_px", e.reprojection_max_px},
             {"reprojection_tiles", e.reprojection_tiles}};
