@@ -32,6 +32,7 @@ bench: build
 	$(BUILD)/bench/bench_core
 	$(BUILD)/bench/bench_bitdepth
 	$(BUILD)/bench/bench_patterns
+	$(BUILD)/bench/bench_multiplanar --benchmark_filter="/(1|6|12|120|1024)/(10000|100000)/"
 	bench/compare_imagemagick.sh $(BUILD)
 
 sanitize: deps

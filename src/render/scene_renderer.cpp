@@ -130,6 +130,13 @@ void SceneRenderer::set_light_uniforms(const ShaderProgram& p) const {
     glUniform1i(p.uniform("u_texture"), 0);
 }
 
+void SceneRenderer::bind_material(const ShaderProgram& p, std::size_t g) const {
+    const Material& m = scene_.materials[scene_.groups[g].material];
+    glUniform3f(p.uniform("u_base_color"), float(m.base_color.x()), float(m.base_color.y()), float(m.base_color.z()));
+    glUniform1i(p.uniform("u_has_texture"), m.texture >= 0);
+    glBindTextureUnit(0, m.texture >= 0 ? textures_[m.texture] : white_);
+}
+
 void SceneRenderer::draw(const ShaderProgram& p, GLuint elements, const std::vector<Range>* ranges) const {
     glBindVertexArray(vao_);
     if (elements) glVertexArrayElementBuffer(vao_, elements);
@@ -139,11 +146,7 @@ void SceneRenderer::draw(const ShaderProgram& p, GLuint elements, const std::vec
         const std::size_t first = ranges ? (*ranges)[g].first_index : group.first_index;
         const std::size_t count = ranges ? (*ranges)[g].index_count : group.index_count;
         if (count == 0) continue;
-        const Material& m = scene_.materials[group.material];
-        glUniform3f(p.uniform("u_base_color"), float(m.base_color.x()), float(m.base_color.y()),
-                    float(m.base_color.z()));
-        glUniform1i(p.uniform("u_has_texture"), m.texture >= 0);
-        glBindTextureUnit(0, m.texture >= 0 ? textures_[m.texture] : white_);
+        bind_material(p, g);
         if (first_tri >= 0) glUniform1i(first_tri, GLint(first / 3));
         glDrawElements(GL_TRIANGLES, GLsizei(count), GL_UNSIGNED_INT,
                        reinterpret_cast<const void*>(first * sizeof(std::uint32_t)));

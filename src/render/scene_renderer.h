@@ -44,8 +44,15 @@ public:
     };
     void draw(const ShaderProgram& program, GLuint elements = 0, const std::vector<Range>* ranges = nullptr) const;
 
+    // Binds group g's texture and sets its material uniforms on `program` (in use).
+    void bind_material(const ShaderProgram& program, std::size_t group) const;
+
     const WorldScene& scene() const { return scene_; }
     GLuint vertex_array() const { return vao_; }
+    // The interleaved vertices (position 3, normal 3, uv 2 floats; 32 bytes each),
+    // for shaders that fetch vertices themselves from a storage buffer.
+    GLuint vertex_buffer() const { return vbo_; }
+    GLuint index_buffer() const { return ebo_; }
 
 private:
     const WorldScene& scene_;

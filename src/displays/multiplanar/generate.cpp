@@ -146,18 +146,21 @@ Bins bin_triangles(const WorldScene& scene, const std::vector<Facet>& facets, co
     // Cells -> facets whose direction cone overlaps the cell's cone.
     std::vector<std::vector<std::uint32_t>> cells(6 * kCells * kCells);
     {
+        // Cone overlap without trigonometry per pair: angle(a, b) <= α + β
+        // ⟺ cos angle >= cos α cos β − sin α sin β (for α + β < π).
         struct Cone {
             Vec3 axis;
-            double half_angle;
+            double cos_half, sin_half;
+            bool wide;  // half-angle >= 90°: overlaps everything
         };
         std::vector<Cone> facet_cones;
         for (auto f : lit_ids) {
             const Screen& s = facets[f].rect;
             const Vec3 axis = ((s.pa + s.corner_upper_right()) / 2 - eye).normalized();
-            double half = 0;
+            double cos_half = 1;
             for (const Vec3& c : {s.pa, s.pb, s.pc, s.corner_upper_right()})
-                half = std::max(half, std::acos(std::clamp(axis.dot((c - eye).normalized()), -1.0, 1.0)));
-            facet_cones.push_back({axis, half});
+                cos_half = std::min(cos_half, axis.dot((c - eye).normalized()));
+            facet_cones.push_back({axis, cos_half, std::sqrt(std::max(0.0, 1 - cos_half * cos_half)), cos_half <= 0});
         }
         parallel_for(0, 6 * kCells, [&](std::int64_t row) {
             const int face = int(row / kCells), j = int(row % kCells);
@@ -165,16 +168,17 @@ Bins bin_triangles(const WorldScene& scene, const std::vector<Facet>& facets, co
                 const double u0 = -1 + 2.0 * i / kCells, u1 = -1 + 2.0 * (i + 1) / kCells;
                 const double v0 = -1 + 2.0 * j / kCells, v1 = -1 + 2.0 * (j + 1) / kCells;
                 const Vec3 axis = face_dir(face, (u0 + u1) / 2, (v0 + v1) / 2);
-                double half = 0;
+                double cos_cell = 1;
                 for (const Vec3& c : {face_dir(face, u0, v0), face_dir(face, u1, v0), face_dir(face, u0, v1),
                                       face_dir(face, u1, v1)})
-                    half = std::max(half, std::acos(std::clamp(axis.dot(c), -1.0, 1.0)));
+                    cos_cell = std::min(cos_cell, axis.dot(c));
+                const double sin_cell = std::sqrt(std::max(0.0, 1 - cos_cell * cos_cell));
                 auto& list = cells[(face * kCells + j) * kCells + i];
                 for (std::size_t k = 0; k < lit_ids.size(); ++k) {
                     const Cone& fc = facet_cones[k];
-                    const double gap = std::acos(std::clamp(axis.dot(fc.axis), -1.0, 1.0));
-                    if (fc.half_angle >= std::numbers::pi / 2 || gap <= fc.half_angle + half + 1e-9)
-                        list.push_back(lit_ids[k]);
+                    const double cos_sum = fc.cos_half * cos_cell - fc.sin_half * sin_cell;
+                    // A margin of 1e-9 in cosine keeps the test conservative under rounding.
+                    if (fc.wide || cos_sum <= -1 + 1e-12 || axis.dot(fc.axis) >= cos_sum - 1e-9) list.push_back(lit_ids[k]);
                 }
             }
         });
@@ -242,25 +246,6 @@ Bins bin_triangles(const WorldScene& scene, const std::vector<Facet>& facets, co
 
 namespace {
 
-const char* kSingleVertex = R"(#version 450 core
-layout(location = 0) in vec3 a_position;
-layout(location = 1) in vec3 a_normal;
-layout(location = 2) in vec2 a_uv;
-uniform mat4 u_virtual_view_projection;  // the virtual camera at the eye
-out vec3 g_world;
-out vec3 g_normal;
-out vec2 g_uv;
-out vec3 g_virtual;  // (x, y, w) of the virtual camera's clip coordinates
-void main() {
-    g_world = a_position;
-    g_normal = a_normal;
-    g_uv = a_uv;
-    vec4 c = u_virtual_view_projection * vec4(a_position, 1.0);
-    g_virtual = c.xyw;
-    gl_Position = c;
-}
-)";
-
 const char* kFacetBlock = R"(
 struct FacetData {
     mat4 homography;  // upper 3x3: virtual image plane (x, y, w) -> facet clip (x, y, w)
@@ -272,39 +257,37 @@ struct FacetData {
 layout(std430, binding = 1) readonly buffer Facets { FacetData facets[]; };
 )";
 
-std::string single_geometry() {
+// The single pass without a geometry stage: one vertex per (triangle, facet)
+// pair corner, fetched from storage buffers (vertex pulling), pre-warped by
+// the facet's homography and clipped to its tile by clip distances.
+std::string single_vertex() {
     return std::string(R"(#version 450 core
-layout(triangles) in;
-layout(triangle_strip, max_vertices = 3) out;
-in vec3 g_world[];
-in vec3 g_normal[];
-in vec2 g_uv[];
-in vec3 g_virtual[];
+struct Vertex { float p[3]; float n[3]; float uv[2]; };
+layout(std430, binding = 0) readonly buffer Vertices { Vertex vertices[]; };
+layout(std430, binding = 2) readonly buffer Pairs { uvec4 pairs[]; };  // 3 vertex indices, facet
+uniform mat4 u_virtual_view_projection;  // the virtual camera at the eye
 out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
 flat out int v_facet;
-out gl_PerVertex { vec4 gl_Position; float gl_ClipDistance[5]; };
-layout(std430, binding = 0) readonly buffer TriangleFacets { int facet_of[]; };
-uniform int u_group_first_triangle;
+out float gl_ClipDistance[5];
 )") + kFacetBlock + R"(
 void main() {
-    int f = facet_of[u_group_first_triangle + gl_PrimitiveIDIn];
-    mat3 h = mat3(facets[f].homography);
+    uvec4 pair = pairs[gl_VertexID / 3];
+    Vertex v = vertices[pair[gl_VertexID % 3]];
+    int f = int(pair.w);
+    vec3 world = vec3(v.p[0], v.p[1], v.p[2]);
+    // The virtual camera's image plane (x, y, w), then the homography to the facet.
+    vec4 c = u_virtual_view_projection * vec4(world, 1.0);
+    vec3 p = mat3(facets[f].homography) * c.xyw;
     vec4 tile = facets[f].tile;
-    for (int i = 0; i < 3; ++i) {
-        vec3 p = h * g_virtual[i];  // the homography pre-warp: facet clip x, y, w
-        // z = 0: the depth comes from the fragment stage.
-        gl_Position = vec4(p.x * tile.x + tile.z * p.z, p.y * tile.y + tile.w * p.z, 0.0, p.z);
-        for (int k = 0; k < 5; ++k)
-            gl_ClipDistance[k] = dot(facets[f].planes[k].xyz, g_world[i]) + facets[f].planes[k].w;
-        v_world = g_world[i];
-        v_normal = g_normal[i];
-        v_uv = g_uv[i];
-        v_facet = f;
-        EmitVertex();
-    }
-    EndPrimitive();
+    // z = 0: the depth comes from the fragment stage.
+    gl_Position = vec4(p.x * tile.x + tile.z * p.z, p.y * tile.y + tile.w * p.z, 0.0, p.z);
+    for (int k = 0; k < 5; ++k) gl_ClipDistance[k] = dot(facets[f].planes[k].xyz, world) + facets[f].planes[k].w;
+    v_world = world;
+    v_normal = vec3(v.n[0], v.n[1], v.n[2]);
+    v_uv = vec2(v.uv[0], v.uv[1]);
+    v_facet = f;
 }
 )";
 }
@@ -365,19 +348,18 @@ FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const Wor
     renderer_ = std::make_unique<SceneRenderer>(scene);
     multi_program_ = ShaderProgram("multiplanar multi-pass", {{ShaderStage::vertex, scene_vertex_glsl()},
                                                               {ShaderStage::fragment, scene_fragment_glsl()}});
-    single_program_ = ShaderProgram("multiplanar single pass", {{ShaderStage::vertex, kSingleVertex},
-                                                                {ShaderStage::geometry, single_geometry()},
+    single_program_ = ShaderProgram("multiplanar single pass", {{ShaderStage::vertex, single_vertex()},
                                                                 {ShaderStage::fragment, single_fragment()}});
-    glCreateBuffers(1, &bin_elements_);
-    glCreateBuffers(1, &bin_facets_);
+    glCreateVertexArrays(1, &empty_vao_);
+    glCreateBuffers(1, &bin_pairs_);
     glCreateBuffers(1, &facet_data_);
     check_gl("FacetRenderer");
 }
 
 FacetRenderer::~FacetRenderer() {
-    glDeleteBuffers(1, &bin_elements_);
-    glDeleteBuffers(1, &bin_facets_);
+    glDeleteBuffers(1, &bin_pairs_);
     glDeleteBuffers(1, &facet_data_);
+    glDeleteVertexArrays(1, &empty_vao_);
 }
 
 void FacetRenderer::update_scene(const WorldScene& scene) {
@@ -491,26 +473,23 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
         }
     }
     for (std::size_t k = 1; k < counts.size(); ++k) counts[k] += counts[k - 1];
-    std::vector<std::uint32_t> elements(bins.size() * 3);
-    std::vector<std::int32_t> facet_of(bins.size());
+    std::vector<std::uint32_t> pairs(bins.size() * 4);
     {
         std::vector<std::size_t> cursor(counts.begin(), counts.end() - 1);
         for (std::size_t i = 0; i < bins.size(); ++i) {
             const std::size_t slot = cursor[std::size_t(layout_.tiles[bins.facet[i]].quilt) * groups + group_of_pair[i]]++;
             const std::size_t t = bins.triangle[i];
-            for (int k = 0; k < 3; ++k) elements[3 * slot + k] = scene_->indices[3 * t + k];
-            facet_of[slot] = std::int32_t(bins.facet[i]);
+            for (int k = 0; k < 3; ++k) pairs[4 * slot + k] = scene_->indices[3 * t + k];
+            pairs[4 * slot + 3] = bins.facet[i];
         }
     }
     const auto t_upload = std::chrono::steady_clock::now();
     if (bins.size() > bin_capacity_ || bin_capacity_ == 0) {
         bin_capacity_ = std::max<std::size_t>(bins.size(), 1);
-        glNamedBufferData(bin_elements_, GLsizeiptr(bin_capacity_ * 3 * sizeof(std::uint32_t)), nullptr, GL_DYNAMIC_DRAW);
-        glNamedBufferData(bin_facets_, GLsizeiptr(bin_capacity_ * sizeof(std::int32_t)), nullptr, GL_DYNAMIC_DRAW);
+        glNamedBufferData(bin_pairs_, GLsizeiptr(bin_capacity_ * 4 * sizeof(std::uint32_t)), nullptr, GL_DYNAMIC_DRAW);
     }
     if (bins.size() > 0) {
-        glNamedBufferSubData(bin_elements_, 0, GLsizeiptr(elements.size() * sizeof(std::uint32_t)), elements.data());
-        glNamedBufferSubData(bin_facets_, 0, GLsizeiptr(facet_of.size() * sizeof(std::int32_t)), facet_of.data());
+        glNamedBufferSubData(bin_pairs_, 0, GLsizeiptr(pairs.size() * sizeof(std::uint32_t)), pairs.data());
     }
     glNamedBufferData(facet_data_, GLsizeiptr(data.size() * sizeof(FacetGpu)), data.data(), GL_DYNAMIC_DRAW);
     timing.upload_ms = ms_since(t_upload);
@@ -535,16 +514,21 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
     single_program_.use();
     renderer_->set_light_uniforms(single_program_);
     set_matrix(single_program_.uniform("u_virtual_view_projection"), virtual_projection * virtual_view);
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, bin_facets_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, renderer_->vertex_buffer());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, facet_data_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, bin_pairs_);
+    glBindVertexArray(empty_vao_);
     for (std::size_t q = 0; q < nq; ++q) {
         quilts_[q].bind();
-        std::vector<SceneRenderer::Range> ranges(groups);
-        for (std::size_t g = 0; g < groups; ++g)
-            ranges[g] = {counts[q * groups + g] * 3, (counts[q * groups + g + 1] - counts[q * groups + g]) * 3};
-        renderer_->draw(single_program_, bin_elements_, &ranges);
+        for (std::size_t g = 0; g < groups; ++g) {
+            const std::size_t first = counts[q * groups + g], count = counts[q * groups + g + 1] - first;
+            if (count == 0) continue;
+            renderer_->bind_material(single_program_, g);
+            glDrawArrays(GL_TRIANGLES, GLint(first * 3), GLsizei(count * 3));
+        }
         ++timing.passes;
     }
+    glBindVertexArray(0);
     for (int k = 0; k < 5; ++k) glDisable(GLenum(GL_CLIP_DISTANCE0 + k));
     timer.end();
     glFinish();

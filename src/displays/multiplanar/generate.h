@@ -2,7 +2,8 @@
 //  (a) multi-pass: one render pass per facet with its Kooima off-axis projection;
 //  (b) single pass (Harish & Narayanan, TVCG 2013): triangles binned to facets
 //      on the CPU in parallel (frustum culling per facet), one draw per
-//      material that pre-warps each (triangle, facet) pair by the facet's
+//      material and quilt in which the vertex stage fetches each (triangle,
+//      facet) pair's corners from storage buffers, pre-warps them by the facet's
 //      homography from a virtual camera's image plane into its tile of a quilt
 //      image, clip distances keeping it inside the tile, and a depth-correcting
 //      fragment stage (the homography leaves the virtual camera's depth, so the
@@ -93,7 +94,7 @@ private:
     std::vector<render::Framebuffer> quilts_;
     std::unique_ptr<render::SceneRenderer> renderer_;
     render::ShaderProgram multi_program_, single_program_;
-    GLuint bin_elements_ = 0, bin_facets_ = 0, facet_data_ = 0;
+    GLuint bin_pairs_ = 0, facet_data_ = 0, empty_vao_ = 0;
     std::size_t bin_capacity_ = 0;
 };
 

@@ -1,0 +1,114 @@
+// Frame time of the two ways to generate facet images, on the same GL context
+// and scene in the same run: one render pass per facet (Kooima projection per
+// facet) vs the single pass (binning + homography pre-warp into quilts).
+// Facet counts 1, 6, 12, 120, 1024 (a panel, a full cube, a dodecahedron, the
+// two sphere approximations) and scenes of about 10k, 100k and 1M triangles.
+// The total facet pixel count is held near 512 x 512 so that fill is comparable.
+// Counters: wall ms per frame (until glFinish), binning ms, passes.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+
+#include "displays/multiplanar/generate.h"
+#include "render/context.h"
+
+using namespace compdisp;
+using namespace compdisp::multiplanar;
+using namespace compdisp::render;
+
+namespace {
+
+GlContext& context() {
+    static std::unique_ptr<GlContext> ctx = create_headless_context();
+    ctx->make_current();
+    return *ctx;
+}
+
+std::vector<Facet> facets_for(int count) {
+    const int pixels_total = 512 * 512;
+    const int pixels = std::max(8, int(std::sqrt(double(pixels_total) / count)));
+    switch (count) {
+        case 1: return {make_rect_facet(Screen::from_center({0, 0, 0.2}, {1, 0, 0}, {0, 1, 0}, 0.4, 0.4), pixels, pixels, "", "")};
+        case 6: {
+            auto f = make_preset("cube", 0.4, Vec3::Zero(), pixels, "", "");
+            const double h = 0.2;
+            f.push_back(make_facet({{-h, -h, h}, {-h, -h, -h}, {h, -h, -h}, {h, -h, h}}, pixels, {0, 0, 1}, "", ""));
+            return f;
+        }
+        case 12: return make_preset("dodecahedron", 0.25, Vec3::Zero(), pixels, "", "");
+        case 120: return make_preset("sphere120", 0.25, Vec3::Zero(), pixels, "", "");
+        default: return make_preset("sphere1024", 0.25, Vec3::Zero(), pixels, "", "");
+    }
+}
+
+const WorldScene& scene_for(std::size_t triangles) {
+    static std::map<std::size_t, std::pair<Scene, WorldScene>> cache;
+    auto it = cache.find(triangles);
+    if (it == cache.end()) {
+        Scene s = triangle_count_scene(triangles, 0.18);
+        WorldScene w = flatten(s);
+        it = cache.emplace(triangles, std::make_pair(std::move(s), std::move(w))).first;
+        it->second.second.textures = &it->second.first.textures;
+    }
+    return it->second.second;
+}
+
+void generate(benchmark::State& state, bool single) {
+    auto& gl = context();
+    const int count = int(state.range(0));
+    const auto triangles = std::size_t(state.range(1));
+    const auto facets = facets_for(count);
+    const WorldScene& world = scene_for(triangles);
+    const Vec3 eye(0.3, 0.35, 0.9);  // sees three cube faces, about a third of a sphere's facets
+    const auto lit = visible_facets(facets, eye, "", "eye");
+    FacetRenderer renderer(gl, facets, world, 0.01, 100);
+    double binning = 0, wall = 0, gpu = 0;
+    std::size_t passes = 0, drawn = 0;
+    for (auto _ : state) {
+        const FrameTiming t = single ? renderer.render_single_pass(eye, lit) : renderer.render_multi_pass(eye, lit);
+        binning += t.binning_ms;
+        wall += t.wall_ms;
+        gpu += t.gpu_ms;
+        passes = t.passes;
+        drawn = t.triangles_drawn;
+    }
+    const double n = double(state.iterations());
+    int lit_count = 0;
+    for (bool b : lit) lit_count += b;
+    state.counters["wall_ms"] = wall / n;
+    state.counters["binning_ms"] = binning / n;
+    state.counters["gpu_timestamp_ms"] = gpu / n;
+    state.counters["passes"] = double(passes);
+    state.counters["lit_facets"] = lit_count;
+    state.counters["triangles"] = double(world.triangle_count());
+    state.counters["triangles_drawn"] = double(drawn);
+}
+
+void BM_SinglePass(benchmark::State& state) { generate(state, true); }
+
+// The CPU binning alone (part of BM_SinglePass).
+void BM_Binning(benchmark::State& state) {
+    const auto facets = facets_for(int(state.range(0)));
+    const WorldScene& world = scene_for(std::size_t(state.range(1)));
+    const Vec3 eye(0.3, 0.35, 0.9);
+    const auto lit = visible_facets(facets, eye, "", "eye");
+    std::size_t pairs = 0;
+    for (auto _ : state) pairs = bin_triangles(world, facets, lit, eye, 0.01).size();
+    state.counters["pairs"] = double(pairs);
+}
+void BM_MultiPass(benchmark::State& state) { generate(state, false); }
+
+void facet_grid(benchmark::internal::Benchmark* b) {
+    for (long tris : {10000L, 100000L, 1000000L})
+        for (long facets : {1L, 6L, 12L, 120L, 1024L}) b->Args({facets, tris});
+    b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.5);
+}
+
+}  // namespace
+
+BENCHMARK(BM_Binning)->Apply(facet_grid);
+BENCHMARK(BM_SinglePass)->Apply(facet_grid);
+BENCHMARK(BM_MultiPass)->Apply(facet_grid);
+BENCHMARK_MAIN();
