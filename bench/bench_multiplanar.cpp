@@ -55,7 +55,9 @@ const WorldScene& scene_for(std::size_t triangles) {
     return it->second.second;
 }
 
-void generate(benchmark::State& state, bool single) {
+enum class Mode { single_fragment_depth, single_vertex_depth, multi };
+
+void generate(benchmark::State& state, Mode mode) {
     auto& gl = context();
     const int count = int(state.range(0));
     const auto triangles = std::size_t(state.range(1));
@@ -67,7 +69,10 @@ void generate(benchmark::State& state, bool single) {
     double binning = 0, wall = 0, gpu = 0;
     std::size_t passes = 0, drawn = 0;
     for (auto _ : state) {
-        const FrameTiming t = single ? renderer.render_single_pass(eye, lit) : renderer.render_multi_pass(eye, lit);
+        const FrameTiming t =
+            mode == Mode::multi ? renderer.render_multi_pass(eye, lit)
+                                : renderer.render_single_pass(eye, lit, mode == Mode::single_vertex_depth ? DepthCorrection::vertex
+                                                                                                           : DepthCorrection::fragment);
         binning += t.binning_ms;
         wall += t.wall_ms;
         gpu += t.gpu_ms;
@@ -86,7 +91,8 @@ void generate(benchmark::State& state, bool single) {
     state.counters["triangles_drawn"] = double(drawn);
 }
 
-void BM_SinglePass(benchmark::State& state) { generate(state, true); }
+void BM_SinglePass(benchmark::State& state) { generate(state, Mode::single_fragment_depth); }
+void BM_SinglePassVertexDepth(benchmark::State& state) { generate(state, Mode::single_vertex_depth); }
 
 // The CPU binning alone (part of BM_SinglePass).
 void BM_Binning(benchmark::State& state) {
@@ -98,7 +104,7 @@ void BM_Binning(benchmark::State& state) {
     for (auto _ : state) pairs = bin_triangles(world, facets, lit, eye, 0.01).size();
     state.counters["pairs"] = double(pairs);
 }
-void BM_MultiPass(benchmark::State& state) { generate(state, false); }
+void BM_MultiPass(benchmark::State& state) { generate(state, Mode::multi); }
 
 void facet_grid(benchmark::internal::Benchmark* b) {
     for (long tris : {10000L, 100000L, 1000000L})
@@ -110,5 +116,6 @@ void facet_grid(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_Binning)->Apply(facet_grid);
 BENCHMARK(BM_SinglePass)->Apply(facet_grid);
+BENCHMARK(BM_SinglePassVertexDepth)->Apply(facet_grid);
 BENCHMARK(BM_MultiPass)->Apply(facet_grid);
 BENCHMARK_MAIN();

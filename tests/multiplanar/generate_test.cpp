@@ -141,12 +141,15 @@ TEST_P(FacetGeneration, SinglePassMatchesMultiPassAndRayCaster) {
     const FrameTiming t = renderer.render_single_pass(eye, lit);
     const auto single = renderer.read_facets(lit);
     EXPECT_EQ(t.passes, 1u);
+    renderer.render_single_pass(eye, lit, DepthCorrection::vertex);
+    const auto single_vertex_depth = renderer.read_facets(lit);
     const RayCaster rc(w);
     std::size_t pixels_total = 0;
     double agree = 0, min_psnr = 1e9;
     for (std::size_t f = 0; f < facets.size(); ++f) {
         if (!lit[f]) continue;
         const double frac = fraction_within(multi[f], single[f], 1);
+        EXPECT_GE(fraction_within(multi[f], single_vertex_depth[f], 1), 0.999) << preset << " facet " << f;
         agree += frac * double(multi[f].pixel_count());
         pixels_total += multi[f].pixel_count();
         Image truth = rc.render_screen(facets[f].rect, facets[f].width, facets[f].height, eye, 0.01);

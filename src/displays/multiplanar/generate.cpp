@@ -257,54 +257,65 @@ struct FacetData {
 layout(std430, binding = 1) readonly buffer Facets { FacetData facets[]; };
 )";
 
-// The single pass without a geometry stage: one vertex per (triangle, facet)
-// pair corner, fetched from storage buffers (vertex pulling), pre-warped by
-// the facet's homography and clipped to its tile by clip distances.
-std::string single_vertex() {
+// The single pass without a geometry stage: the bins are one multi-draw per
+// material and quilt, a sub-draw per facet whose baseInstance names the facet
+// (indexed, so the post-transform vertex cache still works); each vertex is
+// pre-warped by its facet's homography and clipped to its tile.
+std::string single_vertex(bool depth_in_vertex) {
     return std::string(R"(#version 450 core
-struct Vertex { float p[3]; float n[3]; float uv[2]; };
-layout(std430, binding = 0) readonly buffer Vertices { Vertex vertices[]; };
-layout(std430, binding = 2) readonly buffer Pairs { uvec4 pairs[]; };  // 3 vertex indices, facet
+)") + (depth_in_vertex ? "#define DEPTH_IN_VERTEX 1\n" : "") + R"(
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec2 a_uv;
+layout(location = 3) in uint a_facet;  // per instance: the draw's baseInstance is its facet
 uniform mat4 u_virtual_view_projection;  // the virtual camera at the eye
 out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
 flat out int v_facet;
 out float gl_ClipDistance[5];
-)") + kFacetBlock + R"(
+)" + std::string(kFacetBlock) + R"(
 void main() {
-    uvec4 pair = pairs[gl_VertexID / 3];
-    Vertex v = vertices[pair[gl_VertexID % 3]];
-    int f = int(pair.w);
-    vec3 world = vec3(v.p[0], v.p[1], v.p[2]);
+    int f = int(a_facet);
+    vec3 world = a_position;
     // The virtual camera's image plane (x, y, w), then the homography to the facet.
     vec4 c = u_virtual_view_projection * vec4(world, 1.0);
     vec3 p = mat3(facets[f].homography) * c.xyw;
     vec4 tile = facets[f].tile;
+#ifdef DEPTH_IN_VERTEX
+    // The facet's clip z is linear in its depth d·a_f = w: exact per vertex.
+    float n = 1.0 / facets[f].depth.x, fa = 1.0 / facets[f].depth.y;
+    float z = (fa + n) / (fa - n) * p.z - 2.0 * fa * n / (fa - n);
+#else
     // z = 0: the depth comes from the fragment stage.
-    gl_Position = vec4(p.x * tile.x + tile.z * p.z, p.y * tile.y + tile.w * p.z, 0.0, p.z);
+    float z = 0.0;
+#endif
+    gl_Position = vec4(p.x * tile.x + tile.z * p.z, p.y * tile.y + tile.w * p.z, z, p.z);
     for (int k = 0; k < 5; ++k) gl_ClipDistance[k] = dot(facets[f].planes[k].xyz, world) + facets[f].planes[k].w;
     v_world = world;
-    v_normal = vec3(v.n[0], v.n[1], v.n[2]);
-    v_uv = vec2(v.uv[0], v.uv[1]);
+    v_normal = a_normal;
+    v_uv = a_uv;
     v_facet = f;
 }
 )";
 }
 
-std::string single_fragment() {
+std::string single_fragment(bool depth_in_vertex) {
     return std::string(R"(#version 450 core
+)") + (depth_in_vertex ? "#define DEPTH_IN_VERTEX 1\n" : "") + R"(
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 flat in int v_facet;
 layout(location = 0) out vec4 o_color;
-)") + kFacetBlock + shading_glsl() + R"(
+)" + std::string(kFacetBlock) + shading_glsl() + R"(
 void main() {
+#ifndef DEPTH_IN_VERTEX
     // Depth correction: the facet's own eye-space depth along its axis.
     float z = dot(facets[v_facet].axis.xyz, v_world) + facets[v_facet].axis.w;
     vec4 d = facets[v_facet].depth;
     gl_FragDepth = (d.x - 1.0 / z) / (d.x - d.y);
+#endif
     o_color = vec4(shade_surface(v_normal, v_uv), 1.0);
 }
 )";
@@ -348,9 +359,32 @@ FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const Wor
     renderer_ = std::make_unique<SceneRenderer>(scene);
     multi_program_ = ShaderProgram("multiplanar multi-pass", {{ShaderStage::vertex, scene_vertex_glsl()},
                                                               {ShaderStage::fragment, scene_fragment_glsl()}});
-    single_program_ = ShaderProgram("multiplanar single pass", {{ShaderStage::vertex, single_vertex()},
-                                                                {ShaderStage::fragment, single_fragment()}});
-    glCreateVertexArrays(1, &empty_vao_);
+    single_program_ = ShaderProgram("multiplanar single pass", {{ShaderStage::vertex, single_vertex(false)},
+                                                                {ShaderStage::fragment, single_fragment(false)}});
+    single_vertex_depth_program_ = ShaderProgram("multiplanar single pass (vertex depth)",
+                                                 {{ShaderStage::vertex, single_vertex(true)},
+                                                  {ShaderStage::fragment, single_fragment(true)}});
+    // The bins' vertex array: the scene's vertices, the binned indices, and
+    // the facet id per instance (instance i reads facet_ids[baseInstance + i]).
+    glCreateBuffers(1, &indirect_);
+    glCreateBuffers(1, &facet_ids_);
+    {
+        std::vector<std::uint32_t> ids(facets_.size());
+        for (std::size_t f = 0; f < ids.size(); ++f) ids[f] = std::uint32_t(f);
+        glNamedBufferData(facet_ids_, GLsizeiptr(ids.size() * sizeof(std::uint32_t)), ids.data(), GL_STATIC_DRAW);
+    }
+    glCreateVertexArrays(1, &bin_vao_);
+    glVertexArrayVertexBuffer(bin_vao_, 0, renderer_->vertex_buffer(), 0, 8 * sizeof(float));
+    for (GLuint a = 0; a < 3; ++a) {
+        glEnableVertexArrayAttrib(bin_vao_, a);
+        glVertexArrayAttribFormat(bin_vao_, a, a == 2 ? 2 : 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
+        glVertexArrayAttribBinding(bin_vao_, a, 0);
+    }
+    glVertexArrayVertexBuffer(bin_vao_, 1, facet_ids_, 0, sizeof(std::uint32_t));
+    glVertexArrayBindingDivisor(bin_vao_, 1, 1);
+    glEnableVertexArrayAttrib(bin_vao_, 3);
+    glVertexArrayAttribIFormat(bin_vao_, 3, 1, GL_UNSIGNED_INT, 0);
+    glVertexArrayAttribBinding(bin_vao_, 3, 1);
     glCreateBuffers(1, &bin_pairs_);
     glCreateBuffers(1, &facet_data_);
     check_gl("FacetRenderer");
@@ -359,7 +393,9 @@ FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const Wor
 FacetRenderer::~FacetRenderer() {
     glDeleteBuffers(1, &bin_pairs_);
     glDeleteBuffers(1, &facet_data_);
-    glDeleteVertexArrays(1, &empty_vao_);
+    glDeleteVertexArrays(1, &bin_vao_);
+    glDeleteBuffers(1, &indirect_);
+    glDeleteBuffers(1, &facet_ids_);
 }
 
 void FacetRenderer::update_scene(const WorldScene& scene) {
@@ -407,7 +443,8 @@ FrameTiming FacetRenderer::render_multi_pass(const Vec3& eye, const std::vector<
     return timing;
 }
 
-FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector<bool>& lit) {
+FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector<bool>& lit, DepthCorrection depth) {
+    const ShaderProgram& program = depth == DepthCorrection::fragment ? single_program_ : single_vertex_depth_program_;
     const auto t0 = std::chrono::steady_clock::now();
     FrameTiming timing;
     const Bins bins = bin_triangles(*scene_, facets_, lit, eye, near_);
@@ -460,37 +497,59 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
         data[f].depth[0] = float(1.0 / near_);
         data[f].depth[1] = float(1.0 / far_);
     }
-    const std::size_t groups = scene_->groups.size(), nq = quilts_.size();
-    std::vector<std::size_t> counts(nq * groups + 1, 0);
-    std::vector<std::size_t> group_of_pair(bins.size());
+    const std::size_t groups = scene_->groups.size(), nq = quilts_.size(), nf = facets_.size();
+    // Counting sort of the pairs by (quilt, material group, facet).
+    auto key = [&](std::size_t g, std::size_t f) {
+        return (std::size_t(layout_.tiles[f].quilt) * groups + g) * nf + f;
+    };
+    std::vector<std::size_t> counts(nq * groups * nf + 1, 0);
+    std::vector<std::uint32_t> group_of_pair(bins.size());
     {
         std::size_t g = 0;
         for (std::size_t i = 0; i < bins.size(); ++i) {
             const std::size_t first_index = std::size_t(bins.triangle[i]) * 3;
             while (first_index >= scene_->groups[g].first_index + scene_->groups[g].index_count) ++g;
-            group_of_pair[i] = g;
-            ++counts[std::size_t(layout_.tiles[bins.facet[i]].quilt) * groups + g + 1];
+            group_of_pair[i] = std::uint32_t(g);
+            ++counts[key(g, bins.facet[i]) + 1];
         }
     }
     for (std::size_t k = 1; k < counts.size(); ++k) counts[k] += counts[k - 1];
-    std::vector<std::uint32_t> pairs(bins.size() * 4);
+    std::vector<std::uint32_t> elements(bins.size() * 3);
     {
         std::vector<std::size_t> cursor(counts.begin(), counts.end() - 1);
         for (std::size_t i = 0; i < bins.size(); ++i) {
-            const std::size_t slot = cursor[std::size_t(layout_.tiles[bins.facet[i]].quilt) * groups + group_of_pair[i]]++;
+            const std::size_t slot = cursor[key(group_of_pair[i], bins.facet[i])]++;
             const std::size_t t = bins.triangle[i];
-            for (int k = 0; k < 3; ++k) pairs[4 * slot + k] = scene_->indices[3 * t + k];
-            pairs[4 * slot + 3] = bins.facet[i];
+            for (int k = 0; k < 3; ++k) elements[3 * slot + k] = scene_->indices[3 * t + k];
         }
     }
+    // One indirect sub-draw per non-empty (quilt, group, facet).
+    struct DrawCommand {
+        GLuint count, instance_count, first_index;
+        GLint base_vertex;
+        GLuint base_instance;
+    };
+    std::vector<DrawCommand> commands;
+    std::vector<std::pair<std::size_t, std::size_t>> command_ranges(nq * groups);  // first command, count
+    for (std::size_t q = 0; q < nq; ++q)
+        for (std::size_t g = 0; g < groups; ++g) {
+            command_ranges[q * groups + g].first = commands.size();
+            for (std::size_t f = 0; f < nf; ++f) {
+                const std::size_t k = (q * groups + g) * nf + f;
+                const std::size_t n = counts[k + 1] - counts[k];
+                if (n > 0) commands.push_back({GLuint(n * 3), 1, GLuint(counts[k] * 3), 0, GLuint(f)});
+            }
+            command_ranges[q * groups + g].second = commands.size() - command_ranges[q * groups + g].first;
+        }
     const auto t_upload = std::chrono::steady_clock::now();
     if (bins.size() > bin_capacity_ || bin_capacity_ == 0) {
         bin_capacity_ = std::max<std::size_t>(bins.size(), 1);
-        glNamedBufferData(bin_pairs_, GLsizeiptr(bin_capacity_ * 4 * sizeof(std::uint32_t)), nullptr, GL_DYNAMIC_DRAW);
+        glNamedBufferData(bin_pairs_, GLsizeiptr(bin_capacity_ * 3 * sizeof(std::uint32_t)), nullptr, GL_DYNAMIC_DRAW);
     }
-    if (bins.size() > 0) {
-        glNamedBufferSubData(bin_pairs_, 0, GLsizeiptr(pairs.size() * sizeof(std::uint32_t)), pairs.data());
-    }
+    if (bins.size() > 0)
+        glNamedBufferSubData(bin_pairs_, 0, GLsizeiptr(elements.size() * sizeof(std::uint32_t)), elements.data());
+    glNamedBufferData(indirect_, GLsizeiptr(std::max<std::size_t>(commands.size(), 1) * sizeof(DrawCommand)),
+                      commands.empty() ? nullptr : commands.data(), GL_DYNAMIC_DRAW);
     glNamedBufferData(facet_data_, GLsizeiptr(data.size() * sizeof(FacetGpu)), data.data(), GL_DYNAMIC_DRAW);
     timing.upload_ms = ms_since(t_upload);
 
@@ -511,23 +570,25 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     for (int k = 0; k < 5; ++k) glEnable(GLenum(GL_CLIP_DISTANCE0 + k));
-    single_program_.use();
-    renderer_->set_light_uniforms(single_program_);
-    set_matrix(single_program_.uniform("u_virtual_view_projection"), virtual_projection * virtual_view);
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, renderer_->vertex_buffer());
+    program.use();
+    renderer_->set_light_uniforms(program);
+    set_matrix(program.uniform("u_virtual_view_projection"), virtual_projection * virtual_view);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, facet_data_);
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, bin_pairs_);
-    glBindVertexArray(empty_vao_);
+    glVertexArrayElementBuffer(bin_vao_, bin_pairs_);
+    glBindVertexArray(bin_vao_);
+    glBindBuffer(GL_DRAW_INDIRECT_BUFFER, indirect_);
     for (std::size_t q = 0; q < nq; ++q) {
         quilts_[q].bind();
         for (std::size_t g = 0; g < groups; ++g) {
-            const std::size_t first = counts[q * groups + g], count = counts[q * groups + g + 1] - first;
+            const auto [first, count] = command_ranges[q * groups + g];
             if (count == 0) continue;
-            renderer_->bind_material(single_program_, g);
-            glDrawArrays(GL_TRIANGLES, GLint(first * 3), GLsizei(count * 3));
+            renderer_->bind_material(program, g);
+            glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
+                                        reinterpret_cast<const void*>(first * sizeof(DrawCommand)), GLsizei(count), 0);
         }
         ++timing.passes;
     }
+    glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
     glBindVertexArray(0);
     for (int k = 0; k < 5; ++k) glDisable(GLenum(GL_CLIP_DISTANCE0 + k));
     timer.end();

@@ -2,8 +2,9 @@
 //  (a) multi-pass: one render pass per facet with its Kooima off-axis projection;
 //  (b) single pass (Harish & Narayanan, TVCG 2013): triangles binned to facets
 //      on the CPU in parallel (frustum culling per facet), one draw per
-//      material and quilt in which the vertex stage fetches each (triangle,
-//      facet) pair's corners from storage buffers, pre-warps them by the facet's
+//      material and quilt (a multi-draw with one indexed sub-draw per facet's
+//      bin, its baseInstance naming the facet) whose vertex stage pre-warps each
+//      vertex by the facet's
 //      homography from a virtual camera's image plane into its tile of a quilt
 //      image, clip distances keeping it inside the tile, and a depth-correcting
 //      fragment stage (the homography leaves the virtual camera's depth, so the
@@ -62,6 +63,13 @@ struct FrameTiming {
     std::size_t triangles_drawn = 0;  // triangles submitted (x facets for multi-pass)
 };
 
+// Where the single pass gets each fragment's facet depth: the source's
+// depth-correcting fragment stage (z_f = d·a_f per fragment, written to
+// gl_FragDepth, which turns early depth testing off), or per vertex (the
+// facet's clip z is linear in its w, so the pre-warp can carry it exactly,
+// keeping early depth tests).
+enum class DepthCorrection { fragment, vertex };
+
 class FacetRenderer {
 public:
     FacetRenderer(render::GlContext& gl, std::vector<Facet> facets, const render::WorldScene& scene, double near_z,
@@ -74,7 +82,8 @@ public:
     void update_scene(const render::WorldScene& scene);
 
     FrameTiming render_multi_pass(const Vec3& eye, const std::vector<bool>& lit);
-    FrameTiming render_single_pass(const Vec3& eye, const std::vector<bool>& lit);
+    FrameTiming render_single_pass(const Vec3& eye, const std::vector<bool>& lit,
+                                   DepthCorrection depth = DepthCorrection::fragment);
 
     // Per facet, linear RGB; pixels outside the facet polygon and unlit facets are black.
     std::vector<Image> read_facets(const std::vector<bool>& lit) const;
@@ -93,8 +102,8 @@ private:
     QuiltLayout layout_;
     std::vector<render::Framebuffer> quilts_;
     std::unique_ptr<render::SceneRenderer> renderer_;
-    render::ShaderProgram multi_program_, single_program_;
-    GLuint bin_pairs_ = 0, facet_data_ = 0, empty_vao_ = 0;
+    render::ShaderProgram multi_program_, single_program_, single_vertex_depth_program_;
+    GLuint bin_pairs_ = 0, facet_data_ = 0, bin_vao_ = 0, indirect_ = 0, facet_ids_ = 0;
     std::size_t bin_capacity_ = 0;
 };
 
