@@ -38,3 +38,12 @@ compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/l
 
 compdisp_test(solvers_tests SOURCES solvers/solvers_test.cpp LIBS compdisp::lightfield compdisp::solvers)
 compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp LIBS compdisp::lightfield)
+compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/multiplanar_cli_test.cpp LIBS compdisp::core)
+target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+compdisp_test(render_tests SOURCES render/camera_test.cpp render/raycaster_test.cpp render/gl_test.cpp
+  LIBS compdisp::render compdisp::perception)
+target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+compdisp_test(multiplanar_tests SOURCES multiplanar/generate_test.cpp LIBS compdisp::multiplanar)
+target_include_directories(multiplanar_tests PRIVATE ${PROJECT_SOURCE_DIR})

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
     cli::add_hdr_command(app, global);
     cli::add_tonemap_command(app, global);
     cli::add_lightfield_command(app, global);
+    cli::add_multiplanar_command(app, global);
 
     try {
         app.parse(argc, argv);

@@ -9,6 +9,7 @@ target_link_libraries(compdisp_displays
 add_subdirectory(bitdepth)
 add_subdirectory(hdr)
 add_subdirectory(lightfield)
+add_subdirectory(multiplanar)
 
 # register_builtin_families(): links every family into the CLI.
 add_library(compdisp_families builtin_families.cpp)
@@ -18,3 +19,4 @@ target_link_libraries(compdisp_families
   PRIVATE compdisp::bitdepth compdisp::hdr compdisp::warnings)
   PRIVATE compdisp::bitdepth compdisp::tonemap compdisp::warnings)
   PRIVATE compdisp::bitdepth compdisp::lightfield compdisp::warnings)
+  PRIVATE compdisp::bitdepth compdisp::multiplanar compdisp::warnings)

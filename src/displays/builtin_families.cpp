@@ -1,6 +1,7 @@
 #include "displays/bitdepth/family.h"
 #include "displays/hdr/family.h"
 #include "displays/lightfield/family.h"
+#include "displays/multiplanar/family.h"
 #include "displays/registry.h"
 #include "tonemap/family.h"
 
@@ -15,6 +16,7 @@ void register_builtin_families() {
     hdr::register_family();
     tonemap::register_family();
     lightfield::register_family();
+    multiplanar::register_family();
 }
 
 }  // namespace compdisp
