@@ -25,20 +25,18 @@ compdisp_test(report_tests SOURCES report/report_test.cpp LIBS compdisp::report)
 compdisp_test(bitdepth_tests SOURCES bitdepth/patterns_test.cpp bitdepth/mixing_test.cpp LIBS compdisp::bitdepth)
 
 # CLI tests run the real binary: bad input, messages, exit codes, no partial output.
-compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp LIBS compdisp::core)
+compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp cli/tonemap_cli_test.cpp
+  cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp LIBS compdisp::core)
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests compdisp)
 
 compdisp_test(hdr_tests SOURCES hdr/hdr_test.cpp hdr/hdr_flip_test.cpp LIBS compdisp::hdr)
 target_compile_definitions(hdr_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/tonemap_cli_test.cpp LIBS compdisp::core)
 
 compdisp_test(tonemap_tests SOURCES tonemap/operators_test.cpp tonemap/display_adaptive_test.cpp LIBS compdisp::tonemap)
-compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/lightfield_cli_test.cpp LIBS compdisp::core)
 
 compdisp_test(solvers_tests SOURCES solvers/solvers_test.cpp LIBS compdisp::lightfield compdisp::solvers)
 compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp LIBS compdisp::lightfield)
-compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/multiplanar_cli_test.cpp LIBS compdisp::core)
 target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(render_tests SOURCES render/camera_test.cpp render/raycaster_test.cpp render/gl_test.cpp

@@ -16,7 +16,5 @@ add_library(compdisp_families builtin_families.cpp)
 add_library(compdisp::families ALIAS compdisp_families)
 target_link_libraries(compdisp_families
   PUBLIC compdisp::displays
-  PRIVATE compdisp::bitdepth compdisp::hdr compdisp::warnings)
-  PRIVATE compdisp::bitdepth compdisp::tonemap compdisp::warnings)
-  PRIVATE compdisp::bitdepth compdisp::lightfield compdisp::warnings)
-  PRIVATE compdisp::bitdepth compdisp::multiplanar compdisp::warnings)
+  PRIVATE compdisp::bitdepth compdisp::hdr compdisp::tonemap compdisp::lightfield compdisp::multiplanar
+          compdisp::warnings)
