@@ -89,7 +89,8 @@ TEST(MultiplanarCli, EveryExampleRuns) {
         if (j.contains("facets"))
             for (auto& f : j["facets"])
                 if (f.contains("resolution")) f["resolution"] = {48, 27};
-        j["simulate"] = {{"image_size", 48}};
+        j["simulate"] = {{"image_size", 48}, {"supersample", 1}};
+        j["evaluate"] = {{"raskar", false}};
         if (j["viewer"].contains("track")) j["viewer"]["track"] = (entry.path().parent_path() / j["viewer"]["track"].get<std::string>()).string();
         const fs::path small = write(dir, entry.path().filename().string(), j.dump());
         const fs::path out = dir / ("out_" + entry.path().stem().string());
