@@ -137,6 +137,39 @@ TEST(HdrCli, ExamplesRun) {
     }
 }
 
+// Content brighter than the panel is mapped into its range first (BT.2390 by
+// default, or any tonemap operator); "never" leaves it to clip.
+TEST(HdrCli, ContentAboveThePeakIsMappedFirst) {
+    const auto dir = fresh_temp_dir();
+    write_exr_content(dir / "hot.exr", 160, 96, 200.0f, 40);  // a 3000 cd/m² patch
+    struct Case {
+        std::string extra;
+        bool applied;
+    };
+    // The panel peaks at 1500 cd/m²; the content at 3000.
+    const std::vector<Case> cases = {{"", true},
+                                     {R"(, "content_mapping": {"apply": "never"})", false},
+                                     {R"(, "content_mapping": {"operator": {"name": "reinhard", "variant": "extended"}})", true}};
+    for (const Case& c : cases) {
+        const std::string display = small_display("", "") ;
+        std::string json = display.substr(0, display.size() - 1) + c.extra + "}";
+        json.replace(json.find("\"peak_nits\": 4000"), 17, "\"peak_nits\": 1500");
+        write_bytes(dir / "d.json", json);
+        const auto out = dir / ("o" + std::to_string(&c - cases.data()));
+        const Result r = run("hdr " + (dir / "hot.exr").string() + " --display " + (dir / "d.json").string() + " -o " + out.string());
+        ASSERT_EQ(r.code, 0) << r.out;
+        const auto rep = report(out);
+        const auto& data = rep["sections"][0]["data"];
+        EXPECT_EQ(data["content_mapping"]["applied"].get<bool>(), c.applied) << c.extra;
+        EXPECT_NEAR(data["content_mapping"]["content_max_nits"].get<double>(), 3000.0, 1e-3);
+        const double above = data["metrics"]["above_peak_fraction"].get<double>();
+        if (c.applied)
+            EXPECT_EQ(above, 0.0) << "mapped content stays within the peak: " << c.extra;
+        else
+            EXPECT_NEAR(above, 20.0 * 20.0 / (160.0 * 96.0), 1e-6) << "the patch is above the peak";
+    }
+}
+
 TEST(HdrCli, BadInputIsOneErrorAndNoOutput) {
     const auto dir = fresh_temp_dir();
     write_bytes(dir / "d.json", small_display());
@@ -159,6 +192,9 @@ TEST(HdrCli, BadInputIsOneErrorAndNoOutput) {
     write_bytes(dir / "psf.json", R"({"type": "hdr", "lcd": {"width": 160, "height": 96},
         "backlight": {"layout": {"grid": "rect", "columns": 10, "rows": 6}, "psf": {"type": "measured", "file": "psf_even.png"}}})");
     write_bytes(dir / "power.json", small_display("", R"(, "power": {"static_watts": 40, "led_watts": 1, "min_led_drive": 0.05, "max_total_watts": 42})"));
+    write_bytes(dir / "cm_op.json", small_display("", R"(, "content_mapping": {"operator": {"name": "drago"}})"));
+    write_bytes(dir / "cm_apply.json", small_display("", R"(, "content_mapping": {"apply": "sometimes"})"));
+    write_bytes(dir / "cm_black.json", small_display("", R"(, "content_mapping": {"apply": "always", "black_nits": 5000})"));
     const std::string d = " --display " + (dir / "d.json").string();
     struct Case { std::string args, expect; };
     const std::vector<Case> cases = {
@@ -173,6 +209,9 @@ TEST(HdrCli, BadInputIsOneErrorAndNoOutput) {
         {"hdr" + d + " --method magic", "--method: unknown method; allowed: seetzen2004, zerman2016, global_dimming, full_backlight"},
         {"hdr" + d + " --scene noon", "--scene: unknown built-in scene"},
         {"run " + (dir / "gap.json").string(), "the LED grid does not cover the panel"},
+        {"hdr --display " + (dir / "cm_op.json").string(), "/content_mapping/operator/name"},
+        {"hdr --display " + (dir / "cm_apply.json").string(), "/content_mapping/apply"},
+        {"hdr --display " + (dir / "cm_black.json").string(), "cm_black.json: /content_mapping/black_nits: content mapping range is empty"},
     };
     for (const auto& c : cases) {
         const auto out = dir / "out";

@@ -13,6 +13,7 @@
 #include "displays/hdr/params.h"
 #include "displays/registry.h"
 #include "perception/metrics.h"
+#include "tonemap/tonemap.h"
 
 namespace compdisp::hdr {
 
@@ -74,6 +75,54 @@ Content load_content(const fs::path& source, const HdrDisplay& d, std::optional<
         c.frames.push_back(std::move(img));
     }
     return c;
+}
+
+// Content outside the display's range is mapped into [black, peak] by the
+// description's tonemap operator (BT.2390 by default) before anything else, so
+// that the display is asked for what it can show. A sequence is mapped with one
+// source range (its overall maximum) so that the mapping does not pump.
+Json map_content(Content& c, const HdrDisplay& d) {
+    double content_max = 0;
+    for (const Image& f : c.frames)
+        for (const float v : f.values()) content_max = std::max(content_max, double(v));
+    const double peak = d.peak_nits();
+    const ContentMapping& cm = d.content_mapping;
+    const double black = cm.black_nits > 0 ? cm.black_nits : peak * d.lcd.leakage * 0.01;
+    const bool apply = cm.apply == ContentMapping::Apply::always ||
+                       (cm.apply == ContentMapping::Apply::automatic && content_max > peak);
+    Json info = {{"applied", apply},
+                 {"operator", cm.op.label()},
+                 {"content_max_nits", content_max},
+                 {"range_nits", {black, peak}}};
+    if (!apply) return info;
+    if (black >= peak)
+        throw_user_error(d.source, "/content_mapping/black_nits", fmt::format("below the peak, {} cd/m²", peak),
+                         fmt::format("{}", black), "content mapping range is empty");
+    tonemap::TonemapDisplay td;
+    td.model = GainGammaOffset{peak, black, 1.0, 0.0, 0.0};  // linear: only the luminance range matters here
+    td.bits = 16;
+    tonemap::OperatorParams op = cm.op;
+    if (op.op == tonemap::Operator::bt2390 && op.bt2390_source_peak_nits <= 0) op.bt2390_source_peak_nits = content_max;
+    for (Image& f : c.frames) {
+        const Image rgb = tonemap::to_rgb(f);
+        const tonemap::PreparedOperator prepared = tonemap::prepare_operator(rgb, op, td);
+        Image rel;
+        tonemap::map_to_relative(prepared, rgb, rel);
+        Image mapped(f.width(), f.height(), f.channels());
+        const float lo = float(black), span = float(peak - black);
+        const float* r = rel.data();
+        float* o = mapped.data();
+        const int ch = f.channels();
+        for (std::size_t i = 0; i < f.pixel_count(); ++i) {
+            if (ch == 1)  // white LEDs, luminance content: the mapped grey's luminance
+                o[i] = lo + span * (0.2126f * r[3 * i] + 0.7152f * r[3 * i + 1] + 0.0722f * r[3 * i + 2]);
+            else
+                for (int k = 0; k < 3; ++k) o[3 * i + std::size_t(k)] = lo + span * r[3 * i + std::size_t(k)];
+        }
+        mapped.set_nits_per_unit(1.0f);
+        f = std::move(mapped);
+    }
+    return info;
 }
 
 Content scene_content(const std::string& scene, const HdrDisplay& d) {
@@ -325,13 +374,20 @@ void run(const Config& display_file, const std::optional<fs::path>& content_path
          Report& report, const ProgressCallback& progress) {
     HdrDisplay d = parse_display(display_file.root());
     if (options.method) d.method = with_method(d.method, method_from_name(*options.method, "", "--method"));
-    const Content content = content_path ? load_content(*content_path, d, options.content_nits) : scene_content(options.scene, d);
+    Content content = content_path ? load_content(*content_path, d, options.content_nits) : scene_content(options.scene, d);
+    const Json mapping = map_content(content, d);
     const DualModulation dm(d);
     ReportSection& section = report.add_section("HDR dual modulation (hdr): " + content.label);
     section.paragraph(display_text(dm));
     describe_metrics(section);
     section.data()["display"] = to_json(d);
     section.data()["content"] = {{"label", content.label}, {"frames", content.frames.size()}};
+    section.data()["content_mapping"] = mapping;
+    if (mapping["applied"].get<bool>())
+        section.paragraph(fmt::format("Content up to {:.0f} cd/m² mapped into the display's {:.3g}–{:.0f} cd/m² by {} before "
+                                      "generation; the metrics compare against the mapped content.",
+                                      mapping["content_max_nits"].get<double>(), mapping["range_nits"][0].get<double>(),
+                                      mapping["range_nits"][1].get<double>(), mapping["operator"].get<std::string>()));
     if (options.compare_all) {
         compare_all(dm, content, out.root(), "compare", options.hdr_flip, section, progress);
         return;
@@ -378,7 +434,11 @@ void demo(DemoContext& ctx) {
         ReportSection& section = ctx.report.add_section("HDR dual modulation: built-in " + scene + " scene");
         section.paragraph(display_text(dm));
         if (scene == scene_names().front()) describe_metrics(section);
-        const Content content = scene_content(scene, dm.display());
+        Content content = scene_content(scene, dm.display());
+        const Json mapping = map_content(content, dm.display());
+        if (mapping["applied"].get<bool>())
+            section.paragraph(fmt::format("The scene (up to {:.0f} cd/m²) is mapped into the display's range by {} first.",
+                                          mapping["content_max_nits"].get<double>(), mapping["operator"].get<std::string>()));
         const auto results = compare_all(dm, content, ctx.output.root(), "hdr/" + scene, !ctx.quick, section, ctx.progress);
         double best_psnr = -1;
         std::string best;

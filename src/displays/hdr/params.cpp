@@ -276,6 +276,18 @@ HdrDisplay parse_display(const ConfigNode& root) {
 
     const ConfigNode sim = root.child("simulation");
     d.simulation.grid_px = sim.integer("grid_px", d.simulation.grid_px, 0, 256);
+    const ConfigNode cm = root.child("content_mapping");
+    const std::string apply = cm.string("apply", "auto", {"auto", "always", "never"});
+    d.content_mapping.apply = apply == "always"  ? ContentMapping::Apply::always
+                              : apply == "never" ? ContentMapping::Apply::never
+                                                 : ContentMapping::Apply::automatic;
+    if (cm.has("operator")) {
+        d.content_mapping.op = tonemap::parse_operator(cm.child("operator"));
+    } else {
+        d.content_mapping.op = tonemap::OperatorParams{};
+        d.content_mapping.op.op = tonemap::Operator::bt2390;
+    }
+    d.content_mapping.black_nits = cm.number("black_nits", 0.0, Range::at_least(0.0));
     validate(d);
     return d;
 }
@@ -386,7 +398,13 @@ Json to_json(const HdrDisplay& d) {
              {{"pixels_per_degree", d.viewing.pixels_per_degree},
               {"ambient_lux", d.viewing.ambient_lux},
               {"reflectivity", d.viewing.reflectivity}}},
-            {"simulation", {{"grid_px", d.simulation.grid_px}}}};
+            {"simulation", {{"grid_px", d.simulation.grid_px}}},
+            {"content_mapping",
+             {{"apply", d.content_mapping.apply == ContentMapping::Apply::always  ? "always"
+                        : d.content_mapping.apply == ContentMapping::Apply::never ? "never"
+                                                                                   : "auto"},
+              {"operator", tonemap::to_json(d.content_mapping.op)},
+              {"black_nits", d.content_mapping.black_nits}}}};
 }
 
 }  // namespace compdisp::hdr

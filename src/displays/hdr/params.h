@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "tonemap/operators.h"
 #include "core/config.h"
 
 namespace compdisp::hdr {
@@ -118,6 +119,16 @@ struct Viewing {
     double reflected_nits() const;
 };
 
+// Content outside the display's range is mapped into it first, by an operator
+// of the tonemap module (docs/hdr.md, "Content mapping"): the display is asked
+// to show what the operator gives, and the metrics compare against that.
+struct ContentMapping {
+    enum class Apply { automatic, always, never };
+    Apply apply = Apply::automatic;  // automatic: when the content's maximum exceeds the display's peak
+    tonemap::OperatorParams op;      // default: BT.2390 EETF (set in parse_display)
+    double black_nits = 0.0;         // the range's bottom; 0: peak x leakage x 1% (an LED at 1% drive)
+};
+
 struct Simulation {
     int grid_px = 0;                 // cell size of the reduced-resolution backlight grid; 0 = about pitch / 8
 };
@@ -131,6 +142,7 @@ struct HdrDisplay {
     TemporalFilter temporal;
     Viewing viewing;
     Simulation simulation;
+    ContentMapping content_mapping;
     std::string source;              // file it came from
 
     double peak_nits() const { return backlight.peak_nits; }
