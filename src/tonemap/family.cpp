@@ -7,9 +7,9 @@
 
 #include "core/color.h"
 #include "core/error.h"
-#include "core/hdr_scenes.h"
 #include "core/image_io.h"
 #include "core/parallel.h"
+#include "core/test_patterns.h"
 #include "displays/registry.h"
 #include "tonemap/tonemap.h"
 
@@ -30,6 +30,38 @@ TonemapJob parse_job(const ConfigNode& root) {
     return job;
 }
 
+Image demo_scene(int width, int height) {
+    const Image base = smooth_scene_image(width, height);
+    Image out(width, height, 3);
+    out.set_nits_per_unit(1.0f);
+    const auto w = luminance_weights(Primaries::rec709);
+    const float aspect = float(width) / float(std::max(height, 1));
+    // Highlights: a sun in the sky and glints on the spheres (centre u, v, radius, cd/m²).
+    struct Light { float u, v, r, nits; };
+    const Light lights[] = {{0.86f, 0.14f, 0.035f, 10000.0f}, {0.22f, 0.55f, 0.012f, 4000.0f},
+                            {0.58f, 0.50f, 0.009f, 2500.0f}, {0.78f, 0.69f, 0.006f, 1500.0f}};
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            const float* p = base.pixel(x, y);
+            const double lum = std::max(w[0] * p[0] + w[1] * p[1] + w[2] * p[2], 1e-4);
+            // Base luminance 10^-2 .. 10^3 cd/m²: the scene's own luminance, stretched in log.
+            const double target = std::pow(10.0, -2.0 + 5.0 * std::clamp(lum / 0.72, 0.0, 1.0));
+            double k = target / lum;
+            const float u = (float(x) + 0.5f) / float(width), v = (float(y) + 0.5f) / float(height);
+            double boost = 0;
+            for (const auto& l : lights) {
+                const float dx = (u - l.u) * aspect, dy = v - l.v;
+                const float d = std::sqrt(dx * dx + dy * dy) / l.r;
+                if (d < 1.0f) boost = std::max(boost, double(l.nits) * (1.0 - 0.5 * double(d * d)));
+            }
+            for (int c = 0; c < 3; ++c) {
+                double val = double(p[c]) * k;
+                if (boost > 0) val = std::max(val, boost * (c == 2 ? 0.92 : 1.0));  // warm-white light
+                out.at(x, y, c) = float(val);
+            }
+        }
+    return out;
+}
 
 namespace {
 
@@ -227,15 +259,15 @@ void run(const std::optional<Config>& description, const std::optional<fs::path>
         scale = options.scale;
     }
     validate(job.display);
-    std::string label = "built-in sun-lit HDR scene";
-    const Image scene = content ? load_scene(*content, scale, label) : hdr_sunlit_scene(960, 540);
+    std::string label = "built-in HDR scene (procedural)";
+    const Image scene = content ? load_scene(*content, scale, label) : demo_scene(960, 540);
     ReportSection& section = report.add_section("Tone mapping: " + job.op.label() + " on " + label);
     tonemap_section(job, scene, label, out.root(), "", section, progress);
 }
 
 void demo(DemoContext& ctx) {
     const int w = ctx.quick ? 192 : 960, h = ctx.quick ? 108 : 540;
-    const Image scene = hdr_sunlit_scene(w, h);  // the scene the hdr family's demo shows too
+    const Image scene = demo_scene(w, h);
     const std::vector<std::string> presets =
         ctx.quick ? std::vector<std::string>{"lcd_office", "lcd_bright"} : preset_names();
     for (const auto& preset : presets) {
@@ -243,7 +275,7 @@ void demo(DemoContext& ctx) {
         job.display = preset_display(preset);
         job.display.source = "built-in preset " + preset;
         ReportSection& section = ctx.report.add_section("Tone mapping for the " + preset + " display (display-adaptive vs global operators)");
-        tonemap_section(job, scene, "built-in sun-lit HDR scene (shadows to a 60 000 cd/m² sun)", ctx.output.root(),
+        tonemap_section(job, scene, "built-in HDR scene (procedural, 10^-2 .. 10^4 cd/m²)", ctx.output.root(),
                         "tonemap/" + preset, section, ctx.progress);
     }
 }
