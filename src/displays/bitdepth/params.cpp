@@ -4,6 +4,7 @@
 
 #include "core/color.h"
 #include "core/error.h"
+#include "core/named_table.h"
 
 namespace compdisp::bitdepth {
 
@@ -15,11 +16,8 @@ double PanelEotf::luminance(double v) const {
 }
 
 namespace {
-struct NamedMethod {
-    Method m;
-    const char* name;
-};
-constexpr NamedMethod kMethods[] = {
+
+constexpr Named<Method> kMethods[] = {
     {Method::rounding, "rounding"},
     {Method::temporal, "temporal"},
     {Method::spatial, "spatial"},
@@ -34,24 +32,12 @@ constexpr NamedMethod kMethods[] = {
 };
 }  // namespace
 
-std::vector<std::string> method_names() {
-    std::vector<std::string> v;
-    for (const auto& m : kMethods) v.push_back(m.name);
-    return v;
-}
+std::vector<std::string> method_names() { return names_of<Method>(kMethods); }
 
-std::string method_name(Method m) {
-    for (const auto& e : kMethods)
-        if (e.m == m) return e.name;
-    return "?";
-}
+std::string method_name(Method m) { return name_of<Method>(kMethods, m); }
 
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field) {
-    for (const auto& e : kMethods)
-        if (name == e.name) return e.m;
-    std::string list;
-    for (const auto& n : method_names()) list += (list.empty() ? "" : ", ") + n;
-    throw_user_error(file, field, list, name, "unknown method");
+    return value_of<Method>(kMethods, name, file, field, "unknown method");
 }
 
 int BitDepthDisplay::subframes_per_frame() const { return int(std::lround(refresh_hz / content_hz)); }

@@ -9,6 +9,7 @@
 #include "core/color.h"
 #include "core/error.h"
 #include "core/image_io.h"
+#include "core/named_table.h"
 
 namespace compdisp::hdr {
 
@@ -75,11 +76,8 @@ double PowerModel::led_drive_limit() const {
 double Viewing::reflected_nits() const { return ambient_lux * reflectivity / std::numbers::pi; }
 
 namespace {
-struct NamedMethod {
-    Method m;
-    const char* name;
-};
-constexpr NamedMethod kMethods[] = {
+
+constexpr Named<Method> kMethods[] = {
     {Method::seetzen2004, "seetzen2004"},
     {Method::zerman2016, "zerman2016"},
     {Method::global_dimming, "global_dimming"},
@@ -148,24 +146,12 @@ void load_measured_psf(Psf& psf, const ConfigNode& node) {
 }
 }  // namespace
 
-std::vector<std::string> method_names() {
-    std::vector<std::string> v;
-    for (const auto& m : kMethods) v.push_back(m.name);
-    return v;
-}
+std::vector<std::string> method_names() { return names_of<Method>(kMethods); }
 
-std::string method_name(Method m) {
-    for (const auto& e : kMethods)
-        if (e.m == m) return e.name;
-    return "?";
-}
+std::string method_name(Method m) { return name_of<Method>(kMethods, m); }
 
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field) {
-    for (const auto& e : kMethods)
-        if (name == e.name) return e.m;
-    std::string list;
-    for (const auto& n : method_names()) list += (list.empty() ? "" : ", ") + n;
-    throw_user_error(file, field, list, name, "unknown method");
+    return value_of<Method>(kMethods, name, file, field, "unknown method");
 }
 
 HdrDisplay parse_display(const ConfigNode& root) {

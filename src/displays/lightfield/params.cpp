@@ -4,39 +4,25 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "core/named_table.h"
 
 namespace compdisp::lightfield {
 
 namespace {
-struct NamedMethod {
-    Method m;
-    const char* name;
-};
-constexpr NamedMethod kMethods[] = {
+
+constexpr Named<Method> kMethods[] = {
     {Method::layered3d, "layered3d"},           {Method::polarization, "polarization"},
     {Method::hr3d, "hr3d"},                     {Method::tensor, "tensor"},
     {Method::parallax_barrier, "parallax_barrier"}, {Method::lenslet, "lenslet"},
 };
 }  // namespace
 
-std::vector<std::string> method_names() {
-    std::vector<std::string> v;
-    for (const auto& m : kMethods) v.push_back(m.name);
-    return v;
-}
+std::vector<std::string> method_names() { return names_of<Method>(kMethods); }
 
-std::string method_name(Method m) {
-    for (const auto& e : kMethods)
-        if (e.m == m) return e.name;
-    return "?";
-}
+std::string method_name(Method m) { return name_of<Method>(kMethods, m); }
 
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field) {
-    for (const auto& e : kMethods)
-        if (name == e.name) return e.m;
-    std::string list;
-    for (const auto& n : method_names()) list += (list.empty() ? "" : ", ") + n;
-    throw_user_error(file, field, list, name, "unknown light field display method");
+    return value_of<Method>(kMethods, name, file, field, "unknown light field display method");
 }
 
 double LightFieldDisplay::thickness_mm() const {
