@@ -1211,7 +1211,6 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
 // finished, and by then stripe i + 1 has read all of stripe i's rows.
 template <class K, int NC>
 void diffuse(const EdImage& im, const FastQuantizer& fq) {
-    const int L = im.w * NC;
     const int nstripes = (im.h + kLanes - 1) / kLanes;
     const int steps = steps_of<K, NC>(im.w);
     const bool small = static_cast<std::int64_t>(im.w) * im.h * im.c < (std::int64_t{1} << 16);
@@ -1228,7 +1227,6 @@ void diffuse(const EdImage& im, const FastQuantizer& fq) {
     const auto nbuf = static_cast<std::size_t>(workers + 2);
     std::vector<BoundaryRow> last1(nbuf), last2(nbuf);
     for (std::size_t i = 0; i < nbuf; ++i) last1[i] = make_row(), last2[i] = make_row();
-    (void)L;
     std::vector<Progress> progress(static_cast<std::size_t>(nstripes));
     std::atomic<int> next{0};
     auto worker = [&](std::int64_t) {
