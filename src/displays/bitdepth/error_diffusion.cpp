@@ -25,6 +25,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
 #include <thread>
 #include <utility>
 
@@ -787,12 +790,13 @@ constexpr int kHist = 64;     // steps of error history kept (a power of two)
 constexpr int kOctaves = 32;  // octaves of the value the code prediction covers
 constexpr int kMaxLevels = 256;
 
-// COMPDISP_NO_AVX512 (read at every call) selects the scalar AVX2 path instead.
-bool use_avx512() {
+bool cpu_has_avx512() {
     static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
                             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
-    return cpu && std::getenv("COMPDISP_NO_AVX512") == nullptr;
+    return cpu;
 }
+// COMPDISP_NO_AVX512 (read at every call) selects the scalar AVX2 path instead.
+bool use_avx512() { return cpu_has_avx512() && std::getenv("COMPDISP_NO_AVX512") == nullptr; }
 
 // The code prediction and the tables the vector quantizer looks up.
 struct FastQuantizer {
@@ -824,6 +828,7 @@ struct FastQuantizer {
         vmax = q.level.back();
         const int e_top = std::ilogb(vmax);
         exp_base = e_top - (kOctaves - 1);
+        if (exp_base < -125 || e_top > 126) return;  // the kernel reads exponents from normal floats' bits
         vmin = std::ldexp(1.0f, exp_base);
         if (!(q.mid[0] >= vmin)) return;  // codes below the covered range
         const float inf = std::numeric_limits<float>::infinity();
@@ -1070,7 +1075,8 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
     const __m512i shift2 = _mm512_setr_epi32(0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13);
     const __m512 vtlo = _mm512_set1_ps(im.tlo), vthi = _mm512_set1_ps(im.thi);
     const __m512 vmin = _mm512_set1_ps(fq.vmin), vmax = _mm512_set1_ps(fq.vmax);
-    const __m512i vexp_base = _mm512_set1_epi32(fq.exp_base);
+    const __m512i vexp_base = _mm512_set1_epi32(fq.exp_base + 127);  // biased
+    const __m512i vmant_mask = _mm512_set1_epi32(0x007FFFFF), vone_bits = _mm512_set1_epi32(0x3F800000);
     const __m512i vlast_code = _mm512_set1_epi32(fq.levels - 1);
     const __m512i one = _mm512_set1_epi32(1);
 
@@ -1136,8 +1142,10 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
 
             // Nearest level: predict within one code, then compare with two midpoints.
             const __m512 c = _mm512_min_ps(_mm512_max_ps(v, vmin), vmax);
-            const __m512i oct = _mm512_sub_epi32(_mm512_cvtps_epi32(_mm512_getexp_ps(c)), vexp_base);
-            const __m512 m = _mm512_getmant_ps(c, _MM_MANT_NORM_1_2, _MM_MANT_SIGN_src);
+            // c is a positive normal float: its exponent and mantissa straight from the bits.
+            const __m512i cbits = _mm512_castps_si512(c);
+            const __m512i oct = _mm512_sub_epi32(_mm512_srli_epi32(cbits, 23), vexp_base);
+            const __m512 m = _mm512_castsi512_ps(_mm512_ternarylogic_epi32(cbits, vmant_mask, vone_bits, 0xEA));  // (A & B) | C
             __m512 u = lut32(fq.coef[3], oct);
             u = _mm512_fmadd_ps(u, m, lut32(fq.coef[2], oct));
             u = _mm512_fmadd_ps(u, m, lut32(fq.coef[1], oct));
@@ -1257,26 +1265,66 @@ void diffuse(const EdImage& im, const FastQuantizer& fq) {
 }  // namespace lanes
 #endif
 
+#if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
+#define COMPDISP_ED_LANES 1
+#endif
+
+// The quantizers of one set of levels. Built once and kept: a video calls
+// error_diffuse every frame with the same panel levels, and fitting and verifying
+// the lane kernel's prediction takes ~3 ms on one core, a tenth of a 4K frame.
+struct Quantizers {
+    std::vector<float> levels;
+    Quantizer q;
+#ifdef COMPDISP_ED_LANES
+    std::optional<lanes::FastQuantizer> fast;  // where the CPU has AVX-512 and the prediction verifies
+#endif
+    explicit Quantizers(std::span<const float> lv) : levels(lv.begin(), lv.end()), q(lv) {
+#ifdef COMPDISP_ED_LANES
+        if (lanes::cpu_has_avx512()) {
+            fast.emplace(q);
+            if (!fast->ok) fast.reset();
+        }
+#endif
+    }
+};
+
+// The few most recently used level sets (a process drives one or two panels).
+std::shared_ptr<const Quantizers> quantizers_for(std::span<const float> levels) {
+    constexpr std::size_t kKept = 4;
+    static std::mutex mutex;
+    static std::vector<std::shared_ptr<const Quantizers>> recent;  // most recent first
+    const std::lock_guard lock(mutex);
+    for (std::size_t i = 0; i < recent.size(); ++i) {
+        if (std::ranges::equal(recent[i]->levels, levels)) {
+            std::rotate(recent.begin(), recent.begin() + static_cast<std::ptrdiff_t>(i),
+                        recent.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+            return recent.front();
+        }
+    }
+    recent.insert(recent.begin(), std::make_shared<const Quantizers>(levels));
+    if (recent.size() > kKept) recent.pop_back();
+    return recent.front();
+}
+
 template <class K>
-void diffuse_with(const EdImage& im, bool serpentine) {
+void diffuse_with(const EdImage& im, const Quantizers& qs, bool serpentine) {
     if (serpentine) {
         diffuse_serpentine<K>(im);
         return;
     }
-#if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
+#ifdef COMPDISP_ED_LANES
     // The AVX-512 lane kernel reproduces the AVX2 scalar path bit for bit, so it
     // is used only where that path would run (COMPDISP_NO_AVX512 forces the latter).
-    if (use_avx2() && lanes::use_avx512()) {
-        const lanes::FastQuantizer fq(*im.q);
-        if (fq.ok) {
-            switch (im.c) {
-                case 1: lanes::diffuse<K, 1>(im, fq); break;
-                case 3: lanes::diffuse<K, 3>(im, fq); break;
-                default: lanes::diffuse<K, 4>(im, fq); break;
-            }
-            return;
+    if (use_avx2() && lanes::use_avx512() && qs.fast) {
+        switch (im.c) {
+            case 1: lanes::diffuse<K, 1>(im, *qs.fast); break;
+            case 3: lanes::diffuse<K, 3>(im, *qs.fast); break;
+            default: lanes::diffuse<K, 4>(im, *qs.fast); break;
         }
+        return;
     }
+#else
+    (void)qs;
 #endif
     switch (im.c) {
         case 1: diffuse_raster<K, 1>(im); break;
@@ -1333,8 +1381,8 @@ std::string error_diffusion_path(std::span<const float> levels, bool serpentine)
 #if defined(COMPDISP_PATTERNS_X86) && !defined(COMPDISP_PATTERNS_LEAN)
     if (!use_avx2()) return "baseline";
     if (!serpentine && lanes::use_avx512()) {
-        const lanes::FastQuantizer fq{Quantizer(levels)};
-        if (fq.ok) return fq.one_compare ? "avx512-lanes" : "avx512-lanes-2cmp";
+        const auto qs = quantizers_for(levels);
+        if (qs->fast) return qs->fast->one_compare ? "avx512-lanes" : "avx512-lanes-2cmp";
     }
     return "avx2";
 #else
@@ -1358,22 +1406,22 @@ void error_diffuse(const Image& target, std::span<const float> levels, const Err
     CD_ASSERT(target.channels() == 1 || target.channels() == 3 || target.channels() == 4, "{} channels",
               target.channels());
 
-    const Quantizer q(levels);
+    const auto qs = quantizers_for(levels);
     EdImage im;
     im.w = target.width();
     im.h = target.height();
     im.c = target.channels();
     im.target = target.data();
     im.out = out.data();
-    im.q = &q;
+    im.q = &qs->q;
     im.tlo = levels.front();
     im.thi = levels.back();
     switch (params.kernel) {
-        case DiffusionKernel::floyd_steinberg: diffuse_with<FloydSteinberg>(im, params.serpentine); break;
-        case DiffusionKernel::sierra_lite: diffuse_with<SierraLite>(im, params.serpentine); break;
-        case DiffusionKernel::jarvis_judice_ninke: diffuse_with<JarvisJudiceNinke>(im, params.serpentine); break;
-        case DiffusionKernel::stucki: diffuse_with<Stucki>(im, params.serpentine); break;
-        case DiffusionKernel::atkinson: diffuse_with<Atkinson>(im, params.serpentine); break;
+        case DiffusionKernel::floyd_steinberg: diffuse_with<FloydSteinberg>(im, *qs, params.serpentine); break;
+        case DiffusionKernel::sierra_lite: diffuse_with<SierraLite>(im, *qs, params.serpentine); break;
+        case DiffusionKernel::jarvis_judice_ninke: diffuse_with<JarvisJudiceNinke>(im, *qs, params.serpentine); break;
+        case DiffusionKernel::stucki: diffuse_with<Stucki>(im, *qs, params.serpentine); break;
+        case DiffusionKernel::atkinson: diffuse_with<Atkinson>(im, *qs, params.serpentine); break;
     }
 }
 }  // namespace compdisp::bitdepth
