@@ -792,7 +792,8 @@ constexpr int kMaxLevels = 256;
 
 bool cpu_has_avx512() {
     static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                            __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+                            __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
+                            __builtin_cpu_supports("avx512vbmi");
     return cpu;
 }
 // COMPDISP_NO_AVX512 (read at every call) selects the scalar AVX2 path instead.
@@ -992,7 +993,7 @@ constexpr int steps_of(int w) {
 // because a lambda does not inherit its enclosing function's target attribute.
 // Only functions defined in this region are affected; the dispatcher is not.
 #pragma GCC push_options
-#pragma GCC target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma,bmi2")
+#pragma GCC target("avx512f,avx512bw,avx512vl,avx512dq,avx512vbmi,avx2,fma,bmi2")
 // GCC 12's AVX-512 headers start some intrinsics from _mm512_undefined_ps(),
 // which -Wmaybe-uninitialized reports once they are inlined here.
 #pragma GCC diagnostic push
@@ -1083,28 +1084,37 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
     alignas(64) float hist0[kHist][kLanes] = {};  // errors as computed
     alignas(64) float hist1[kHist][kLanes] = {};  // lane r: row r-1's error (lane 0: row y0-1)
     alignas(64) float hist2[kHist][kLanes] = {};  // lane r: row r-2's error (lanes 0, 1: rows y0-2, y0-1)
-    alignas(64) std::int32_t codes[kLanes][kLanes];
     int known = 0;
 
-    for (int t0 = 0; t0 < nsteps; t0 += kLanes) {
-        if (io.prev) {  // rows above: values up to t0 + 15 + 2S of the previous stripe's last rows
-            const int need = std::min(t0 + kLanes + kLanes * S + 2 * kLanes, io.prev_steps);
-            if (known < need) known = wait_for(*io.prev, need);
+    // The byte transpose: byte 16 i + k of rows 4j..4j+3 (row 4j + i, step k) is
+    // byte 16 (k % 4) + 4j + i of cq[k / 4]; bit 6 of an index picks the second
+    // register of a pair (cq[1] for steps 4..7, cq[3] for 12..15).
+    __m512i byte_transpose[4];
+    for (int j = 0; j < 4; ++j) {
+        alignas(64) std::uint8_t idx[64];
+        for (int p = 0; p < 64; ++p) {
+            const int i = p / 16, k = p % 16;
+            idx[p] = static_cast<std::uint8_t>(((k / 4) & 1) * 64 + 16 * (k % 4) + 4 * j + i);
         }
-        if (t0 == 0) {
-            // Steps before the first one: lanes 0 and 1 still read the rows above
-            // through them (values 0 .. 2S of those rows), so put them in.
-            for (int t = -kHist; t < 0; ++t) {
-                hist1[t & (kHist - 1)][0] = *io.above1->at(t + S);
-                hist2[t & (kHist - 1)][0] = *io.above2->at(t + 2 * S);
-                hist2[t & (kHist - 1)][1] = *io.above1->at(t + S);
-            }
-        }
+        byte_transpose[j] = _mm512_load_si512(idx);
+    }
+    constexpr __mmask64 steps_8_to_15 = 0xFF00FF00FF00FF00ull;
+
+    // One block of 16 steps. Interior blocks (every lane inside its row for all
+    // 16 steps, the bulk of a 4K row) take plain loads and stores and skip the
+    // per-lane masks; the edge blocks handle rows' starts and ends.
+    auto block = [&](const int t0, auto interior_tag) HOT_LAMBDA {
+        constexpr bool kInterior = decltype(interior_tag)::value;
         // Targets of the 16 lanes for these 16 steps: lane r reads values
         // [t0 - S r, t0 - S r + 16) of its row; transposed into step vectors.
         __m512 tin[kLanes];
         for (int r = 0; r < kLanes; ++r) {
             const int q0 = t0 - S * r;
+            if constexpr (kInterior) {
+                tin[r] = _mm512_loadu_ps(trow[r] + q0);
+                _mm_prefetch(reinterpret_cast<const char*>(trow[r] + q0 + 512), _MM_HINT_T0);
+                continue;
+            }
             if (r >= rows || q0 >= L || q0 + kLanes <= 0) {
                 tin[r] = _mm512_setzero_ps();
                 continue;
@@ -1120,6 +1130,7 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
         }
         transpose16(tin);
 
+        alignas(64) std::uint8_t codes[kLanes][kLanes];  // [step][lane]: codes fit a byte (<= 256 levels)
         for (int k = 0; k < kLanes; ++k) {
             const int t = t0 + k;
             // The scalar pre-pass: the clamped target plus the taps from the rows above.
@@ -1161,10 +1172,11 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
             }
             b = _mm512_mask_add_epi32(b, above_hi, b, one);
             __m512 e = _mm512_sub_ps(v, lut256(fq.level, b, lut_masks(b)));
-            // Lanes outside their row keep zero error (the image's border).
-            const __m512i vt = _mm512_set1_epi32(t);
-            const __mmask16 active = _mm512_cmple_epi32_mask(vfirst, vt) & _mm512_cmpgt_epi32_mask(vlast, vt);
-            e = _mm512_maskz_mov_ps(active, e);
+            if constexpr (!kInterior) {  // lanes outside their row keep zero error (the image's border)
+                const __m512i vt = _mm512_set1_epi32(t);
+                const __mmask16 active = _mm512_cmple_epi32_mask(vfirst, vt) & _mm512_cmpgt_epi32_mask(vlast, vt);
+                e = _mm512_maskz_mov_ps(active, e);
+            }
             _mm512_store_ps(hist0[t & (kHist - 1)], e);
             const __m512 s1 = _mm512_mask_mov_ps(_mm512_permutexvar_ps(shift1, e), 0x1,
                                                  _mm512_set1_ps(*io.above1->at(t + S)));
@@ -1175,19 +1187,30 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
                 s2 = _mm512_mask_mov_ps(s2, 0x2, _mm512_set1_ps(*io.above1->at(t + S)));
                 _mm512_store_ps(hist2[t & (kHist - 1)], s2);
             }
-            _mm512_store_si512(codes[k], b);
+            _mm_store_si128(reinterpret_cast<__m128i*>(codes[k]), _mm512_cvtepi32_epi8(b));
         }
 
-        // Codes back to rows: transpose the 16 step vectors into lane vectors.
-        __m512 cv[kLanes];
-        for (int k = 0; k < kLanes; ++k) cv[k] = _mm512_load_ps(reinterpret_cast<const float*>(codes[k]));
-        transpose16(cv);
+        // Codes back to rows: a 16 x 16 byte transpose. cq[j] holds steps 4j..4j+3
+        // (16 lanes each); row r's 16 codes gather from all four, two at a time.
+        __m512i cq[4];
+        for (int j = 0; j < 4; ++j) cq[j] = _mm512_load_si512(codes[4 * j]);
+        alignas(64) std::uint8_t row_bytes[kLanes][kLanes];  // [lane][step]
+        for (int j = 0; j < 4; ++j) {  // rows 4j..4j+3, 16 steps each
+            const __m512i lo = _mm512_permutex2var_epi8(cq[0], byte_transpose[j], cq[1]);  // steps 0..7
+            const __m512i hi = _mm512_permutex2var_epi8(cq[2], byte_transpose[j], cq[3]);  // steps 8..15
+            _mm512_store_si512(row_bytes[4 * j], _mm512_mask_blend_epi8(steps_8_to_15, lo, hi));
+        }
         for (int r = 0; r < rows; ++r) {
             const int q0 = t0 - S * r;
+            const __m128i row_codes = _mm_load_si128(reinterpret_cast<const __m128i*>(row_bytes[r]));
+            if constexpr (kInterior) {
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(orow[r] + q0), _mm256_cvtepu8_epi16(row_codes));
+                continue;
+            }
             if (q0 >= L || q0 + kLanes <= 0) continue;
             const int lo = std::max(0, -q0), hi = std::min(kLanes, L - q0);
             const auto mask = static_cast<__mmask16>(((1u << hi) - 1u) & ~((1u << lo) - 1u));
-            __m512i ci = _mm512_castps_si512(cv[r]);
+            __m512i ci = _mm512_cvtepu8_epi32(row_codes);
             if (q0 >= 0) {
                 _mm256_mask_storeu_epi16(orow[r] + q0, mask, _mm512_cvtepi32_epi16(ci));
             } else {  // move the valid lanes to the front, store them at the row start
@@ -1202,10 +1225,33 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
                 const int t = t0 + k;
                 const float* h = hist0[t & (kHist - 1)];
                 const int q15 = t - S * (kLanes - 1), q14 = t - S * (kLanes - 2);
-                if (q15 >= 0 && q15 < L) *io.last1->at(q15) = h[kLanes - 1];
-                if (q14 >= 0 && q14 < L) *io.last2->at(q14) = h[kLanes - 2];
+                if (kInterior || (q15 >= 0 && q15 < L)) *io.last1->at(q15) = h[kLanes - 1];
+                if (kInterior || (q14 >= 0 && q14 < L)) *io.last2->at(q14) = h[kLanes - 2];
             }
         }
+    };
+
+    // Blocks whose 16 steps keep every lane inside its row: [first_interior, end_interior).
+    const int first_interior = (S * (kLanes - 1) + kLanes - 1) / kLanes * kLanes;
+    const bool full = rows == kLanes;
+    for (int t0 = 0; t0 < nsteps; t0 += kLanes) {
+        if (io.prev) {  // rows above: values up to t0 + 15 + 2S of the previous stripe's last rows
+            const int need = std::min(t0 + kLanes + kLanes * S + 2 * kLanes, io.prev_steps);
+            if (known < need) known = wait_for(*io.prev, need);
+        }
+        if (t0 == 0) {
+            // Steps before the first one: lanes 0 and 1 still read the rows above
+            // through them (values 0 .. 2S of those rows), so put them in.
+            for (int t = -kHist; t < 0; ++t) {
+                hist1[t & (kHist - 1)][0] = *io.above1->at(t + S);
+                hist2[t & (kHist - 1)][0] = *io.above2->at(t + 2 * S);
+                hist2[t & (kHist - 1)][1] = *io.above1->at(t + S);
+            }
+        }
+        if (full && t0 >= first_interior && t0 + kLanes <= L)
+            block(t0, std::true_type{});
+        else
+            block(t0, std::false_type{});
         if (io.mine) io.mine->steps.store(t0 + kLanes, std::memory_order_release);
     }
 }
