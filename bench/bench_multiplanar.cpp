@@ -55,7 +55,7 @@ const WorldScene& scene_for(std::size_t triangles) {
     return it->second.second;
 }
 
-enum class Mode { single_fragment_depth, single_vertex_depth, multi };
+enum class Mode { single_fragment_depth, single_vertex_depth, single_no_small_cull, multi };
 
 void generate(benchmark::State& state, Mode mode) {
     auto& gl = context();
@@ -66,14 +66,17 @@ void generate(benchmark::State& state, Mode mode) {
     const Vec3 eye(0.3, 0.35, 0.9);  // sees three cube faces, about a third of a sphere's facets
     const auto lit = visible_facets(facets, eye, "", "eye");
     FacetRenderer renderer(gl, facets, world, 0.01, 100);
-    double binning = 0, wall = 0, gpu = 0;
+    renderer.set_cull_small_triangles(mode != Mode::single_no_small_cull);
+    double binning = 0, sort = 0, upload = 0, wall = 0, gpu = 0;
     std::size_t passes = 0, drawn = 0;
     for (auto _ : state) {
         const FrameTiming t =
             mode == Mode::multi ? renderer.render_multi_pass(eye, lit)
-                                : renderer.render_single_pass(eye, lit, mode == Mode::single_vertex_depth ? DepthCorrection::vertex
+                                : renderer.render_single_pass(eye, lit, mode != Mode::single_fragment_depth ? DepthCorrection::vertex
                                                                                                            : DepthCorrection::fragment);
         binning += t.binning_ms;
+        sort += t.sort_ms;
+        upload += t.upload_ms;
         wall += t.wall_ms;
         gpu += t.gpu_ms;
         passes = t.passes;
@@ -84,6 +87,8 @@ void generate(benchmark::State& state, Mode mode) {
     for (bool b : lit) lit_count += b;
     state.counters["wall_ms"] = wall / n;
     state.counters["binning_ms"] = binning / n;
+    state.counters["sort_ms"] = sort / n;
+    state.counters["upload_ms"] = upload / n;
     state.counters["gpu_timestamp_ms"] = gpu / n;
     state.counters["passes"] = double(passes);
     state.counters["lit_facets"] = lit_count;
@@ -93,6 +98,8 @@ void generate(benchmark::State& state, Mode mode) {
 
 void BM_SinglePass(benchmark::State& state) { generate(state, Mode::single_fragment_depth); }
 void BM_SinglePassVertexDepth(benchmark::State& state) { generate(state, Mode::single_vertex_depth); }
+// Vertex depth without the small-primitive culling in the binning (what it saves).
+void BM_SinglePassNoSmallCull(benchmark::State& state) { generate(state, Mode::single_no_small_cull); }
 
 // The CPU binning alone (part of BM_SinglePass).
 void BM_Binning(benchmark::State& state) {
@@ -117,5 +124,6 @@ void facet_grid(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_Binning)->Apply(facet_grid);
 BENCHMARK(BM_SinglePass)->Apply(facet_grid);
 BENCHMARK(BM_SinglePassVertexDepth)->Apply(facet_grid);
+BENCHMARK(BM_SinglePassNoSmallCull)->Apply(facet_grid);
 BENCHMARK(BM_MultiPass)->Apply(facet_grid);
 BENCHMARK_MAIN();

@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/quantize.h"
 #include "core/color.h"
+#include "displays/multiplanar/evaluate.h"
 #include "displays/multiplanar/generate.h"
 #include "perception/metrics.h"
 #include "render/raycaster.h"
@@ -92,8 +93,8 @@ TEST(Binning, KeepsEveryTriangleSeenThroughAFacet) {
     int checked = 0;
     for (std::size_t f = 0; f < facets.size(); ++f) {
         if (!lit[f]) continue;
-        for (int y = 0; y < facets[f].height; y += 3)
-            for (int x = 0; x < facets[f].width; x += 3) {
+        for (int y = 0; y < facets[f].height; ++y)
+            for (int x = 0; x < facets[f].width; ++x) {
                 const Vec3 p = facets[f].rect.point_at((x + 0.5) / facets[f].width, (y + 0.5) / facets[f].height);
                 const auto hit = rc.intersect(eye, (p - eye).normalized());
                 if (!hit) continue;
@@ -101,7 +102,46 @@ TEST(Binning, KeepsEveryTriangleSeenThroughAFacet) {
                 EXPECT_TRUE(pairs.count({hit->triangle, std::uint32_t(f)})) << "facet " << f << " triangle " << hit->triangle;
             }
     }
-    EXPECT_GT(checked, 200);
+    EXPECT_GT(checked, 1000);
+    // Small-primitive culling only drops pairs: without it the bins are a superset.
+    const Bins all = bin_triangles(w, facets, lit, eye, 0.01, false);
+    std::set<std::pair<std::uint32_t, std::uint32_t>> all_pairs;
+    for (std::size_t i = 0; i < all.size(); ++i) all_pairs.insert({all.triangle[i], all.facet[i]});
+    EXPECT_GE(all.size(), bins.size());
+    for (const auto& p : pairs) EXPECT_TRUE(all_pairs.count(p));
+}
+
+// On a mesh much finer than the facet pixels, most triangles cover no pixel
+// centre: the culling drops them, and the single pass still gives the pixels
+// of one pass per facet.
+TEST(Binning, SmallPrimitiveCullingIsExact) {
+    auto& gl = test_util::gl_context();
+    const Scene s = triangle_count_scene(60000, 0.1);
+    const WorldScene w = flatten(s);
+    const auto facets = make_preset("sphere120", 0.2, Vec3::Zero(), 16, "t", "p");
+    const Vec3 eye(0.2, 0.25, 0.7);
+    const auto lit = visible_facets(facets, eye, "t", "eye");
+    const Bins culled = bin_triangles(w, facets, lit, eye, 0.01, true);
+    const Bins all = bin_triangles(w, facets, lit, eye, 0.01, false);
+    EXPECT_LT(double(culled.size()), 0.6 * double(all.size()));
+    FacetRenderer renderer(gl, facets, w, 0.01, 10.0);
+    renderer.render_multi_pass(eye, lit);
+    const auto multi = renderer.read_facets(lit);
+    renderer.render_single_pass(eye, lit, DepthCorrection::vertex);
+    const auto single = renderer.read_facets(lit);
+    renderer.set_cull_small_triangles(false);
+    renderer.render_single_pass(eye, lit, DepthCorrection::vertex);
+    const auto single_all = renderer.read_facets(lit);
+    std::size_t n = 0;
+    double agree = 0, agree_all = 0;
+    for (std::size_t f = 0; f < facets.size(); ++f) {
+        if (!lit[f]) continue;
+        agree += fraction_within(multi[f], single[f], 1) * double(multi[f].pixel_count());
+        agree_all += fraction_within(single_all[f], single[f], 0) * double(multi[f].pixel_count());
+        n += multi[f].pixel_count();
+    }
+    EXPECT_GE(agree / double(n), 0.999);
+    EXPECT_GE(agree_all / double(n), 0.9999);
 }
 
 TEST(Quilt, TilesDoNotOverlapAndFit) {
@@ -167,3 +207,108 @@ TEST_P(FacetGeneration, SinglePassMatchesMultiPassAndRayCaster) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, FacetGeneration, ::testing::Values("cube", "dodecahedron", "sphere120"));
+
+// The seam measure can fail: facet images rendered through pixel grids moved by
+// a known sub-pixel amount give a seam error near that amount, and the ground
+// truth against itself gives zero.
+TEST(SeamMeasure, ShiftedFacetImagesGiveTheShift) {
+    const Scene s = builtin_scene("depths", 0.12);
+    const WorldScene w = flatten(s, 0.0);
+    const RayCaster rc(w);
+    const auto facets = make_preset("cube", 0.3, Vec3::Zero(), 128, "t", "p");
+    const Vec3 eye(0.25, 0.3, 0.8);
+    const auto lit = visible_facets(facets, eye, "t", "eye");
+    const auto truth = ray_cast_facets(rc, facets, lit, eye, 0.01);
+    const auto depth = ray_cast_facet_depths(rc, facets, lit, eye, 0.01);
+    const FacetErrors same = compare_facets(facets, lit, truth, truth, 6, &depth);
+    EXPECT_GT(same.seam_windows, 10);
+    EXPECT_LT(same.seam_max_px, 1e-3);
+    for (const double shift : {0.25, 0.5}) {
+        // Every pixel grid moved by `shift` px along its rows: facet pixel x shows what x + shift shows.
+        auto moved = facets;
+        for (auto& f : moved) {
+            const Vec3 step = (f.rect.pb - f.rect.pa) * (shift / f.width);
+            f.rect.pa += step;
+            f.rect.pb += step;
+            f.rect.pc += step;
+            f.full_rectangle = true;  // masked below with the facet's own mask
+        }
+        auto shifted = ray_cast_facets(rc, moved, lit, eye, 0.01);
+        for (std::size_t f = 0; f < facets.size(); ++f)
+            for (int y = 0; y < facets[f].height; ++y)
+                for (int x = 0; x < facets[f].width; ++x)
+                    if (!facets[f].pixel_inside(x, y))
+                        for (int c = 0; c < 3; ++c) shifted[f].at(x, y, c) = 0;
+        const FacetErrors e = compare_facets(facets, lit, shifted, truth, 6, &depth);
+        std::printf("shift %.2f px: seam rms %.3f max %.3f p95 %.3f over %d windows (%d at depth jumps)\n", shift,
+                    e.seam_rms_px, e.seam_max_px, e.seam_p95_px, e.seam_windows, e.seam_windows_at_discontinuities);
+        EXPECT_GT(e.seam_windows, 10) << shift;
+        EXPECT_NEAR(e.seam_rms_px, shift, 0.1 + 0.2 * shift) << shift;
+        EXPECT_GT(e.seam_max_px, 0.8 * shift) << shift;
+    }
+}
+
+TEST(SeamMeasure, DepthDiscontinuitiesMarkBothSidesOfAJumpOnly) {
+    Image depth(6, 4, 1, 0.0f);
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 6; ++x) depth.at(x, y, 0) = x < 3 ? 1.0f + 0.01f * float(x) : 1.5f;  // a ramp, then a step
+    depth.at(5, 3, 0) = 0.0f;                                                                   // a miss
+    const Image m = depth_discontinuities(depth);
+    for (int y = 0; y < 4; ++y) {
+        EXPECT_EQ(m.at(0, y, 0), 0.0f);
+        EXPECT_EQ(m.at(1, y, 0), 0.0f);
+        EXPECT_EQ(m.at(2, y, 0), 1.0f);
+        EXPECT_EQ(m.at(3, y, 0), 1.0f);
+    }
+    EXPECT_EQ(m.at(4, 0, 0), 0.0f);
+    EXPECT_EQ(m.at(4, 3, 0), 1.0f);  // beside the miss
+    EXPECT_EQ(m.at(5, 2, 0), 1.0f);  // above the miss
+    EXPECT_EQ(m.at(5, 3, 0), 1.0f);
+}
+
+// On small facets (sphere1024, 16 px), the generated pixels are the ray
+// caster's away from silhouettes: the facet images differ only at pixels
+// beside a depth discontinuity, and the seam error there is sub-pixel.
+TEST(SeamMeasure, Sphere1024GenerationMatchesTheRayCasterAwayFromSilhouettes) {
+    auto& gl = test_util::gl_context();
+    const Scene s = builtin_scene("depths", 0.12);
+    const WorldScene w = flatten(s, 0.0);
+    const auto facets = make_preset("sphere1024", 0.15, Vec3::Zero(), 16, "t", "p");
+    const Vec3 eye(0.0, 0.1, 0.6);
+    const auto lit = visible_facets(facets, eye, "t", "eye");
+    FacetRenderer renderer(gl, facets, w, 0.01, 100.0);
+    renderer.render_single_pass(eye, lit);
+    const auto single = renderer.read_facets(lit);
+    const RayCaster rc(w);
+    const auto truth = ray_cast_facets(rc, facets, lit, eye, 0.01);
+    const auto depth = ray_cast_facet_depths(rc, facets, lit, eye, 0.01);
+    std::size_t smooth = 0, smooth_ok = 0, at_jumps = 0;
+    for (std::size_t f = 0; f < facets.size(); ++f) {
+        if (!lit[f]) continue;
+        const Image jumps = depth_discontinuities(depth[f]);
+        for (int y = 0; y < facets[f].height; ++y)
+            for (int x = 0; x < facets[f].width; ++x) {
+                if (!facets[f].pixel_inside(x, y)) continue;
+                if (jumps.at(x, y, 0) > 0) {
+                    ++at_jumps;
+                    continue;
+                }
+                bool ok = true;
+                for (int c = 0; c < 3; ++c) {
+                    const long a = std::lround(linear_to_srgb(std::clamp(single[f].at(x, y, c), 0.0f, 1.0f)) * 255);
+                    const long b = std::lround(linear_to_srgb(std::clamp(truth[f].at(x, y, c), 0.0f, 1.0f)) * 255);
+                    ok = ok && std::abs(a - b) <= 1;
+                }
+                ++smooth;
+                smooth_ok += ok;
+            }
+    }
+    std::printf("sphere1024/16 px: %.5f of %zu pixels away from depth jumps within 1 code; %zu pixels at jumps\n",
+                double(smooth_ok) / double(smooth), smooth, at_jumps);
+    EXPECT_GT(at_jumps, 0u);
+    EXPECT_GE(double(smooth_ok) / double(smooth), 0.999);
+    const FacetErrors e = compare_facets(facets, lit, single, truth, 6, &depth);
+    EXPECT_GT(e.seam_windows, 100);
+    EXPECT_GT(e.seam_windows_at_discontinuities, 0);
+    EXPECT_LT(e.seam_max_px, 0.5);
+}

@@ -5,6 +5,7 @@
 
 #include "core/color.h"
 #include "core/parallel.h"
+#include "perception/filter.h"
 #include "render/framebuffer.h"
 #include "render/scene_renderer.h"
 #include "render/shader.h"
@@ -71,10 +72,11 @@ Displacement lucas_kanade(const Image& ref, const Image& test, int x0, int y0, i
                 b1 += gx[k] * r;
                 b2 += gy[k] * r;
             }
+        // r(d + u) ≈ r + g·u, so the least-squares step is u = −A⁻¹ Σ g r and d += u.
         const double dt = a11 * a22 - a12 * a12;
         const double ux = -(a22 * b1 - a12 * b2) / dt, uy = -(a11 * b2 - a12 * b1) / dt;
-        d.dx -= ux;
-        d.dy -= uy;
+        d.dx += ux;
+        d.dy += uy;
         if (std::hypot(ux, uy) < 1e-4) break;
     }
     // A displacement beyond half the window is not measurable from it.
@@ -100,6 +102,46 @@ std::vector<Image> ray_cast_facets(const RayCaster& rc, const std::vector<Facet>
         out.push_back(std::move(img));
     }
     return out;
+}
+
+std::vector<Image> ray_cast_facet_depths(const RayCaster& rc, const std::vector<Facet>& facets,
+                                         const std::vector<bool>& lit, const Vec3& eye, double near_z) {
+    std::vector<Image> out;
+    for (std::size_t f = 0; f < facets.size(); ++f) {
+        const Facet& facet = facets[f];
+        Image depth(facet.width, facet.height, 1, 0.0f);
+        if (lit[f]) {
+            // The same rays as RayCaster::render_screen (pixel centres, near plane along the facet axis).
+            const Vec3 axis = -facet.rect.normal();
+            parallel_for(0, facet.height, [&](std::int64_t y) {
+                for (int x = 0; x < facet.width; ++x) {
+                    const Vec3 d =
+                        (facet.rect.point_at((x + 0.5) / facet.width, (double(y) + 0.5) / facet.height) - eye).normalized();
+                    const double along = d.dot(axis);
+                    const auto hit = rc.intersect(eye, d, along > 0 ? near_z / along : 1e300);
+                    if (hit) depth.at(x, int(y), 0) = float(hit->t);
+                }
+            });
+        }
+        out.push_back(std::move(depth));
+    }
+    return out;
+}
+
+Image depth_discontinuities(const Image& depth, double relative_jump) {
+    Image mask(depth.width(), depth.height(), 1, 0.0f);
+    auto jump = [&](float a, float b) {
+        if ((a > 0) != (b > 0)) return true;
+        if (a <= 0) return false;
+        return std::abs(double(a) - b) > relative_jump * std::min(a, b);
+    };
+    for (int y = 0; y < depth.height(); ++y)
+        for (int x = 0; x < depth.width(); ++x) {
+            const float d = depth.at(x, y, 0);
+            if (x + 1 < depth.width() && jump(d, depth.at(x + 1, y, 0))) mask.at(x, y, 0) = mask.at(x + 1, y, 0) = 1;
+            if (y + 1 < depth.height() && jump(d, depth.at(x, y + 1, 0))) mask.at(x, y, 0) = mask.at(x, y + 1, 0) = 1;
+        }
+    return mask;
 }
 
 PinholeCamera viewer_camera(const std::vector<Facet>& facets, const std::vector<bool>& lit, const Vec3& eye,
@@ -188,7 +230,8 @@ double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
 }  // namespace
 
 FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<bool>& lit,
-                           const std::vector<Image>& test, const std::vector<Image>& truth, int band) {
+                           const std::vector<Image>& test, const std::vector<Image>& truth, int band,
+                           const std::vector<Image>* depths) {
     FacetErrors e;
     double radius = 0;
     for (const auto& f : facets)
@@ -197,6 +240,7 @@ FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<b
     double psnr_sum = 0, seam_sq = 0, seam_mse = 0, reproj_sq = 0;
     std::vector<double> seam_values;
     std::size_t seam_px = 0;
+    const std::vector<float> kernel = gaussian_kernel(kLucasKanadeBlur, 2);
     int lit_count = 0;
     e.psnr_min = 1e9;
     for (std::size_t f = 0; f < facets.size(); ++f) {
@@ -244,7 +288,18 @@ FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<b
         const double p = psnr_from_mse(mse / double(std::max<std::size_t>(count, 1)));
         psnr_sum += p;
         e.psnr_min = std::min(e.psnr_min, p);
-        const Image lt = luminance_image(test[f]), lr = luminance_image(truth[f]);
+        // Point-sampled images of sharp scene edges change in whole pixels under a
+        // sub-pixel shift; a slight blur of both makes LK's translation model hold.
+        const Image lt = convolve_separable(luminance_image(test[f]), kernel, kernel);
+        const Image lr = convolve_separable(luminance_image(truth[f]), kernel, kernel);
+        const Image jumps = depths ? depth_discontinuities((*depths)[f]) : Image(facet.width, facet.height, 1, 0.0f);
+        // A window's gradients read one pixel beyond it, so its rim counts too.
+        auto across_discontinuity = [&](int x0, int y0, int w, int h) {
+            for (int y = std::max(y0 - 1, 0); y < std::min(y0 + h + 1, facet.height); ++y)
+                for (int x = std::max(x0 - 1, 0); x < std::min(x0 + w + 1, facet.width); ++x)
+                    if (jumps.at(x, y, 0) > 0) return true;
+            return false;
+        };
         auto window_inside = [&](int x0, int y0, int w, int h) {
             if (x0 < 0 || y0 < 0 || x0 + w > facet.width || y0 + h > facet.height) return false;
             if (facet.full_rectangle) return true;
@@ -263,6 +318,10 @@ FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<b
                 const Vec2 q = a + (b - a) * ((s + 0.5) / steps) + inward * (band / 2.0 + 1);
                 const int x0 = int(std::floor(q.x() - band / 2.0)), y0 = int(std::floor(q.y() - band / 2.0));
                 if (!window_inside(x0, y0, band, band)) continue;
+                if (across_discontinuity(x0, y0, band, band)) {
+                    ++e.seam_windows_at_discontinuities;
+                    continue;
+                }
                 const Displacement d = lucas_kanade(lr, lt, x0, y0, band, band);
                 if (!d.valid) continue;
                 ++e.seam_windows;
@@ -275,6 +334,10 @@ FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<b
         for (int y0 = 0; y0 + tile <= facet.height; y0 += tile)
             for (int x0 = 0; x0 + tile <= facet.width; x0 += tile) {
                 if (!window_inside(x0, y0, tile, tile)) continue;
+                if (across_discontinuity(x0, y0, tile, tile)) {
+                    ++e.reprojection_tiles_at_discontinuities;
+                    continue;
+                }
                 const Displacement d = lucas_kanade(lr, lt, x0, y0, tile, tile);
                 if (!d.valid) continue;
                 ++e.reprojection_tiles;

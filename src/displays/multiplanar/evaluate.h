@@ -32,6 +32,19 @@ Image luminance_image(const Image& rgb);
 // Ground truth: the ray caster from `eye` through each lit facet's pixels (unlit: black; masked outside polygons).
 std::vector<Image> ray_cast_facets(const render::RayCaster& rc, const std::vector<Facet>& facets,
                                    const std::vector<bool>& lit, const Vec3& eye, double near_z);
+// The ground truth's hit distance along each facet pixel's ray (0 where the ray
+// hits nothing, and for unlit facets): where the depth jumps, LK cannot model
+// the image as a translation, so the seam measure skips windows there.
+std::vector<Image> ray_cast_facet_depths(const render::RayCaster& rc, const std::vector<Facet>& facets,
+                                         const std::vector<bool>& lit, const Vec3& eye, double near_z);
+// 1 at both pixels of every 4-neighbour pair across a depth discontinuity of
+// `depth`: one hits and the other misses, or the distances differ by more than
+// `relative_jump` of the nearer one (a smooth surface does that between
+// adjacent pixels only when seen within a few degrees of grazing).
+constexpr double kDepthJump = 0.05;
+// Gaussian blur (σ, px) applied to both luminance images before Lucas–Kanade.
+constexpr double kLucasKanadeBlur = 0.8;
+Image depth_discontinuities(const Image& depth, double relative_jump = kDepthJump);
 
 // The baseline: the scene rendered once on a virtual plane (a perspective image
 // from the eye covering every lit facet, `resolution` px on its longer side),
@@ -44,13 +57,19 @@ std::vector<Image> projective_texture_facets(render::GlContext& gl, const render
 struct FacetErrors {
     double psnr_min = 0, psnr_mean = 0;        // dB over lit pixels of lit facets, peak 1 (linear)
     double seam_max_px = 0, seam_rms_px = 0;   // LK displacement in windows along shared edges
-    double seam_p95_px = 0;                    // its 95th percentile (robust to single silhouette pixels)
+    double seam_p95_px = 0;                    // its 95th percentile
     double seam_psnr = 0;                      // PSNR over pixels within the seam band
     double reprojection_rms_px = 0, reprojection_max_px = 0;  // LK displacement over tiles
     int seam_windows = 0, reprojection_tiles = 0;             // windows with enough texture
+    // Windows skipped because they (or the one-pixel rim their gradients read)
+    // contain a depth discontinuity of the ground truth (only with `depths`).
+    int seam_windows_at_discontinuities = 0, reprojection_tiles_at_discontinuities = 0;
 };
+// `depths` (optional, from ray_cast_facet_depths): skip LK windows across depth
+// discontinuities, where a translation does not model the image.
 FacetErrors compare_facets(const std::vector<Facet>& facets, const std::vector<bool>& lit,
-                           const std::vector<Image>& test, const std::vector<Image>& truth, int band);
+                           const std::vector<Image>& test, const std::vector<Image>& truth, int band,
+                           const std::vector<Image>* depths = nullptr);
 
 // Fraction of pixels whose codes (at `bits`, sRGB-encoded) agree within `tolerance`, and the largest difference.
 struct Agreement {

@@ -55,6 +55,8 @@ Json errors_json(const FacetErrors& e) {
     return {{"facet_psnr_min_db", e.psnr_min},       {"facet_psnr_mean_db", e.psnr_mean},
             {"seam_error_max_px", e.seam_max_px},    {"seam_error_rms_px", e.seam_rms_px}, {"seam_error_p95_px", e.seam_p95_px},
             {"seam_psnr_db", e.seam_psnr},           {"seam_windows", e.seam_windows},
+            {"seam_windows_at_depth_discontinuities", e.seam_windows_at_discontinuities},
+            {"reprojection_tiles_at_depth_discontinuities", e.reprojection_tiles_at_discontinuities},
             {"reprojection_rms_px", e.reprojection_rms_px}, {"reprojection_max_px", e.reprojection_max_px},
             {"reprojection_tiles", e.reprojection_tiles}};
 }
@@ -158,7 +160,9 @@ Outcome process(GlContext& gl, const MultiplanarDisplay& d, const Scene& scene, 
     world = flatten(scene, frames.front().t);
     const RayCaster rc(world);
     const auto truth = ray_cast_facets(rc, d.facets, lit[0], eye, d.near_z);
-    const FacetErrors method_err = compare_facets(d.facets, lit[0], method_images, truth, d.evaluate.seam_band);
+    const auto truth_depth = ray_cast_facet_depths(rc, d.facets, lit[0], eye, d.near_z);
+    const FacetErrors method_err =
+        compare_facets(d.facets, lit[0], method_images, truth, d.evaluate.seam_band, &truth_depth);
     const PinholeCamera cam = viewer_camera(d.facets, lit[0], eye, d.simulate.image_size);
     Image mask;
     const Image seen = simulate_view(gl, d.facets, lit[0], method_images, cam, d.simulate.supersample, &mask);
@@ -190,7 +194,8 @@ Outcome process(GlContext& gl, const MultiplanarDisplay& d, const Scene& scene, 
         const auto raskar = projective_texture_facets(gl, world, d.facets, lit[0], eye, res, d.near_z, d.far_z);
         std::vector<Image> raskar_shown;
         for (const auto& img : raskar) raskar_shown.push_back(decode_signal(encode_signal(img, d.panel_bits)));
-        const FacetErrors raskar_err = compare_facets(d.facets, lit[0], raskar_shown, truth, d.evaluate.seam_band);
+        const FacetErrors raskar_err =
+            compare_facets(d.facets, lit[0], raskar_shown, truth, d.evaluate.seam_band, &truth_depth);
         const Image seen_raskar = simulate_view(gl, d.facets, lit[0], raskar_shown, cam, d.simulate.supersample);
         const double raskar_psnr = masked_psnr(seen_ideal, seen_raskar, mask);
         write_png(perceived / "viewer_projective_texture.png", preview(seen_raskar));

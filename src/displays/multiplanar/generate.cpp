@@ -99,7 +99,7 @@ std::array<Vec4, 5> frustum_planes(const Facet& f, const Vec3& eye, double near_
 }
 
 // Directions from the eye, bucketed on a cube map of kCells x kCells cells per face.
-constexpr int kCells = 16;
+constexpr int kCells = 32;
 int cube_face(const Vec3& d) {
     const Vec3 a = d.cwiseAbs();
     if (a.x() >= a.y() && a.x() >= a.z()) return d.x() > 0 ? 0 : 1;
@@ -133,8 +133,28 @@ int cell_index(double c) { return std::clamp(int((c + 1) / 2 * kCells), 0, kCell
 
 }  // namespace
 
-Bins bin_triangles(const WorldScene& scene, const std::vector<Facet>& facets, const std::vector<bool>& lit,
-                   const Vec3& eye, double near_z) {
+namespace {
+
+// Per cell of the direction cube map: a lit facet whose frustum may overlap the
+// cell's pyramid of directions, and whether the pyramid lies inside the
+// frustum's four side planes (then a triangle inside the cell needs no side test).
+struct CellEntry {
+    std::uint32_t facet;
+    bool inside;
+};
+
+// Each vertex's cube-map cell, seen from the eye.
+struct VertexCell {
+    std::uint8_t face;
+    std::uint8_t i, j;
+};
+static_assert(kCells <= 256);
+
+}  // namespace
+
+void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& facets, const std::vector<bool>& lit,
+                         const Vec3& eye, double near_z, std::size_t grain, std::vector<Bins>& partial,
+                         bool cull_small) {
     const std::size_t nf = facets.size();
     std::vector<std::array<Vec4, 5>> planes(nf);
     std::vector<std::uint32_t> lit_ids;
@@ -143,8 +163,10 @@ Bins bin_triangles(const WorldScene& scene, const std::vector<Facet>& facets, co
             planes[f] = frustum_planes(facets[f], eye, near_z);
             lit_ids.push_back(std::uint32_t(f));
         }
-    // Cells -> facets whose direction cone overlaps the cell's cone.
-    std::vector<std::vector<std::uint32_t>> cells(6 * kCells * kCells);
+    // Cells -> facets whose frustum overlaps the cell's pyramid: a cone test
+    // first (cheap), then the side planes against the cell's corner rays (the
+    // pyramid is their convex hull: outside if all four are outside one plane).
+    std::vector<std::vector<CellEntry>> cells(6 * kCells * kCells);
     {
         // Cone overlap without trigonometry per pair: angle(a, b) <= α + β
         // ⟺ cos angle >= cos α cos β − sin α sin β (for α + β < π).
@@ -168,70 +190,147 @@ Bins bin_triangles(const WorldScene& scene, const std::vector<Facet>& facets, co
                 const double u0 = -1 + 2.0 * i / kCells, u1 = -1 + 2.0 * (i + 1) / kCells;
                 const double v0 = -1 + 2.0 * j / kCells, v1 = -1 + 2.0 * (j + 1) / kCells;
                 const Vec3 axis = face_dir(face, (u0 + u1) / 2, (v0 + v1) / 2);
+                const std::array<Vec3, 4> corner = {face_dir(face, u0, v0), face_dir(face, u1, v0),
+                                                    face_dir(face, u0, v1), face_dir(face, u1, v1)};
                 double cos_cell = 1;
-                for (const Vec3& c : {face_dir(face, u0, v0), face_dir(face, u1, v0), face_dir(face, u0, v1),
-                                      face_dir(face, u1, v1)})
-                    cos_cell = std::min(cos_cell, axis.dot(c));
+                for (const Vec3& c : corner) cos_cell = std::min(cos_cell, axis.dot(c));
                 const double sin_cell = std::sqrt(std::max(0.0, 1 - cos_cell * cos_cell));
                 auto& list = cells[(face * kCells + j) * kCells + i];
                 for (std::size_t k = 0; k < lit_ids.size(); ++k) {
                     const Cone& fc = facet_cones[k];
                     const double cos_sum = fc.cos_half * cos_cell - fc.sin_half * sin_cell;
                     // A margin of 1e-9 in cosine keeps the test conservative under rounding.
-                    if (fc.wide || cos_sum <= -1 + 1e-12 || axis.dot(fc.axis) >= cos_sum - 1e-9) list.push_back(lit_ids[k]);
+                    if (!(fc.wide || cos_sum <= -1 + 1e-12 || axis.dot(fc.axis) >= cos_sum - 1e-9)) continue;
+                    const auto& pl = planes[lit_ids[k]];
+                    bool outside = false, inside = true;
+                    for (int p = 0; p < 4 && !outside; ++p) {
+                        const Vec3 n = pl[p].head<3>();  // side planes pass through the eye
+                        int in = 0, out = 0;
+                        for (const Vec3& c : corner) {
+                            const double s = n.dot(c);
+                            in += s > 1e-9;
+                            out += s < -1e-9;
+                        }
+                        outside = out == 4;
+                        inside = inside && in == 4;
+                    }
+                    if (!outside) list.push_back({lit_ids[k], inside});
                 }
             }
         });
     }
-    const std::size_t nt = scene.triangle_count();
-    const std::int64_t grain = 4096;
-    const std::int64_t chunks = (std::int64_t(nt) + grain - 1) / grain;
-    std::vector<Bins> partial(std::size_t(std::max<std::int64_t>(chunks, 0)));
-    parallel_for(0, chunks, [&](std::int64_t chunk) {
-        Bins& out = partial[std::size_t(chunk)];
-        std::vector<std::uint32_t> candidates;
-        std::vector<std::uint32_t> stamp(nf, ~0u);
-        const std::size_t begin = std::size_t(chunk) * grain, end = std::min(nt, begin + grain);
-        for (std::size_t t = begin; t < end; ++t) {
-            const Vec3& p0 = scene.positions[scene.indices[3 * t]];
-            const Vec3& p1 = scene.positions[scene.indices[3 * t + 1]];
-            const Vec3& p2 = scene.positions[scene.indices[3 * t + 2]];
-            const Vec3 d0 = p0 - eye, d1 = p1 - eye, d2 = p2 - eye;
-            const int face = cube_face(d0);
-            candidates.clear();
-            if (cube_face(d1) == face && cube_face(d2) == face) {
-                // Central projection keeps straight lines straight, so the triangle's
-                // directions lie in the cell box of its projected corners.
-                const Vec2 a = face_uv(face, d0), b = face_uv(face, d1), c = face_uv(face, d2);
-                const int i0 = cell_index(std::min({a.x(), b.x(), c.x()})), i1 = cell_index(std::max({a.x(), b.x(), c.x()}));
-                const int j0 = cell_index(std::min({a.y(), b.y(), c.y()})), j1 = cell_index(std::max({a.y(), b.y(), c.y()}));
-                for (int j = j0; j <= j1; ++j)
-                    for (int i = i0; i <= i1; ++i)
-                        for (auto f : cells[(face * kCells + j) * kCells + i])
-                            if (stamp[f] != t) {
-                                stamp[f] = std::uint32_t(t);
-                                candidates.push_back(f);
-                            }
-                std::sort(candidates.begin(), candidates.end());
-            } else {
-                candidates = lit_ids;
-            }
-            for (auto f : candidates) {
-                bool culled = false;
-                for (const Vec4& pl : planes[f]) {
-                    const Vec3 n = pl.head<3>();
-                    if (n.dot(p0) + pl.w() < 0 && n.dot(p1) + pl.w() < 0 && n.dot(p2) + pl.w() < 0) {
-                        culled = true;
-                        break;
-                    }
-                }
-                if (!culled) {
-                    out.triangle.push_back(std::uint32_t(t));
-                    out.facet.push_back(f);
-                }
-            }
+    // The cell of every vertex, once (vertices are shared by about six triangles).
+    const std::size_t nv = scene.positions.size();
+    std::vector<VertexCell> vcell(nv);
+    parallel_for_chunks(0, std::int64_t(nv), 8192, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t v = b; v < e; ++v) {
+            const Vec3 d = scene.positions[std::size_t(v)] - eye;
+            const int face = cube_face(d);
+            const Vec2 uv = face_uv(face, d);
+            vcell[std::size_t(v)] = {std::uint8_t(face), std::uint8_t(cell_index(uv.x())), std::uint8_t(cell_index(uv.y()))};
         }
     });
+    // Each lit facet's pixel coordinates of a point X as a projective map of
+    // d = X - eye: u = a_u·d / n·d, v = a_v·d / n·d (pixel centres at k + ½),
+    // for small-primitive culling: a triangle whose pixel bounding box holds no
+    // pixel centre of the facet produces no fragment there and is dropped (exact,
+    // up to a margin that keeps it conservative against the GPU's float rounding).
+    struct PixelMap {
+        Vec3 au, av, n;
+    };
+    std::vector<PixelMap> pixel_maps(nf);
+    for (auto f : lit_ids) {
+        const Screen& s = facets[f].rect;
+        const Vec3 n = s.normal();
+        const Vec3 ru = (s.pb - s.pa) * (facets[f].width / (s.pb - s.pa).squaredNorm());
+        const Vec3 rv = (s.pc - s.pa) * (facets[f].height / (s.pc - s.pa).squaredNorm());
+        const double plane = n.dot(s.pa - eye);
+        pixel_maps[f] = {(eye - s.pa).dot(ru) * n + plane * ru, (eye - s.pa).dot(rv) * n + plane * rv, n};
+    }
+    constexpr double kCoverMargin = 1e-2;  // px
+    const std::size_t nt = scene.triangle_count();
+    grain = std::max<std::size_t>(grain, 1);
+    const std::size_t chunks = (nt + grain - 1) / grain;
+    partial.resize(chunks);
+    parallel_for(0, std::int64_t(chunks), [&](std::int64_t chunk) {
+        Bins& out = partial[std::size_t(chunk)];
+        const std::size_t begin = std::size_t(chunk) * grain, end = std::min(nt, begin + grain);
+        out.triangle.clear();
+        out.facet.clear();
+        out.triangle.reserve((end - begin) * 5 / 4);
+        out.facet.reserve((end - begin) * 5 / 4);
+        std::vector<std::uint32_t> candidates;
+        std::vector<std::uint32_t> stamp(nf, ~0u);
+        for (std::size_t t = begin; t < end; ++t) {
+            const std::uint32_t* tri = &scene.indices[3 * t];
+            const Vec3& p0 = scene.positions[tri[0]];
+            const Vec3& p1 = scene.positions[tri[1]];
+            const Vec3& p2 = scene.positions[tri[2]];
+            auto outside_plane = [&](const Vec4& pl) {
+                const Vec3 n = pl.head<3>();
+                return n.dot(p0) + pl.w() < 0 && n.dot(p1) + pl.w() < 0 && n.dot(p2) + pl.w() < 0;
+            };
+            const Vec3 d0 = p0 - eye, d1 = p1 - eye, d2 = p2 - eye;
+            auto covers_no_pixel_centre = [&](std::uint32_t f) {
+                const PixelMap& m = pixel_maps[f];
+                // n points back at the eye: n·d < 0 in front of it. Near or behind the eye: keep.
+                const double w0 = -m.n.dot(d0), w1 = -m.n.dot(d1), w2 = -m.n.dot(d2);
+                if (!(w0 > near_z && w1 > near_z && w2 > near_z)) return false;
+                const double u0 = -m.au.dot(d0) / w0, u1 = -m.au.dot(d1) / w1, u2 = -m.au.dot(d2) / w2;
+                const double lo_u = std::min({u0, u1, u2}) - kCoverMargin, hi_u = std::max({u0, u1, u2}) + kCoverMargin;
+                if (std::floor(hi_u - 0.5) < std::ceil(lo_u - 0.5)) return true;
+                const double v0 = -m.av.dot(d0) / w0, v1 = -m.av.dot(d1) / w1, v2 = -m.av.dot(d2) / w2;
+                const double lo_v = std::min({v0, v1, v2}) - kCoverMargin, hi_v = std::max({v0, v1, v2}) + kCoverMargin;
+                return std::floor(hi_v - 0.5) < std::ceil(lo_v - 0.5);
+            };
+            auto emit = [&](std::uint32_t f) {
+                if (cull_small && covers_no_pixel_centre(f)) return;
+                out.triangle.push_back(std::uint32_t(t));
+                out.facet.push_back(f);
+            };
+            auto test_all = [&](std::uint32_t f) {
+                for (const Vec4& pl : planes[f])
+                    if (outside_plane(pl)) return;
+                emit(f);
+            };
+            const VertexCell a = vcell[tri[0]], b = vcell[tri[1]], c = vcell[tri[2]];
+            if (a.face != b.face || a.face != c.face) {
+                for (auto f : lit_ids) test_all(f);
+                continue;
+            }
+            // Central projection keeps straight lines straight, so the triangle's
+            // directions lie in the cell box of its corners' cells.
+            const int i0 = std::min({a.i, b.i, c.i}), i1 = std::max({a.i, b.i, c.i});
+            const int j0 = std::min({a.j, b.j, c.j}), j1 = std::max({a.j, b.j, c.j});
+            if (i0 == i1 && j0 == j1) {
+                // The common case: one cell. Facets whose side planes hold the
+                // whole cell need only the near-plane test.
+                for (const CellEntry& entry : cells[(a.face * kCells + j0) * kCells + i0]) {
+                    if (!entry.inside)
+                        test_all(entry.facet);
+                    else if (!outside_plane(planes[entry.facet][4]))
+                        emit(entry.facet);
+                }
+                continue;
+            }
+            candidates.clear();
+            for (int j = j0; j <= j1; ++j)
+                for (int i = i0; i <= i1; ++i)
+                    for (const CellEntry& entry : cells[(a.face * kCells + j) * kCells + i])
+                        if (stamp[entry.facet] != t) {
+                            stamp[entry.facet] = std::uint32_t(t);
+                            candidates.push_back(entry.facet);
+                        }
+            std::sort(candidates.begin(), candidates.end());
+            for (auto f : candidates) test_all(f);
+        }
+    });
+}
+
+Bins bin_triangles(const WorldScene& scene, const std::vector<Facet>& facets, const std::vector<bool>& lit,
+                   const Vec3& eye, double near_z, bool cull_small) {
+    std::vector<Bins> partial;
+    bin_triangle_chunks(scene, facets, lit, eye, near_z, kBinGrain, partial, cull_small);
     Bins all;
     std::size_t total = 0;
     for (const auto& p : partial) total += p.size();
@@ -391,6 +490,7 @@ FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const Wor
 }
 
 FacetRenderer::~FacetRenderer() {
+    if (bin_mapped_) glUnmapNamedBuffer(bin_pairs_);
     glDeleteBuffers(1, &bin_pairs_);
     glDeleteBuffers(1, &facet_data_);
     glDeleteVertexArrays(1, &bin_vao_);
@@ -447,9 +547,9 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
     const ShaderProgram& program = depth == DepthCorrection::fragment ? single_program_ : single_vertex_depth_program_;
     const auto t0 = std::chrono::steady_clock::now();
     FrameTiming timing;
-    const Bins bins = bin_triangles(*scene_, facets_, lit, eye, near_);
+    bin_triangle_chunks(*scene_, facets_, lit, eye, near_, kBinGrain, chunk_scratch_, cull_small_triangles_);
+    const std::vector<Bins>& chunks = chunk_scratch_;
     timing.binning_ms = ms_since(t0);
-    timing.triangles_drawn = bins.size();
 
     // The virtual camera: at the eye, looking at the display's centre. Any
     // invertible one works, since the homography acts before any division.
@@ -498,30 +598,75 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
         data[f].depth[1] = float(1.0 / far_);
     }
     const std::size_t groups = scene_->groups.size(), nq = quilts_.size(), nf = facets_.size();
-    // Counting sort of the pairs by (quilt, material group, facet).
+    // Counting sort of the pairs by (quilt, material group, facet), in parallel
+    // over the binning's chunks: counts per chunk and key, offsets, then every
+    // chunk scatters its triangles' indices straight into the mapped buffer.
+    const std::size_t keys = nq * groups * nf;
     auto key = [&](std::size_t g, std::size_t f) {
         return (std::size_t(layout_.tiles[f].quilt) * groups + g) * nf + f;
     };
-    std::vector<std::size_t> counts(nq * groups * nf + 1, 0);
-    std::vector<std::uint32_t> group_of_pair(bins.size());
-    {
+    const auto t_sort = std::chrono::steady_clock::now();
+    std::vector<std::uint32_t> offsets(chunks.size() * keys, 0);
+    auto& group_of = group_scratch_;
+    group_of.resize(chunks.size());
+    parallel_for(0, std::int64_t(chunks.size()), [&](std::int64_t c) {
+        const Bins& bins = chunks[std::size_t(c)];
+        std::uint32_t* count = &offsets[std::size_t(c) * keys];
+        auto& groups_here = group_of[std::size_t(c)];
+        groups_here.resize(bins.size());
         std::size_t g = 0;
         for (std::size_t i = 0; i < bins.size(); ++i) {
             const std::size_t first_index = std::size_t(bins.triangle[i]) * 3;
             while (first_index >= scene_->groups[g].first_index + scene_->groups[g].index_count) ++g;
-            group_of_pair[i] = std::uint32_t(g);
-            ++counts[key(g, bins.facet[i]) + 1];
+            groups_here[i] = std::uint32_t(g);
+            ++count[key(g, bins.facet[i])];
         }
-    }
-    for (std::size_t k = 1; k < counts.size(); ++k) counts[k] += counts[k - 1];
-    std::vector<std::uint32_t> elements(bins.size() * 3);
+    });
+    std::vector<std::size_t> key_first(keys + 1, 0);
     {
-        std::vector<std::size_t> cursor(counts.begin(), counts.end() - 1);
-        for (std::size_t i = 0; i < bins.size(); ++i) {
-            const std::size_t slot = cursor[key(group_of_pair[i], bins.facet[i])]++;
-            const std::size_t t = bins.triangle[i];
-            for (int k = 0; k < 3; ++k) elements[3 * slot + k] = scene_->indices[3 * t + k];
+        std::size_t running = 0;
+        for (std::size_t k = 0; k < keys; ++k) {
+            key_first[k] = running;
+            for (std::size_t c = 0; c < chunks.size(); ++c) {
+                const std::uint32_t n = offsets[c * keys + k];
+                offsets[c * keys + k] = std::uint32_t(running);
+                running += n;
+            }
         }
+        key_first[keys] = running;
+    }
+    const std::size_t pairs = key_first[keys];
+    timing.triangles_drawn = pairs;
+    const auto t_upload = std::chrono::steady_clock::now();
+    if (pairs > bin_capacity_ || bin_capacity_ == 0) {
+        // Immutable storage mapped once (persistent): refilling it each frame
+        // costs no reallocation and no page faults (an orphaned or invalidated
+        // buffer of a million triangles costs ~10% of the frame on llvmpipe).
+        if (bin_mapped_) glUnmapNamedBuffer(bin_pairs_);
+        glDeleteBuffers(1, &bin_pairs_);
+        glCreateBuffers(1, &bin_pairs_);
+        bin_capacity_ = std::max<std::size_t>(pairs + pairs / 4, 1024);
+        const GLbitfield flags = GL_MAP_WRITE_BIT | GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT;
+        const auto bytes = GLsizeiptr(bin_capacity_ * 3 * sizeof(std::uint32_t));
+        glNamedBufferStorage(bin_pairs_, bytes, nullptr, flags);
+        bin_mapped_ = static_cast<std::uint32_t*>(glMapNamedBufferRange(bin_pairs_, 0, bytes, flags));
+        CD_ASSERT(bin_mapped_ != nullptr, "could not map the bin index buffer");
+    }
+    if (pairs > 0) {
+        // The previous frame's draws finished (glFinish), so the buffer is free to overwrite.
+        std::uint32_t* elements = bin_mapped_;
+        parallel_for(0, std::int64_t(chunks.size()), [&](std::int64_t c) {
+            const Bins& bins = chunks[std::size_t(c)];
+            std::uint32_t* cursor = &offsets[std::size_t(c) * keys];
+            const auto& groups_here = group_of[std::size_t(c)];
+            for (std::size_t i = 0; i < bins.size(); ++i) {
+                const std::size_t slot = cursor[key(groups_here[i], bins.facet[i])]++;
+                const std::uint32_t* tri = &scene_->indices[3 * std::size_t(bins.triangle[i])];
+                elements[3 * slot] = tri[0];
+                elements[3 * slot + 1] = tri[1];
+                elements[3 * slot + 2] = tri[2];
+            }
+        });
     }
     // One indirect sub-draw per non-empty (quilt, group, facet).
     struct DrawCommand {
@@ -536,21 +681,15 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
             command_ranges[q * groups + g].first = commands.size();
             for (std::size_t f = 0; f < nf; ++f) {
                 const std::size_t k = (q * groups + g) * nf + f;
-                const std::size_t n = counts[k + 1] - counts[k];
-                if (n > 0) commands.push_back({GLuint(n * 3), 1, GLuint(counts[k] * 3), 0, GLuint(f)});
+                const std::size_t n = key_first[k + 1] - key_first[k];
+                if (n > 0) commands.push_back({GLuint(n * 3), 1, GLuint(key_first[k] * 3), 0, GLuint(f)});
             }
             command_ranges[q * groups + g].second = commands.size() - command_ranges[q * groups + g].first;
         }
-    const auto t_upload = std::chrono::steady_clock::now();
-    if (bins.size() > bin_capacity_ || bin_capacity_ == 0) {
-        bin_capacity_ = std::max<std::size_t>(bins.size(), 1);
-        glNamedBufferData(bin_pairs_, GLsizeiptr(bin_capacity_ * 3 * sizeof(std::uint32_t)), nullptr, GL_DYNAMIC_DRAW);
-    }
-    if (bins.size() > 0)
-        glNamedBufferSubData(bin_pairs_, 0, GLsizeiptr(elements.size() * sizeof(std::uint32_t)), elements.data());
     glNamedBufferData(indirect_, GLsizeiptr(std::max<std::size_t>(commands.size(), 1) * sizeof(DrawCommand)),
                       commands.empty() ? nullptr : commands.data(), GL_DYNAMIC_DRAW);
     glNamedBufferData(facet_data_, GLsizeiptr(data.size() * sizeof(FacetGpu)), data.data(), GL_DYNAMIC_DRAW);
+    timing.sort_ms = std::chrono::duration<double, std::milli>(t_upload - t_sort).count();
     timing.upload_ms = ms_since(t_upload);
 
     GpuTimer timer;

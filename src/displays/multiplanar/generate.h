@@ -51,12 +51,22 @@ struct Bins {
     std::vector<std::uint32_t> facet;     // facet index
     std::size_t size() const { return triangle.size(); }
 };
+// `cull_small`: also drop pairs whose triangle covers no pixel centre of the
+// facet (small-primitive culling; such a triangle produces no fragment there).
 Bins bin_triangles(const render::WorldScene& scene, const std::vector<Facet>& facets, const std::vector<bool>& lit,
-                   const Vec3& eye, double near_z);
+                   const Vec3& eye, double near_z, bool cull_small = true);
+// The same pairs in chunks of `grain` consecutive triangles (chunk c holds
+// triangles [c·grain, (c+1)·grain)), as the parallel binning produces them.
+constexpr std::size_t kBinGrain = 4096;
+// `chunks` is reused (its vectors keep their capacity from frame to frame).
+void bin_triangle_chunks(const render::WorldScene& scene, const std::vector<Facet>& facets,
+                         const std::vector<bool>& lit, const Vec3& eye, double near_z, std::size_t grain,
+                         std::vector<Bins>& chunks, bool cull_small = true);
 
 struct FrameTiming {
     double binning_ms = 0;  // CPU, single pass only
-    double upload_ms = 0;   // CPU->GPU copies of the bins
+    double sort_ms = 0;     // CPU, single pass: counting the bins per (quilt, material, facet)
+    double upload_ms = 0;   // CPU->GPU: the bins scattered into the mapped index buffer, the draw commands
     double gpu_ms = 0;      // GPU timestamps around the draws
     double wall_ms = 0;     // everything, until the GPU finished (glFinish)
     std::size_t passes = 0;           // draw passes (facets for multi-pass, 1 per quilt for single)
@@ -90,6 +100,9 @@ public:
     Image read_quilt(int quilt) const;
     const QuiltLayout& layout() const { return layout_; }
     const std::vector<Facet>& facets() const { return facets_; }
+    // Small-primitive culling in the single pass's binning (on by default; the
+    // benchmark turns it off to show what it saves).
+    void set_cull_small_triangles(bool on) { cull_small_triangles_ = on; }
     // The quilt textures (for simulation: facets drawn as textured polygons).
     GLuint quilt_texture(int quilt) const { return quilts_[quilt].color_texture(); }
 
@@ -105,6 +118,10 @@ private:
     render::ShaderProgram multi_program_, single_program_, single_vertex_depth_program_;
     GLuint bin_pairs_ = 0, facet_data_ = 0, bin_vao_ = 0, indirect_ = 0, facet_ids_ = 0;
     std::size_t bin_capacity_ = 0;
+    bool cull_small_triangles_ = true;
+    std::uint32_t* bin_mapped_ = nullptr;  // bin_pairs_, persistently mapped
+    std::vector<Bins> chunk_scratch_;      // per-frame scratch, kept to avoid reallocation
+    std::vector<std::vector<std::uint32_t>> group_scratch_;
 };
 
 }  // namespace compdisp::multiplanar
