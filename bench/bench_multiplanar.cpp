@@ -69,11 +69,17 @@ void generate(benchmark::State& state, Mode mode) {
     renderer.set_cull_small_triangles(mode != Mode::single_no_small_cull);
     double binning = 0, sort = 0, upload = 0, wall = 0, gpu = 0;
     std::size_t passes = 0, drawn = 0;
+    auto frame = [&] {
+        return mode == Mode::multi ? renderer.render_multi_pass(eye, lit)
+                                   : renderer.render_single_pass(eye, lit, mode != Mode::single_fragment_depth
+                                                                               ? DepthCorrection::vertex
+                                                                               : DepthCorrection::fragment);
+    };
+    // A warm-up frame: llvmpipe compiles each shader variant at its first draw
+    // (hundreds of ms), and buffers reach their size; neither belongs in a frame time.
+    frame();
     for (auto _ : state) {
-        const FrameTiming t =
-            mode == Mode::multi ? renderer.render_multi_pass(eye, lit)
-                                : renderer.render_single_pass(eye, lit, mode != Mode::single_fragment_depth ? DepthCorrection::vertex
-                                                                                                           : DepthCorrection::fragment);
+        const FrameTiming t = frame();
         binning += t.binning_ms;
         sort += t.sort_ms;
         upload += t.upload_ms;

@@ -219,17 +219,6 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
             }
         });
     }
-    // The cell of every vertex, once (vertices are shared by about six triangles).
-    const std::size_t nv = scene.positions.size();
-    std::vector<VertexCell> vcell(nv);
-    parallel_for_chunks(0, std::int64_t(nv), 8192, [&](std::int64_t b, std::int64_t e) {
-        for (std::int64_t v = b; v < e; ++v) {
-            const Vec3 d = scene.positions[std::size_t(v)] - eye;
-            const int face = cube_face(d);
-            const Vec2 uv = face_uv(face, d);
-            vcell[std::size_t(v)] = {std::uint8_t(face), std::uint8_t(cell_index(uv.x())), std::uint8_t(cell_index(uv.y()))};
-        }
-    });
     // Each lit facet's pixel coordinates of a point X as a projective map of
     // d = X - eye: u = a_u·d / n·d, v = a_v·d / n·d (pixel centres at k + ½),
     // for small-primitive culling: a triangle whose pixel bounding box holds no
@@ -248,6 +237,33 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
         pixel_maps[f] = {(eye - s.pa).dot(ru) * n + plane * ru, (eye - s.pa).dot(rv) * n + plane * rv, n};
     }
     constexpr double kCoverMargin = 1e-2;  // px
+    // The cell of every vertex, once (vertices are shared by about six triangles).
+    const std::size_t nv = scene.positions.size();
+    // A vertex whose cell lies inside exactly one facet's side planes (most
+    // vertices) also gets its pixel position on that facet, for the culling of
+    // the triangles around it.
+    struct HomePixel {
+        std::uint32_t facet = ~0u;
+        float u = 0, v = 0;
+    };
+    std::vector<VertexCell> vcell(nv);
+    std::vector<HomePixel> home(cull_small ? nv : 0);
+    parallel_for_chunks(0, std::int64_t(nv), 8192, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t v = b; v < e; ++v) {
+            const Vec3 d = scene.positions[std::size_t(v)] - eye;
+            const int face = cube_face(d);
+            const Vec2 uv = face_uv(face, d);
+            const VertexCell c = {std::uint8_t(face), std::uint8_t(cell_index(uv.x())), std::uint8_t(cell_index(uv.y()))};
+            vcell[std::size_t(v)] = c;
+            if (!cull_small) continue;
+            const auto& list = cells[(c.face * kCells + c.j) * kCells + c.i];
+            if (list.size() != 1 || !list[0].inside) continue;
+            const PixelMap& m = pixel_maps[list[0].facet];
+            const double w = -m.n.dot(d);
+            if (!(w > near_z)) continue;
+            home[std::size_t(v)] = {list[0].facet, float(-m.au.dot(d) / w), float(-m.av.dot(d) / w)};
+        }
+    });
     const std::size_t nt = scene.triangle_count();
     grain = std::max<std::size_t>(grain, 1);
     const std::size_t chunks = (nt + grain - 1) / grain;
@@ -272,6 +288,16 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
             };
             const Vec3 d0 = p0 - eye, d1 = p1 - eye, d2 = p2 - eye;
             auto covers_no_pixel_centre = [&](std::uint32_t f) {
+                const HomePixel &h0 = home[tri[0]], &h1 = home[tri[1]], &h2 = home[tri[2]];
+                if (h0.facet == f && h1.facet == f && h2.facet == f) {
+                    // Float pixel positions round by < 1e-3 px (facets up to 8192 px): inside the margin.
+                    const double lo_u = std::min({h0.u, h1.u, h2.u}) - kCoverMargin;
+                    const double hi_u = std::max({h0.u, h1.u, h2.u}) + kCoverMargin;
+                    if (std::floor(hi_u - 0.5) < std::ceil(lo_u - 0.5)) return true;
+                    const double lo_v = std::min({h0.v, h1.v, h2.v}) - kCoverMargin;
+                    const double hi_v = std::max({h0.v, h1.v, h2.v}) + kCoverMargin;
+                    return std::floor(hi_v - 0.5) < std::ceil(lo_v - 0.5);
+                }
                 const PixelMap& m = pixel_maps[f];
                 // n points back at the eye: n·d < 0 in front of it. Near or behind the eye: keep.
                 const double w0 = -m.n.dot(d0), w1 = -m.n.dot(d1), w2 = -m.n.dot(d2);
