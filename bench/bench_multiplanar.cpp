@@ -4,10 +4,12 @@
 // Facet counts 1, 6, 12, 120, 1024 (a panel, a full cube, a dodecahedron, the
 // two sphere approximations) and scenes of about 10k, 100k and 1M triangles.
 // The total facet pixel count is held near 512 x 512 so that fill is comparable.
-// Counters: wall ms per frame (until glFinish), binning ms, passes.
+// Counters: wall ms per frame (until glFinish), CPU ms of all threads, binning /
+// sort / upload ms, passes, triangles drawn (pairs for the single pass).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <ctime>
 #include <map>
 #include <memory>
 
@@ -78,8 +80,19 @@ void generate(benchmark::State& state, Mode mode) {
     // A warm-up frame: llvmpipe compiles each shader variant at its first draw
     // (hundreds of ms), and buffers reach their size; neither belongs in a frame time.
     frame();
+    // CPU time of every thread of the process (binning workers, llvmpipe's
+    // rasterizer threads, the driver thread): the frame's total work, which the
+    // load of a shared machine inflates less than its wall time.
+    auto process_cpu_ms = [] {
+        timespec ts{};
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+        return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+    };
+    double cpu = 0;
     for (auto _ : state) {
+        const double c0 = process_cpu_ms();
         const FrameTiming t = frame();
+        cpu += process_cpu_ms() - c0;
         binning += t.binning_ms;
         sort += t.sort_ms;
         upload += t.upload_ms;
@@ -92,6 +105,7 @@ void generate(benchmark::State& state, Mode mode) {
     int lit_count = 0;
     for (bool b : lit) lit_count += b;
     state.counters["wall_ms"] = wall / n;
+    state.counters["process_cpu_ms"] = cpu / n;
     state.counters["binning_ms"] = binning / n;
     state.counters["sort_ms"] = sort / n;
     state.counters["upload_ms"] = upload / n;
