@@ -1,7 +1,9 @@
 // Generating facet images for an eye position, two ways:
 //  (a) multi-pass: one render pass per facet with its Kooima off-axis projection;
 //  (b) single pass (Harish & Narayanan, TVCG 2013): triangles binned to facets
-//      on the CPU in parallel (frustum culling per facet), one draw per
+//      on the CPU in parallel (frustum culling per facet through a cube map of
+//      directions around the eye, and small-primitive culling: a triangle that
+//      covers no pixel centre of a facet is not drawn there), one draw per
 //      material and quilt (a multi-draw with one indexed sub-draw per facet's
 //      bin, its baseInstance naming the facet) whose vertex stage pre-warps each
 //      vertex by the facet's
