@@ -57,6 +57,8 @@ TEST(MultiplanarCli, CubeWritesFacetsQuiltAndMeetsTheCriteria) {
     EXPECT_GT(e["facet_psnr_mean_db"].get<double>(), 40.0);
     // The projective-texture baseline resamples: worse than the direct method.
     EXPECT_LT(data["errors"]["projective_texture"]["facet_psnr_mean_db"].get<double>(), e["facet_psnr_mean_db"].get<double>());
+    // ... and its resampling shows in the seam measure too (which can therefore fail).
+    EXPECT_GT(data["errors"]["projective_texture"]["seam_error_max_px"].get<double>(), 3 * e["seam_error_max_px"].get<double>());
     fs::remove_all(dir);
 }
 
