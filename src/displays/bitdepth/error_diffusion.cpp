@@ -802,7 +802,7 @@ bool use_avx512() { return cpu_has_avx512() && std::getenv("COMPDISP_NO_AVX512")
 // The code prediction and the tables the vector quantizer looks up.
 struct FastQuantizer {
     bool ok = false;
-    bool one_compare = false;  // the prediction is within a half: b = j0 + (v > mid[j0])
+    bool one_compare = false;  // a quadratic within a half: b = j0 + (v > mid[j0]); else a cubic within one
     int levels = 0;
     int exp_base = 0;  // octave index = exponent - exp_base
     float vmin = 0, vmax = 0;
@@ -840,10 +840,14 @@ struct FastQuantizer {
         }
         // One comparison (with the midpoint above the prediction) when the cubics
         // predict the code to within a half; otherwise two (to within one).
-        fit(q, -0.5);
+        // Smooth responses (gamma, sRGB, PQ; measured ones with steps off by up to
+        // ~20%) take a quadratic within half a code: one comparison. Rougher ones a
+        // cubic within one code: two comparisons. (A cubic within half a code was
+        // never needed where a quadratic was not enough.)
+        fit(q, -0.5, 2);
         one_compare = verify(q, 0, 1);
         if (!one_compare) {
-            fit(q, 0.0);
+            fit(q, 0.0, 3);
             ok = verify(q, -1, 1);
         } else {
             ok = true;
@@ -851,7 +855,8 @@ struct FastQuantizer {
     }
 
     // Fits the per-octave cubics to the code curve shifted by `offset`.
-    void fit(const Quantizer& q, double offset) {
+    void fit(const Quantizer& q, double offset, int degree) {
+        const int n = degree + 1;  // unknowns
         const int nl = levels;
         // The function fitted: the code as a piecewise-linear function of the value
         // through (mid_j, j + 1), so that its integer part is the nearest code.
@@ -883,22 +888,22 @@ struct FastQuantizer {
             if (hi - lo < 1e-12 * lo) {  // the top octave holds only vmax
                 x[0] = code_curve(hi);
             } else {
-                for (int r = 0; r < 4; ++r) ata[r][r] += 1e-12;  // regularize (near-constant octaves)
-                for (int c = 0; c < 4; ++c) {  // Gaussian elimination with partial pivoting
+                for (int r = 0; r < n; ++r) ata[r][r] += 1e-12;  // regularize (near-constant octaves)
+                for (int c = 0; c < n; ++c) {  // Gaussian elimination with partial pivoting
                     int piv = c;
-                    for (int r = c + 1; r < 4; ++r)
+                    for (int r = c + 1; r < n; ++r)
                         if (std::abs(ata[r][c]) > std::abs(ata[piv][c])) piv = r;
                     std::swap(ata[c], ata[piv]);
                     std::swap(atb[c], atb[piv]);
-                    for (int r = c + 1; r < 4; ++r) {
+                    for (int r = c + 1; r < n; ++r) {
                         const double f = ata[r][c] / ata[c][c];
-                        for (int k = c; k < 4; ++k) ata[r][k] -= f * ata[c][k];
+                        for (int k = c; k < n; ++k) ata[r][k] -= f * ata[c][k];
                         atb[r] -= f * atb[c];
                     }
                 }
-                for (int r = 3; r >= 0; --r) {
+                for (int r = n - 1; r >= 0; --r) {
                     double sum = atb[r];
-                    for (int k = r + 1; k < 4; ++k) sum -= ata[r][k] * x[k];
+                    for (int k = r + 1; k < n; ++k) sum -= ata[r][k] * x[k];
                     x[r] = sum / ata[r][r];
                 }
             }
@@ -1151,14 +1156,17 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
                 a = _mm512_mul_ps(_mm512_set1_ps(w1), e1);
             const __m512 v = _mm512_add_ps(in, a);
 
-            // Nearest level: predict within one code, then compare with two midpoints.
+            // Nearest level: predict (within half a code or one), then compare with one or two midpoints.
             const __m512 c = _mm512_min_ps(_mm512_max_ps(v, vmin), vmax);
             // c is a positive normal float: its exponent and mantissa straight from the bits.
             const __m512i cbits = _mm512_castps_si512(c);
             const __m512i oct = _mm512_sub_epi32(_mm512_srli_epi32(cbits, 23), vexp_base);
             const __m512 m = _mm512_castsi512_ps(_mm512_ternarylogic_epi32(cbits, vmant_mask, vone_bits, 0xEA));  // (A & B) | C
-            __m512 u = lut32(fq.coef[3], oct);
-            u = _mm512_fmadd_ps(u, m, lut32(fq.coef[2], oct));
+            __m512 u;
+            if constexpr (kOneCompare)  // a quadratic: coef[3] is zero
+                u = lut32(fq.coef[2], oct);
+            else
+                u = _mm512_fmadd_ps(lut32(fq.coef[3], oct), m, lut32(fq.coef[2], oct));
             u = _mm512_fmadd_ps(u, m, lut32(fq.coef[1], oct));
             u = _mm512_fmadd_ps(u, m, lut32(fq.coef[0], oct));
             __m512i j0 = _mm512_cvttps_epi32(u);

@@ -49,9 +49,9 @@ void error_diffuse(const Image& target, std::span<const float> levels, const Err
 
 // The implementation error_diffuse picks for these levels on this machine:
 // "avx512-lanes" (raster order, 16 rows per vector, up to 256 levels whose
-// nearest code a per-octave cubic predicts to within half a code; one
-// comparison per value), "avx512-lanes-2cmp" (the same, predicted to within one
-// code; two comparisons), "avx2" (scalar chains compiled for AVX2; the same
+// nearest code a per-octave quadratic predicts to within half a code; one
+// comparison per value), "avx512-lanes-2cmp" (the same with a cubic that
+// predicts to within one code; two comparisons), "avx2" (scalar chains compiled for AVX2; the same
 // codes as the lane kernels), or "baseline" (x86-64-v2 or
 // another architecture, without fused multiply-add: codes may differ in rare
 // rounding cases). For benchmarks and tests.
