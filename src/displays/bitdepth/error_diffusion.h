@@ -27,7 +27,7 @@ std::vector<DiffusionTap> diffusion_kernel_taps(DiffusionKernel kernel);
 
 struct ErrorDiffusionParams {
     DiffusionKernel kernel = DiffusionKernel::floyd_steinberg;
-    bool serpentine = true;  // alternate scan direction per row
+    bool serpentine = false;  // alternate scan direction per row (one chain per channel: slower)
 };
 
 // Quantizes `target` (linear light, relative: 0 = the panel's black, 1 = its

@@ -49,7 +49,7 @@ struct MethodParams {
     int mask_phases = 16;        // spatiotemporal_blue_noise: depth in [2, 64]
     int phases = 8;              // temporal_blue_noise: [1, 8]
     std::string kernel = "floyd-steinberg";  // error_diffusion
-    bool serpentine = true;      // error_diffusion
+    bool serpentine = false;     // error_diffusion: raster order by default (a multi-threaded wavefront)
     unsigned seed = 1;           // masks and white noise
 };
 
