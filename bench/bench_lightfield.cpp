@@ -6,6 +6,9 @@
 // docs/performance.md), and the process's peak RSS.
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include <benchmark/benchmark.h>
 
 #include "displays/lightfield/methods.h"
@@ -125,6 +128,43 @@ void BM_LayerStack_Adjoint(benchmark::State& state) {
     state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(op.rows() * 4));
 }
 BENCHMARK(BM_LayerStack_Adjoint)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One SART pass on one channel, the two ways: the residual stored as a ray
+// vector and then backprojected (before), and the fused band pass (now).
+struct SartPassFixture {
+    LightFieldDisplay d = display(Method::layered3d, 5, 1, 1);
+    RayGeometry g = make_geometry(d, kW, kH, kN, kN);
+    LayerStackOperator op{g};
+    std::vector<float> x, b, w, u;
+    SartPassFixture() : x(op.cols(), -0.1f), b(op.rows()), w(op.rows()), u(op.cols()) {
+        const auto& t = reference_targets()[0];
+        for (std::size_t i = 0; i < b.size(); ++i) b[i] = std::log(std::max(t[i], 1e-3f));
+        op.row_sums(w);
+        for (auto& v : w) v = v != 0 ? 1 / v : 0;
+    }
+};
+
+void BM_SartPass_ResidualThenAdjoint(benchmark::State& state) {
+    SartPassFixture f;
+    std::vector<float> r(f.op.rows());
+    for (auto _ : state) {
+        f.op.weighted_residual(f.x, f.b, f.w, r);
+        f.op.apply_adjoint(r, f.u);
+        benchmark::DoNotOptimize(f.u.data());
+    }
+    state.counters["peak_rss_MiB"] = peak_rss_mib();
+}
+BENCHMARK(BM_SartPass_ResidualThenAdjoint)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+
+void BM_SartPass_Fused(benchmark::State& state) {
+    SartPassFixture f;
+    for (auto _ : state) {
+        f.op.residual_adjoint(f.x, f.b, f.w, f.u);
+        benchmark::DoNotOptimize(f.u.data());
+    }
+    state.counters["peak_rss_MiB"] = peak_rss_mib();
+}
+BENCHMARK(BM_SartPass_Fused)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace
 

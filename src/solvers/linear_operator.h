@@ -24,17 +24,25 @@ public:
     virtual void apply(std::span<const float> x, std::span<float> y) const = 0;
     // x = A^T y.
     virtual void apply_adjoint(std::span<const float> y, std::span<float> x) const = 0;
-    // r = w * (b - A x) element-wise; returns the unweighted residual norm over
-    // rows with w > 0. Operators override it to fuse the passes (the default
-    // applies A, then combines).
     // A·1 (the row sums) when the operator knows them in closed form; returns
     // false when not (callers then apply A to a vector of ones).
     virtual bool row_sums(std::span<float> out) const {
         (void)out;
         return false;
     }
+    // r = w * (b - A x) element-wise; returns the unweighted residual norm over
+    // rows with w > 0. Operators override it to fuse the passes (the default
+    // applies A, then combines).
     virtual ResidualNorm weighted_residual(std::span<const float> x, std::span<const float> b,
                                            std::span<const float> w, std::span<float> r) const;
+    // u = Aᵀ(w ∘ (b − A x)), returning the residual norm of weighted_residual.
+    // Operators override it to stream the rays once and never store the
+    // residual (the default stores it in a temporary rows()-sized vector).
+    virtual ResidualNorm residual_adjoint(std::span<const float> x, std::span<const float> b,
+                                          std::span<const float> w, std::span<float> u) const;
+    // The residual norm of weighted_residual alone (nothing stored).
+    virtual ResidualNorm residual_norm(std::span<const float> x, std::span<const float> b,
+                                       std::span<const float> w) const;
 };
 
 }  // namespace compdisp::solvers

@@ -25,10 +25,11 @@ void Sart::prepare() {
         op_.apply(ones_x, w_);
     }
     invert_nonzero(w_);
-    // The residual buffer holds the ones for Aᵀ·1 (no extra ray-sized vector).
-    residual_.assign(op_.rows(), 1.0f);
     v_.resize(op_.cols());
-    op_.apply_adjoint(residual_, v_);
+    {
+        const std::vector<float> ones_y(op_.rows(), 1.0f);
+        op_.apply_adjoint(ones_y, v_);
+    }
     invert_nonzero(v_);
 }
 
@@ -37,7 +38,6 @@ SolveStatus Sart::solve(std::span<const float> b, std::span<float> x) {
               op_.rows(), x.size(), op_.cols());
     if (w_.size() != op_.rows() || v_.size() != op_.cols()) prepare();
     begin();
-    residual_.resize(op_.rows());
     update_.resize(op_.cols());
     const float lo = lower_, hi = upper_;
     const std::int64_t n = std::int64_t(x.size());
@@ -48,20 +48,19 @@ SolveStatus Sart::solve(std::span<const float> b, std::span<float> x) {
     auto score = [&](const ResidualNorm& r) {
         return own_metric ? residual_psnr(r.sum_squares, r.rows, settings_.error_peak) : settings_.error_metric(x);
     };
-    ResidualNorm norm = op_.weighted_residual(x, b, w_, residual_);
-    if (record(0, score(norm))) return status_;
-    for (int k = 1;; ++k) {
-        op_.apply_adjoint(residual_, update_);
+    for (int k = 0;; ++k) {
+        // One pass gives the residual norm of iterate k and the backprojection
+        // Aᵀ(W ∘ (b − A x_k)) that makes iterate k + 1; the last iterate only
+        // needs its norm.
+        const bool last = k >= settings_.max_iterations;
+        const ResidualNorm norm = last ? op_.residual_norm(x, b, w_) : op_.residual_adjoint(x, b, w_, update_);
+        if (record(k, score(norm))) break;
         const float* v = v_.data();
         const float* u = update_.data();
         float* xs = x.data();
         for_chunks(0, n, kGrain, [&](std::int64_t s, std::int64_t e) {
             for (std::int64_t i = s; i < e; ++i) xs[i] = std::clamp(xs[i] + v[i] * u[i], lo, hi);
         });
-        // The residual of the new iterate is both this iteration's error and the
-        // next iteration's input.
-        norm = op_.weighted_residual(x, b, w_, residual_);
-        if (record(k, score(norm))) break;
     }
     return status_;
 }

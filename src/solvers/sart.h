@@ -31,7 +31,7 @@ public:
 private:
     const LinearOperator& op_;
     float lower_ = -1e30f, upper_ = 1e30f;
-    std::vector<float> w_, v_, residual_, update_;
+    std::vector<float> w_, v_, update_;
 };
 
 }  // namespace compdisp::solvers

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "solvers/linear_operator.h"
 
@@ -52,6 +53,20 @@ ResidualNorm LinearOperator::weighted_residual(std::span<const float> x, std::sp
         r[i] = float(double(w[i]) * d);
     }
     return n;
+}
+
+ResidualNorm LinearOperator::residual_adjoint(std::span<const float> x, std::span<const float> b,
+                                              std::span<const float> w, std::span<float> u) const {
+    std::vector<float> r(rows());
+    const ResidualNorm n = weighted_residual(x, b, w, r);
+    apply_adjoint(r, u);
+    return n;
+}
+
+ResidualNorm LinearOperator::residual_norm(std::span<const float> x, std::span<const float> b,
+                                           std::span<const float> w) const {
+    std::vector<float> r(rows());
+    return weighted_residual(x, b, w, r);
 }
 
 }  // namespace compdisp::solvers

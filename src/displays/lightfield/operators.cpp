@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include <immintrin.h>
+
 #include "core/error.h"
 #include "core/parallel.h"
 #include "solvers/loops.h"
@@ -98,6 +100,322 @@ ResidualNorm LayerStackOperator::weighted_residual(std::span<const float> x, std
             }
             ss += row_ss;
             n += row_n;
+        }
+        sums[s / grain] = ss;
+        counts[s / grain] = n;
+    });
+    return {sum_in_order(sums), sum_in_order(counts)};
+}
+
+namespace {
+
+// Σ over rays with w > 0 of (b − 0)² for ray row j of view v outside the valid
+// columns (the operator's rows there are zero), and how many such rays.
+void invalid_columns_norm(const RayGeometry& g, int v, const float* b, const float* w, double& ss, double& n) {
+    const Rect& r = g.valid(v);
+    const int W = g.width();
+    auto add = [&](int i0, int i1) {
+        for (int i = i0; i < i1; ++i)
+            if (w[i] > 0.0f) ss += double(b[i]) * double(b[i]), n += 1;
+    };
+    add(0, r.x);
+    add(r.x + r.width, W);
+}
+
+// The residual of ray row j of view v: row = w·(b − P x) on the valid columns
+// (the other columns are not written); returns Σ (b − P x)² and the count over
+// the valid columns with w > 0.
+inline void residual_row(const RayGeometry& g, const float* x, int v, int j, const float* __restrict b,
+                         const float* __restrict w, float* __restrict row, float& ss, float& count) {
+    const Rect& r = g.valid(v);
+    const int c0 = r.x, c1 = r.x + r.width;
+    for (int k = 0; k < g.layer_count(); ++k) {
+        const PlaneRef layer = layer_plane(g, x + std::size_t(k) * g.plane_size());
+        if (k == 0) sample_row_set(row, c0, c1, j, layer, g.shift(v, k));
+        else sample_row_add(row, c0, c1, j, layer, g.shift(v, k));
+    }
+    float s = 0, n = 0;
+#pragma omp simd reduction(+ : s, n)
+    for (int i = c0; i < c1; ++i) {
+        const float d = b[i] - row[i];
+        const float on = w[i] > 0.0f ? 1.0f : 0.0f;
+        s += on * d * d;
+        n += on;
+        row[i] = w[i] * d;
+    }
+    ss = s, count = n;
+}
+
+}  // namespace
+
+LayerStackOperator::LayerStackOperator(const RayGeometry& g) : g_(g) {
+    const int K = g.layer_count();
+    auto same_rows = [&](int a, int b) {
+        for (int k = 0; k < K; ++k) {
+            const Shift &s = g.shift(a, k), &t = g.shift(b, k);
+            if (s.ay != t.ay || s.wy0 != t.wy0 || s.wy1 != t.wy1) return false;
+        }
+        return true;
+    };
+    for (int v = 0; v < g.view_count(); ++v) {
+        auto it = std::find_if(row_groups_.begin(), row_groups_.end(),
+                               [&](const std::vector<int>& grp) { return same_rows(grp.front(), v); });
+        if (it == row_groups_.end()) row_groups_.push_back({v});
+        else it->push_back(v);
+    }
+}
+
+namespace {
+
+// What one band of the fused SART pass needs, shared by its threads.
+struct FusedPass {
+    const RayGeometry& g;
+    const std::vector<std::vector<int>>& groups;
+    const std::vector<int>& lo_ay;  // per group: the lowest ray row offset the adjoint reads
+    const std::vector<int>& hi_ay;  // and one past the highest
+    const float* x;
+    const float* b;
+    const float* w;
+    float* u;
+};
+
+// Per thread: K rows of vertically blended layers (stride W + 1, the last
+// entry 0 so a zero-weight right tap reads 0), a residual row with one zero
+// on either side, and the group's horizontally backprojected rows Z.
+struct FusedScratch {
+    std::vector<float> y, row, z;
+};
+
+// Σ over rays with w > 0 outside view v's valid rectangle, ray rows [n0, n1),
+// of b² (the operator's rows are zero there), and their count.
+void invalid_rays_norm(const RayGeometry& g, int v, int n0, int n1, const float* b, const float* w, double& ss,
+                       double& count) {
+    const Rect& r = g.valid(v);
+    const int W = g.width();
+    for (int j = n0; j < n1; ++j) {
+        const std::size_t off = std::size_t(v) * g.plane_size() + std::size_t(j) * W;
+        if (j < r.y || j >= r.y + r.height || r.width == 0) {
+            for (int i = 0; i < W; ++i)
+                if (w[off + i] > 0.0f) ss += double(b[off + i]) * double(b[off + i]), count += 1;
+        } else {
+            invalid_columns_norm(g, v, b + off, w + off, ss, count);
+        }
+    }
+}
+
+// o = w·(b − o) over n values; ss = Σ (b − o)² and count = #(w > 0) over them.
+inline void residual_plain(const float* __restrict b, const float* __restrict w, float* __restrict o, int n, float& ss,
+                           float& count) {
+    float s = 0, c = 0;
+    for (int i = 0; i < n; ++i) {
+        const float d = b[i] - o[i];
+        const float on = w[i] > 0.0f ? 1.0f : 0.0f;
+        s += on * d * d;
+        c += on;
+        o[i] = w[i] * d;
+    }
+    ss = s, count = c;
+}
+
+// The same with eight partial sums (the compiler keeps a float reduction
+// scalar, which made it the slowest loop of the pass).
+[[gnu::target("avx2,fma")]] inline void residual_avx2(const float* b, const float* w, float* o, int n, float& ss,
+                                                      float& count) {
+    __m256 s = _mm256_setzero_ps(), c = _mm256_setzero_ps();
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+    int i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256 d = _mm256_sub_ps(_mm256_loadu_ps(b + i), _mm256_loadu_ps(o + i));
+        const __m256 wv = _mm256_loadu_ps(w + i);
+        const __m256 on = _mm256_and_ps(_mm256_cmp_ps(wv, zero, _CMP_GT_OQ), one);
+        s = _mm256_fmadd_ps(_mm256_mul_ps(on, d), d, s);
+        c = _mm256_add_ps(c, on);
+        _mm256_storeu_ps(o + i, _mm256_mul_ps(wv, d));
+    }
+    alignas(32) float ls[8], lc[8];
+    _mm256_store_ps(ls, s);
+    _mm256_store_ps(lc, c);
+    float ts = 0, tc = 0;
+    for (int l = 0; l < 8; ++l) ts += ls[l], tc += lc[l];
+    float rs, rc;
+    residual_plain(b + i, w + i, o + i, n - i, rs, rc);
+    ss = ts + rs, count = tc + rc;
+}
+
+// One band [n0, n1) of layer rows: u on those rows, and the norm of the ray
+// rows [n0, n1). Ray rows are visited once each per group (j outer, views
+// inner), so the blended layer rows and Z rows are hot while used.
+template <int Isa>
+[[gnu::always_inline]] inline void fused_band_body(const FusedPass& p, int n0, int n1, FusedScratch& sc, double& ss_out, double& count_out) {
+    const RayGeometry& g = p.g;
+    const int W = g.width(), K = g.layer_count();
+    const std::size_t plane = g.plane_size();
+    const int Wy = W + 1;
+    sc.y.assign(std::size_t(K) * Wy, 0.0f);
+    sc.row.assign(std::size_t(W) + 2, 0.0f);
+    double ss = 0, count = 0;
+    for (int k = 0; k < K; ++k) std::fill_n(p.u + std::size_t(k) * plane + std::size_t(n0) * W, (n1 - n0) * W, 0.0f);
+    for (std::size_t gi = 0; gi < p.groups.size(); ++gi) {
+        const std::vector<int>& views = p.groups[gi];
+        for (int v : views) invalid_rays_norm(g, v, n0, n1, p.b, p.w, ss, count);
+        const Rect& rg = g.valid(views.front());  // the group shares its valid rows
+        if (rg.height == 0) continue;
+        // Every valid row of [n0, n1) is computed here, so each ray's norm is
+        // counted by exactly one band.
+        const int j0 = std::max(rg.y, std::min(n0, n0 + p.lo_ay[gi]));
+        const int j1 = std::min(rg.y + rg.height, std::max(n1, n1 + p.hi_ay[gi]));
+        if (j1 <= j0) continue;
+        const int span = j1 - j0;
+        sc.z.assign(std::size_t(K) * span * W, 0.0f);
+        for (int j = j0; j < j1; ++j) {
+            // Y_k = the group's vertical blend of layer k at ray row j.
+            for (int k = 0; k < K; ++k) {
+                const Shift& s = g.shift(views.front(), k);
+                const float* __restrict top = p.x + std::size_t(k) * plane + std::size_t(j + s.ay) * W;
+                float* __restrict yk = sc.y.data() + std::size_t(k) * Wy;
+                if (s.wy1 == 0.0f) {
+                    const float t = s.wy0;
+                    for (int i = 0; i < W; ++i) yk[i] = t * top[i];
+                } else {
+                    const float* __restrict bot = top + W;
+                    const float t = s.wy0, bo = s.wy1;
+                    for (int i = 0; i < W; ++i) yk[i] = t * top[i] + bo * bot[i];
+                }
+            }
+            const bool owned = j >= n0 && j < n1;
+            for (int v : views) {
+                const Rect& r = g.valid(v);
+                if (r.width == 0) continue;
+                const int c0 = r.x, c1 = r.x + r.width, n = c1 - c0;
+                float* __restrict rr = sc.row.data() + 1;  // rr[-1] and rr[W] stay 0
+                // Forward: Σ_k horizontal blend of Y_k (taps inside the layer on valid rays).
+                for (int k = 0; k < K; ++k) {
+                    const Shift& s = g.shift(v, k);
+                    const float* __restrict y0 = sc.y.data() + std::size_t(k) * Wy + c0 + s.ax;
+                    const float w0 = s.wx0, w1 = s.wx1;
+                    float* __restrict o = rr + c0;
+                    if (k == 0)
+                        for (int i = 0; i < n; ++i) o[i] = w0 * y0[i] + w1 * y0[i + 1];
+                    else
+                        for (int i = 0; i < n; ++i) o[i] += w0 * y0[i] + w1 * y0[i + 1];
+                }
+                const std::size_t off = std::size_t(v) * plane + std::size_t(j) * W;
+                const float* __restrict bb = p.b + off + c0;
+                const float* __restrict ww = p.w + off + c0;
+                float* __restrict o = rr + c0;
+                float row_ss = 0, row_n = 0;
+                if constexpr (Isa == 1) residual_avx2(bb, ww, o, n, row_ss, row_n);
+                else residual_plain(bb, ww, o, n, row_ss, row_n);
+                if (owned) ss += row_ss, count += row_n;
+                // Z_k += horizontal backprojection of the residual row (zero
+                // outside [c0, c1): taps read rr[c0 - 1 .. c1]).
+                for (int k = 0; k < K; ++k) {
+                    const Shift back = opposite(g.shift(v, k));
+                    const int i0 = std::max(0, c0 - back.ax - 1), i1 = std::min(W, c1 - back.ax);
+                    if (i1 <= i0) continue;
+                    float* __restrict zk = sc.z.data() + (std::size_t(k) * span + std::size_t(j - j0)) * W;
+                    const float* __restrict src = rr + back.ax;
+                    const float w0 = back.wx0, w1 = back.wx1;
+                    for (int i = i0; i < i1; ++i) zk[i] += w0 * src[i] + w1 * src[i + 1];
+                }
+                std::fill(rr + c0, rr + c1, 0.0f);
+            }
+        }
+        // u_k += the group's vertical backprojection of Z_k (zero outside rows [j0, j1)).
+        for (int k = 0; k < K; ++k) {
+            const Shift back = opposite(g.shift(views.front(), k));
+            float* out = p.u + std::size_t(k) * plane;
+            for (int nr = n0; nr < n1; ++nr) {
+                float* __restrict o = out + std::size_t(nr) * W;
+                const int t0 = nr + back.ay, t1 = t0 + 1;
+                if (back.wy0 != 0.0f && t0 >= j0 && t0 < j1) {
+                    const float* __restrict z0 = sc.z.data() + (std::size_t(k) * span + std::size_t(t0 - j0)) * W;
+                    const float wt = back.wy0;
+                    for (int i = 0; i < W; ++i) o[i] += wt * z0[i];
+                }
+                if (back.wy1 != 0.0f && t1 >= j0 && t1 < j1) {
+                    const float* __restrict z1 = sc.z.data() + (std::size_t(k) * span + std::size_t(t1 - j0)) * W;
+                    const float wt = back.wy1;
+                    for (int i = 0; i < W; ++i) o[i] += wt * z1[i];
+                }
+            }
+        }
+    }
+    ss_out = ss, count_out = count;
+}
+
+void fused_band_default(const FusedPass& p, int n0, int n1, FusedScratch& sc, double& ss, double& count) {
+    fused_band_body<0>(p, n0, n1, sc, ss, count);
+}
+[[gnu::target("avx2,fma")]] void fused_band_avx2(const FusedPass& p, int n0, int n1, FusedScratch& sc, double& ss,
+                                                 double& count) {
+    fused_band_body<1>(p, n0, n1, sc, ss, count);
+}
+bool fused_use_avx2() {
+    static const bool yes =
+        __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
+    return yes;
+}
+
+}  // namespace
+
+ResidualNorm LayerStackOperator::residual_adjoint(std::span<const float> x, std::span<const float> b,
+                                                  std::span<const float> w, std::span<float> u) const {
+    CD_ASSERT(x.size() == cols() && u.size() == cols() && b.size() == rows() && w.size() == rows(),
+              "residual adjoint sizes");
+    const int H = g_.height(), W = g_.width(), K = g_.layer_count(), V = g_.view_count();
+    const std::size_t G = row_groups_.size();
+    // Per group, the ray rows the adjoint reads lie at n + back.ay and n + back.ay + 1.
+    std::vector<int> lo_ay(G, 0), hi_ay(G, 0);
+    for (std::size_t gi = 0; gi < G; ++gi) {
+        int lo = 1 << 30, hi = -(1 << 30);
+        for (int k = 0; k < K; ++k) {
+            const Shift back = opposite(g_.shift(row_groups_[gi].front(), k));
+            lo = std::min(lo, back.ay);
+            hi = std::max(hi, back.ay + 1);
+        }
+        lo_ay[gi] = lo, hi_ay[gi] = hi;
+    }
+    const FusedPass pass{g_, row_groups_, lo_ay, hi_ay, x.data(), b.data(), w.data(), u.data()};
+    // Bands of 48 rows: the halo rows computed twice cost ~(|Δay| + 1) / 48.
+    constexpr int band = 48;
+    const int bands = (H + band - 1) / band;
+    std::vector<double> sums(std::size_t(bands), 0.0), counts(std::size_t(bands), 0.0);
+    const bool avx2 = fused_use_avx2();
+    for_rows(bands, std::int64_t(W) * band * V * K, 1, [&](std::int64_t bb, std::int64_t be) {
+        FusedScratch sc;
+        for (std::int64_t bi = bb; bi < be; ++bi) {
+            const int n0 = int(bi) * band, n1 = std::min(H, n0 + band);
+            if (avx2) fused_band_avx2(pass, n0, n1, sc, sums[std::size_t(bi)], counts[std::size_t(bi)]);
+            else fused_band_default(pass, n0, n1, sc, sums[std::size_t(bi)], counts[std::size_t(bi)]);
+        }
+    });
+    return {sum_in_order(sums), sum_in_order(counts)};
+}
+
+ResidualNorm LayerStackOperator::residual_norm(std::span<const float> x, std::span<const float> b,
+                                               std::span<const float> w) const {
+    CD_ASSERT(x.size() == cols() && b.size() == rows() && w.size() == rows(), "residual norm sizes");
+    const int H = g_.height(), W = g_.width();
+    const std::int64_t total = std::int64_t(g_.view_count()) * H;
+    constexpr std::int64_t grain = 32;
+    std::vector<double> sums((total + grain - 1) / grain, 0.0), counts(sums.size(), 0.0);
+    for_rows(total, std::int64_t(W) * g_.layer_count(), grain, [&](std::int64_t s, std::int64_t e) {
+        std::vector<float> row(static_cast<std::size_t>(W));
+        double ss = 0, n = 0;
+        for (std::int64_t ray_row = s; ray_row < e; ++ray_row) {
+            const int v = int(ray_row / H), j = int(ray_row % H);
+            const Rect& r = g_.valid(v);
+            const std::size_t off = std::size_t(ray_row) * W;
+            if (j < r.y || j >= r.y + r.height || r.width == 0) {
+                for (int i = 0; i < W; ++i)
+                    if (w[off + i] > 0.0f) ss += double(b[off + i]) * double(b[off + i]), n += 1;
+                continue;
+            }
+            invalid_columns_norm(g_, v, b.data() + off, w.data() + off, ss, n);
+            float row_ss, row_n;
+            residual_row(g_, x.data(), v, j, b.data() + off, w.data() + off, row.data(), row_ss, row_n);
+            ss += row_ss, n += row_n;
         }
         sums[s / grain] = ss;
         counts[s / grain] = n;

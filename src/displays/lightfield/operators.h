@@ -17,19 +17,31 @@ namespace compdisp::lightfield {
 // angle of a polarization field are both P applied to the layers.
 class LayerStackOperator : public solvers::LinearOperator {
 public:
-    explicit LayerStackOperator(const RayGeometry& g) : g_(g) {}
+    explicit LayerStackOperator(const RayGeometry& g);
     std::size_t rows() const override { return std::size_t(g_.view_count()) * g_.plane_size(); }
     std::size_t cols() const override { return std::size_t(g_.layer_count()) * g_.plane_size(); }
     void apply(std::span<const float> x, std::span<float> y) const override;
     void apply_adjoint(std::span<const float> y, std::span<float> x) const override;
     solvers::ResidualNorm weighted_residual(std::span<const float> x, std::span<const float> b,
                                             std::span<const float> w, std::span<float> r) const override;
+    // Fused and separable: bands of layer rows compute the residual rows they
+    // gather from (with a halo of a few rows), a row group of views at a time:
+    // the layers are blended vertically once per group and horizontally per
+    // view, the residual backprojected horizontally per view into a group sum
+    // and vertically once per group. The light field streams once per call.
+    solvers::ResidualNorm residual_adjoint(std::span<const float> x, std::span<const float> b,
+                                           std::span<const float> w, std::span<float> u) const override;
+    solvers::ResidualNorm residual_norm(std::span<const float> x, std::span<const float> b,
+                                        std::span<const float> w) const override;
     // K on the valid rays (every layer's bilinear weights sum to 1 there), 0 elsewhere.
     bool row_sums(std::span<float> out) const override;
     const RayGeometry& geometry() const { return g_; }
 
 private:
     const RayGeometry& g_;
+    // Views whose vertical shifts agree on every layer (a row of a view grid):
+    // the fused pass blends their layer rows vertically once for the group.
+    std::vector<std::vector<int>> row_groups_;
 };
 
 // P_k: one layer's samples on the valid rays (the factor operators of a tensor
