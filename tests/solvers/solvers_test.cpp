@@ -317,3 +317,51 @@ TEST(MultiplicativeNtf, SeededStartIsDeterministic) {
             EXPECT_LE(x, 1.0f);
         }
 }
+
+// The fused pass (residual and backprojection per band of rows, separable over
+// row groups of views) against the dense matrix: u = Aᵀ(w ∘ (b − A x)) and the
+// residual norm, on grids with several row groups, more views and layers than
+// one register block holds (4), views off the grid (singleton groups), large
+// shifts, and weights that are positive on invalid rays too.
+TEST(LayerStackOperator, FusedResidualAdjointMatchesDense) {
+    struct Case {
+        int layers, views;
+        double fov;
+        bool off_grid;
+        int width, height;
+    };
+    // Heights over 48 rows span several bands of the pass.
+    for (const Case c : {Case{3, 3, 6.0, false, 11, 37}, Case{5, 5, 8.0, false, 9, 20}, Case{6, 2, 20.0, false, 9, 30},
+                         Case{4, 3, 6.0, true, 7, 30}, Case{1, 1, 0.0, false, 5, 9}, Case{2, 2, 10.0, false, 5, 130}}) {
+        std::vector<double> depths;
+        for (int k = 0; k < c.layers; ++k) depths.push_back(c.layers == 1 ? 0.0 : -3.0 + 6.0 * k / (c.layers - 1));
+        auto views = lightfield::RayGeometry::grid_views(c.views, c.views, c.fov, c.fov * 0.8);
+        if (c.off_grid)
+            for (std::size_t v = 0; v < views.size(); ++v) views[v].vy += 0.003 * double(v);
+        const lightfield::RayGeometry g(c.width, c.height, 0.2, views, depths);
+        const Dense A = dense_layer_matrix(g);
+        LayerStackOperator op(g);
+        const auto x = random_vector(op.cols(), 21, -1.0f, 0.5f);
+        const auto b = random_vector(op.rows(), 22, -2.0f, 0.0f);
+        auto w = random_vector(op.rows(), 23, 0.0f, 1.0f);
+        for (std::size_t i = 0; i < w.size(); i += 7) w[i] = 0.0f;  // some rays off
+        std::vector<float> u(op.cols(), 99.0f);
+        const auto norm = op.residual_adjoint(x, b, w, u);
+        const auto ax = A.mul(to_double(x));
+        std::vector<double> r(ax.size());
+        double ss = 0, n = 0;
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            const double d = double(b[i]) - ax[i];
+            if (w[i] > 0) ss += d * d, n += 1;
+            r[i] = double(w[i]) * d;
+        }
+        const auto ud = A.mul_t(r);
+        const std::string what = std::to_string(c.layers) + " layers, " + std::to_string(c.views) + " views";
+        EXPECT_LT(max_abs_diff(u, ud), 2e-5 * double(c.views * c.views)) << what;
+        EXPECT_NEAR(norm.sum_squares, ss, 1e-5 * ss) << what;
+        EXPECT_DOUBLE_EQ(norm.rows, n) << what;
+        const auto only = op.residual_norm(x, b, w);
+        EXPECT_NEAR(only.sum_squares, ss, 1e-5 * ss) << what;
+        EXPECT_DOUBLE_EQ(only.rows, n) << what;
+    }
+}

@@ -177,14 +177,60 @@ struct FusedPass {
     const float* b;
     const float* w;
     float* u;
+    int pad;  // zeros either side of a residual row: the largest |horizontal tap offset| + 1
 };
 
 // Per thread: K rows of vertically blended layers (stride W + 1, the last
-// entry 0 so a zero-weight right tap reads 0), a residual row with one zero
-// on either side, and the group's horizontally backprojected rows Z.
+// entry 0 so a zero-weight right tap reads 0), one residual row per view of
+// the group (zero outside its valid columns, with `pad` zeros either side), and
+// the group's horizontally backprojected rows Z.
 struct FusedScratch {
-    std::vector<float> y, row, z;
+    std::vector<float> y, rows, z;
 };
+
+// Two-tap blends of up to four sources summed in registers:
+// dst[i] (= or +=) Σ_t w0[t]·src[t][i] + w1[t]·src[t][i + 1], i in [0, n).
+template <int T, bool Set>
+[[gnu::always_inline]] inline void taps_body(float* __restrict dst, int n, const float* const* src, const float* w0,
+                                             const float* w1) {
+    const float* __restrict s0 = src[0];
+    const float* __restrict s1 = T > 1 ? src[1] : src[0];
+    const float* __restrict s2 = T > 2 ? src[2] : src[0];
+    const float* __restrict s3 = T > 3 ? src[3] : src[0];
+    const float a0 = w0[0], b0 = w1[0];
+    const float a1 = T > 1 ? w0[1] : 0.0f, b1 = T > 1 ? w1[1] : 0.0f;
+    const float a2 = T > 2 ? w0[2] : 0.0f, b2 = T > 2 ? w1[2] : 0.0f;
+    const float a3 = T > 3 ? w0[3] : 0.0f, b3 = T > 3 ? w1[3] : 0.0f;
+    for (int i = 0; i < n; ++i) {
+        float acc = a0 * s0[i] + b0 * s0[i + 1];
+        if constexpr (T > 1) acc += a1 * s1[i] + b1 * s1[i + 1];
+        if constexpr (T > 2) acc += a2 * s2[i] + b2 * s2[i + 1];
+        if constexpr (T > 3) acc += a3 * s3[i] + b3 * s3[i + 1];
+        if constexpr (Set) dst[i] = acc;
+        else dst[i] += acc;
+    }
+}
+
+// Any number of sources, four at a time (the first group sets dst).
+template <int Isa>
+[[gnu::always_inline]] inline void sum_taps(float* dst, int n, int count, const float* const* src, const float* w0,
+                                            const float* w1) {
+    for (int t = 0; t < count; t += 4) {
+        const int c = std::min(4, count - t);
+        const bool set = t == 0;
+        const float* const* s = src + t;
+        switch (c * 2 + (set ? 1 : 0)) {
+            case 9: taps_body<4, true>(dst, n, s, w0 + t, w1 + t); break;
+            case 8: taps_body<4, false>(dst, n, s, w0 + t, w1 + t); break;
+            case 7: taps_body<3, true>(dst, n, s, w0 + t, w1 + t); break;
+            case 6: taps_body<3, false>(dst, n, s, w0 + t, w1 + t); break;
+            case 5: taps_body<2, true>(dst, n, s, w0 + t, w1 + t); break;
+            case 4: taps_body<2, false>(dst, n, s, w0 + t, w1 + t); break;
+            case 3: taps_body<1, true>(dst, n, s, w0 + t, w1 + t); break;
+            default: taps_body<1, false>(dst, n, s, w0 + t, w1 + t); break;
+        }
+    }
+}
 
 // Σ over rays with w > 0 outside view v's valid rectangle, ray rows [n0, n1),
 // of b² (the operator's rows are zero there), and their count.
@@ -243,20 +289,24 @@ inline void residual_plain(const float* __restrict b, const float* __restrict w,
 }
 
 // One band [n0, n1) of layer rows: u on those rows, and the norm of the ray
-// rows [n0, n1). Ray rows are visited once each per group (j outer, views
-// inner), so the blended layer rows and Z rows are hot while used.
+// rows [n0, n1). Per group, ray rows are visited once each (j outer, views
+// inner), so the blended layer rows, residual rows and Z rows are hot while used.
 template <int Isa>
-[[gnu::always_inline]] inline void fused_band_body(const FusedPass& p, int n0, int n1, FusedScratch& sc, double& ss_out, double& count_out) {
+[[gnu::always_inline]] inline void fused_band_body(const FusedPass& p, int n0, int n1, FusedScratch& sc,
+                                                   double& ss_out, double& count_out) {
     const RayGeometry& g = p.g;
     const int W = g.width(), K = g.layer_count();
     const std::size_t plane = g.plane_size();
     const int Wy = W + 1;
+    const int pad = p.pad, Wr = W + 2 * pad;
     sc.y.assign(std::size_t(K) * Wy, 0.0f);
-    sc.row.assign(std::size_t(W) + 2, 0.0f);
     double ss = 0, count = 0;
     for (int k = 0; k < K; ++k) std::fill_n(p.u + std::size_t(k) * plane + std::size_t(n0) * W, (n1 - n0) * W, 0.0f);
+    std::vector<const float*> src;
+    std::vector<float> w0, w1;
     for (std::size_t gi = 0; gi < p.groups.size(); ++gi) {
         const std::vector<int>& views = p.groups[gi];
+        const int nv = int(views.size());
         for (int v : views) invalid_rays_norm(g, v, n0, n1, p.b, p.w, ss, count);
         const Rect& rg = g.valid(views.front());  // the group shares its valid rows
         if (rg.height == 0) continue;
@@ -266,7 +316,8 @@ template <int Isa>
         const int j1 = std::min(rg.y + rg.height, std::max(n1, n1 + p.hi_ay[gi]));
         if (j1 <= j0) continue;
         const int span = j1 - j0;
-        sc.z.assign(std::size_t(K) * span * W, 0.0f);
+        sc.z.resize(std::size_t(K) * span * W);
+        sc.rows.assign(std::size_t(nv) * Wr, 0.0f);
         for (int j = j0; j < j1; ++j) {
             // Y_k = the group's vertical blend of layer k at ray row j.
             for (int k = 0; k < K; ++k) {
@@ -283,42 +334,42 @@ template <int Isa>
                 }
             }
             const bool owned = j >= n0 && j < n1;
-            for (int v : views) {
+            for (int vi = 0; vi < nv; ++vi) {
+                const int v = views[std::size_t(vi)];
                 const Rect& r = g.valid(v);
                 if (r.width == 0) continue;
                 const int c0 = r.x, c1 = r.x + r.width, n = c1 - c0;
-                float* __restrict rr = sc.row.data() + 1;  // rr[-1] and rr[W] stay 0
+                float* o = sc.rows.data() + std::size_t(vi) * Wr + pad + c0;
                 // Forward: Σ_k horizontal blend of Y_k (taps inside the layer on valid rays).
+                src.resize(std::size_t(K)), w0.resize(std::size_t(K)), w1.resize(std::size_t(K));
                 for (int k = 0; k < K; ++k) {
                     const Shift& s = g.shift(v, k);
-                    const float* __restrict y0 = sc.y.data() + std::size_t(k) * Wy + c0 + s.ax;
-                    const float w0 = s.wx0, w1 = s.wx1;
-                    float* __restrict o = rr + c0;
-                    if (k == 0)
-                        for (int i = 0; i < n; ++i) o[i] = w0 * y0[i] + w1 * y0[i + 1];
-                    else
-                        for (int i = 0; i < n; ++i) o[i] += w0 * y0[i] + w1 * y0[i + 1];
+                    src[std::size_t(k)] = sc.y.data() + std::size_t(k) * Wy + c0 + s.ax;
+                    w0[std::size_t(k)] = s.wx0, w1[std::size_t(k)] = s.wx1;
                 }
-                const std::size_t off = std::size_t(v) * plane + std::size_t(j) * W;
-                const float* __restrict bb = p.b + off + c0;
-                const float* __restrict ww = p.w + off + c0;
-                float* __restrict o = rr + c0;
+                sum_taps<Isa>(o, n, K, src.data(), w0.data(), w1.data());
+                const std::size_t off = std::size_t(v) * plane + std::size_t(j) * W + std::size_t(c0);
                 float row_ss = 0, row_n = 0;
-                if constexpr (Isa == 1) residual_avx2(bb, ww, o, n, row_ss, row_n);
-                else residual_plain(bb, ww, o, n, row_ss, row_n);
+                if constexpr (Isa == 1) residual_avx2(p.b + off, p.w + off, o, n, row_ss, row_n);
+                else residual_plain(p.b + off, p.w + off, o, n, row_ss, row_n);
                 if (owned) ss += row_ss, count += row_n;
-                // Z_k += horizontal backprojection of the residual row (zero
-                // outside [c0, c1): taps read rr[c0 - 1 .. c1]).
-                for (int k = 0; k < K; ++k) {
+            }
+            // Z_k = Σ over the group's views of the horizontal backprojection of
+            // their residual rows (zero outside the valid columns).
+            src.resize(std::size_t(nv)), w0.resize(std::size_t(nv)), w1.resize(std::size_t(nv));
+            for (int k = 0; k < K; ++k) {
+                int used = 0;
+                for (int vi = 0; vi < nv; ++vi) {
+                    const int v = views[std::size_t(vi)];
+                    if (g.valid(v).width == 0) continue;
                     const Shift back = opposite(g.shift(v, k));
-                    const int i0 = std::max(0, c0 - back.ax - 1), i1 = std::min(W, c1 - back.ax);
-                    if (i1 <= i0) continue;
-                    float* __restrict zk = sc.z.data() + (std::size_t(k) * span + std::size_t(j - j0)) * W;
-                    const float* __restrict src = rr + back.ax;
-                    const float w0 = back.wx0, w1 = back.wx1;
-                    for (int i = i0; i < i1; ++i) zk[i] += w0 * src[i] + w1 * src[i + 1];
+                    src[std::size_t(used)] = sc.rows.data() + std::size_t(vi) * Wr + pad + back.ax;
+                    w0[std::size_t(used)] = back.wx0, w1[std::size_t(used)] = back.wx1;
+                    ++used;
                 }
-                std::fill(rr + c0, rr + c1, 0.0f);
+                float* zk = sc.z.data() + (std::size_t(k) * span + std::size_t(j - j0)) * W;
+                if (used == 0) std::fill_n(zk, W, 0.0f);
+                else sum_taps<Isa>(zk, W, used, src.data(), w0.data(), w1.data());
             }
         }
         // u_k += the group's vertical backprojection of Z_k (zero outside rows [j0, j1)).
@@ -376,7 +427,14 @@ ResidualNorm LayerStackOperator::residual_adjoint(std::span<const float> x, std:
         }
         lo_ay[gi] = lo, hi_ay[gi] = hi;
     }
-    const FusedPass pass{g_, row_groups_, lo_ay, hi_ay, x.data(), b.data(), w.data(), u.data()};
+    int pad = 1;
+    for (int v = 0; v < V; ++v)
+        for (int k = 0; k < K; ++k) {
+            const Shift back = opposite(g_.shift(v, k));
+            pad = std::max({pad, std::abs(back.ax) + 1, std::abs(back.ax + 1) + 1});
+        }
+    pad = std::min(pad, W + 1);
+    const FusedPass pass{g_, row_groups_, lo_ay, hi_ay, x.data(), b.data(), w.data(), u.data(), pad};
     // Bands of 48 rows: the halo rows computed twice cost ~(|Δay| + 1) / 48.
     constexpr int band = 48;
     const int bands = (H + band - 1) / band;
