@@ -14,6 +14,7 @@
 #include "displays/lightfield/methods.h"
 #include "displays/lightfield/operators.h"
 #include "displays/lightfield/synth.h"
+#include "solvers/ntf.h"
 #include "solvers/sart.h"
 
 using namespace compdisp;
@@ -165,6 +166,22 @@ void BM_SartPass_Fused(benchmark::State& state) {
     state.counters["peak_rss_MiB"] = peak_rss_mib();
 }
 BENCHMARK(BM_SartPass_Fused)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+
+// One NTF layer pass of the tensor display (3 layers x 3 frames) on one
+// channel: the update terms of one layer.
+void BM_TensorPass_UpdateTerms(benchmark::State& state) {
+    const LightFieldDisplay d = display(Method::tensor, 3, 3, 1);
+    const RayGeometry g = make_geometry(d, kW, kH, kN, kN);
+    const auto& t = reference_targets()[0];
+    LayerFactorModel model(g, 3, t);
+    const solvers::Factors f = solvers::MultiplicativeNtf::random_start(model, 1, 0.25f, 1.0f);
+    std::vector<std::vector<float>> num(3, std::vector<float>(g.plane_size())), den = num;
+    for (auto _ : state) {
+        const auto r = model.update_terms(1, f, 1.0f, num, den);
+        benchmark::DoNotOptimize(r);
+    }
+}
+BENCHMARK(BM_TensorPass_UpdateTerms)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace
 

@@ -365,3 +365,44 @@ TEST(LayerStackOperator, FusedResidualAdjointMatchesDense) {
         EXPECT_DOUBLE_EQ(only.rows, n) << what;
     }
 }
+
+// The fused tensor pass against the reference factor model (explicit single
+// layer operators and stored ray vectors) on geometries with several bands of
+// rows, row groups of five views (more than one register block), views off the
+// grid, one and four layers.
+TEST(LayerFactorModel, FusedTermsMatchReferenceOnLargerGeometries) {
+    struct Case {
+        int layers, views, frames;
+        bool off_grid;
+    };
+    for (const Case c : {Case{3, 5, 2, false}, Case{4, 3, 3, true}, Case{1, 2, 2, false}}) {
+        std::vector<double> depths;
+        for (int k = 0; k < c.layers; ++k) depths.push_back(c.layers == 1 ? 1.0 : -3.0 + 6.0 * k / (c.layers - 1));
+        auto views = lightfield::RayGeometry::grid_views(c.views, c.views, 8.0, 6.0);
+        if (c.off_grid)
+            for (std::size_t v = 0; v < views.size(); ++v) views[v].vy += 0.004 * double(v);
+        const lightfield::RayGeometry g(9, 66, 0.2, views, depths);
+        const std::size_t R = std::size_t(g.view_count()) * g.plane_size();
+        const auto target = random_vector(R, 31, 0.05f, 0.95f);
+        const auto wf = lightfield::valid_ray_weights(g);
+        lightfield::LayerFactorModel model(g, c.frames, target);
+        std::vector<lightfield::SingleLayerOperator> ops;
+        for (int k = 0; k < c.layers; ++k) ops.emplace_back(g, k);
+        std::vector<const solvers::LinearOperator*> ptrs;
+        for (const auto& o : ops) ptrs.push_back(&o);
+        solvers::OperatorFactorModel ref(ptrs, c.frames, target, wf);
+        const solvers::Factors start = solvers::MultiplicativeNtf::random_start(model, 17, 0.2f, 1.0f);
+        for (int k = 0; k < c.layers; ++k) {
+            std::vector<std::vector<float>> n1(std::size_t(c.frames), std::vector<float>(g.plane_size(), 7.0f));
+            auto d1 = n1, n2 = n1, d2 = n1;
+            const auto e1 = model.update_terms(k, start, 0.8f, n1, d1);
+            const auto e2 = ref.update_terms(k, start, 0.8f, n2, d2);
+            EXPECT_NEAR(e1.sum_squares, e2.sum_squares, 1e-4 * e2.sum_squares) << c.layers << " layers, k " << k;
+            EXPECT_DOUBLE_EQ(e1.rows, e2.rows);
+            for (int m = 0; m < c.frames; ++m) {
+                EXPECT_LT(max_abs_diff(n1[std::size_t(m)], to_double(n2[std::size_t(m)])), 1e-4) << c.layers << " layers";
+                EXPECT_LT(max_abs_diff(d1[std::size_t(m)], to_double(d2[std::size_t(m)])), 1e-4) << c.layers << " layers";
+            }
+        }
+    }
+}

@@ -148,7 +148,7 @@ inline void residual_row(const RayGeometry& g, const float* x, int v, int j, con
 
 }  // namespace
 
-LayerStackOperator::LayerStackOperator(const RayGeometry& g) : g_(g) {
+std::vector<std::vector<int>> view_row_groups(const RayGeometry& g) {
     const int K = g.layer_count();
     auto same_rows = [&](int a, int b) {
         for (int k = 0; k < K; ++k) {
@@ -157,13 +157,17 @@ LayerStackOperator::LayerStackOperator(const RayGeometry& g) : g_(g) {
         }
         return true;
     };
+    std::vector<std::vector<int>> groups;
     for (int v = 0; v < g.view_count(); ++v) {
-        auto it = std::find_if(row_groups_.begin(), row_groups_.end(),
+        auto it = std::find_if(groups.begin(), groups.end(),
                                [&](const std::vector<int>& grp) { return same_rows(grp.front(), v); });
-        if (it == row_groups_.end()) row_groups_.push_back({v});
+        if (it == groups.end()) groups.push_back({v});
         else it->push_back(v);
     }
+    return groups;
 }
+
+LayerStackOperator::LayerStackOperator(const RayGeometry& g) : g_(g), row_groups_(view_row_groups(g)) {}
 
 namespace {
 
@@ -410,6 +414,7 @@ bool fused_use_avx2() {
 
 }  // namespace
 
+
 ResidualNorm LayerStackOperator::residual_adjoint(std::span<const float> x, std::span<const float> b,
                                                   std::span<const float> w, std::span<float> u) const {
     CD_ASSERT(x.size() == cols() && u.size() == cols() && b.size() == rows() && w.size() == rows(),
@@ -583,25 +588,6 @@ inline double model_row_body(const RayGeometry& g, const solvers::Factors& f, in
     return err;
 }
 
-// N_m = b·Q_m and D_m = L̃·Q_m with Q_m = M·others (the 1/M of L̃ cancels in the ratio,
-// but the reference keeps Q unscaled, so scale back).
-template <int Dummy>
-inline void terms_row_body(int M, int W, int c0, int c1, const float* __restrict target, const RayRowScratch& s,
-                           float* const* nrows, float* const* drows) {
-    const float mf = float(M);
-    for (int m = 0; m < M; ++m) {
-        const float* __restrict q = s.others.data() + std::size_t(m) * W;
-        const float* __restrict l = s.model.data();
-        float* __restrict nr = nrows[m];
-        float* __restrict dr = drows[m];
-        for (int i = c0; i < c1; ++i) {
-            const float qm = mf * q[i];
-            nr[i] = target[i] * qm;
-            dr[i] = l[i] * qm;
-        }
-    }
-}
-
 double model_row_default(const RayGeometry& g, const solvers::Factors& f, int v, int j, int c0, int c1, int k,
                          const float* target, float scale, RayRowScratch& s) {
     return model_row_body<0>(g, f, v, j, c0, c1, k, target, scale, s);
@@ -610,15 +596,6 @@ double model_row_default(const RayGeometry& g, const solvers::Factors& f, int v,
                                                   int c1, int k, const float* target, float scale, RayRowScratch& s) {
     return model_row_body<1>(g, f, v, j, c0, c1, k, target, scale, s);
 }
-void terms_row_default(int M, int W, int c0, int c1, const float* target, const RayRowScratch& s, float* const* n,
-                       float* const* d) {
-    terms_row_body<0>(M, W, c0, c1, target, s, n, d);
-}
-[[gnu::target("avx2,fma")]] void terms_row_avx2(int M, int W, int c0, int c1, const float* target,
-                                                const RayRowScratch& s, float* const* n, float* const* d) {
-    terms_row_body<1>(M, W, c0, c1, target, s, n, d);
-}
-
 bool use_avx2() {
     static const bool yes =
         __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
@@ -630,57 +607,229 @@ double model_row(const RayGeometry& g, const solvers::Factors& f, int v, int j, 
     return use_avx2() ? model_row_avx2(g, f, v, j, c0, c1, k, target, scale, s)
                       : model_row_default(g, f, v, j, c0, c1, k, target, scale, s);
 }
-void terms_row(int M, int W, int c0, int c1, const float* target, const RayRowScratch& s, float* const* n,
-               float* const* d) {
-    if (use_avx2()) terms_row_avx2(M, W, c0, c1, target, s, n, d);
-    else terms_row_default(M, W, c0, c1, target, s, n, d);
+
+}  // namespace
+
+namespace {
+
+// Σ (scale·t − m)² over n values.
+inline double sq_error_plain(const float* __restrict t, const float* __restrict m, float scale, int n) {
+    double e = 0;
+    for (int i = 0; i < n; ++i) {
+        const float d = scale * t[i] - m[i];
+        e += double(d * d);
+    }
+    return e;
+}
+// The same with eight float partial sums (a scalar double reduction was a
+// quarter of the pass).
+[[gnu::target("avx2,fma")]] inline double sq_error_avx2(const float* t, const float* m, float scale, int n) {
+    __m256 acc = _mm256_setzero_ps();
+    const __m256 sv = _mm256_set1_ps(scale);
+    int i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256 d = _mm256_sub_ps(_mm256_mul_ps(sv, _mm256_loadu_ps(t + i)), _mm256_loadu_ps(m + i));
+        acc = _mm256_fmadd_ps(d, d, acc);
+    }
+    alignas(32) float l[8];
+    _mm256_store_ps(l, acc);
+    double e = 0;
+    for (float v : l) e += double(v);
+    return e + sq_error_plain(t + i, m + i, scale, n - i);
+}
+
+struct TensorPass {
+    const RayGeometry& g;
+    const std::vector<std::vector<int>>& groups;
+    const solvers::Factors& f;
+    const float* target;
+    float scale;
+    int k;  // the layer whose update terms are formed
+    std::vector<std::vector<float>>& numerator;
+    std::vector<std::vector<float>>& denominator;
+    int pad;
+};
+
+struct TensorScratch {
+    std::vector<float> y;        // [m][l] vertical blends of the factors at one ray row, stride W + 1
+    std::vector<float> samples;  // [l] one frame's samples on one ray row
+    std::vector<float> q;        // [m] Π_{l≠k} samples
+    std::vector<float> model;    // L̃ on the ray row
+    std::vector<float> rows;     // [view][2m + {0: N, 1: D}] padded rows, zero outside the valid columns
+    std::vector<float> z;        // [2m + {0, 1}][span rows] the group's horizontal backprojections
+};
+
+// One band [n0, n1) of layer rows of the update terms of layer k, and the
+// error of the ray rows [n0, n1): per row group of views, ray rows once each,
+// the factors blended vertically once per group and horizontally per view,
+// N_m = b·Q_m and D_m = L̃·Q_m backprojected horizontally into a group sum and
+// vertically once per group.
+template <int Isa>
+[[gnu::always_inline]] inline double tensor_band_body(const TensorPass& p, int n0, int n1, TensorScratch& sc) {
+    const RayGeometry& g = p.g;
+    const int W = g.width(), K = g.layer_count(), M = p.f.frames, k = p.k;
+    const std::size_t plane = g.plane_size();
+    const int Wy = W + 1, pad = p.pad, Wr = W + 2 * pad;
+    const float inv_m = 1.0f / float(M);
+    sc.y.assign(std::size_t(M) * K * Wy, 0.0f);
+    sc.samples.resize(std::size_t(K) * W);
+    sc.q.resize(std::size_t(M) * W);
+    sc.model.resize(std::size_t(W));
+    for (int m = 0; m < M; ++m) {
+        std::fill_n(p.numerator[std::size_t(m)].data() + std::size_t(n0) * W, (n1 - n0) * W, 0.0f);
+        std::fill_n(p.denominator[std::size_t(m)].data() + std::size_t(n0) * W, (n1 - n0) * W, 0.0f);
+    }
+    double err = 0;
+    std::vector<const float*> src;
+    std::vector<float> w0, w1;
+    for (const std::vector<int>& views : p.groups) {
+        const int nv = int(views.size());
+        const Rect& rg = g.valid(views.front());
+        if (rg.height == 0) continue;
+        const Shift back_y = opposite(g.shift(views.front(), k));
+        const int j0 = std::max(rg.y, std::min(n0, n0 + back_y.ay));
+        const int j1 = std::min(rg.y + rg.height, std::max(n1, n1 + back_y.ay + 2));
+        if (j1 <= j0) continue;
+        const int span = j1 - j0;
+        sc.z.resize(std::size_t(2 * M) * span * W);
+        sc.rows.assign(std::size_t(nv) * 2 * M * Wr, 0.0f);
+        for (int j = j0; j < j1; ++j) {
+            for (int m = 0; m < M; ++m)
+                for (int l = 0; l < K; ++l) {
+                    const Shift& s = g.shift(views.front(), l);
+                    const float* __restrict top = p.f.at(m, l).data() + std::size_t(j + s.ay) * W;
+                    float* __restrict yl = sc.y.data() + (std::size_t(m) * K + l) * Wy;
+                    if (s.wy1 == 0.0f) {
+                        const float t = s.wy0;
+                        for (int i = 0; i < W; ++i) yl[i] = t * top[i];
+                    } else {
+                        const float* __restrict bot = top + W;
+                        const float t = s.wy0, bo = s.wy1;
+                        for (int i = 0; i < W; ++i) yl[i] = t * top[i] + bo * bot[i];
+                    }
+                }
+            const bool owned = j >= n0 && j < n1;
+            for (int vi = 0; vi < nv; ++vi) {
+                const int v = views[std::size_t(vi)];
+                const Rect& r = g.valid(v);
+                if (r.width == 0) continue;
+                const int c0 = r.x, n = r.width;
+                float* __restrict model = sc.model.data();
+                for (int m = 0; m < M; ++m) {
+                    for (int l = 0; l < K; ++l) {
+                        const Shift& s = g.shift(v, l);
+                        const float* yl = sc.y.data() + (std::size_t(m) * K + l) * Wy + c0 + s.ax;
+                        taps_body<1, true>(sc.samples.data() + std::size_t(l) * W, n, &yl, &s.wx0, &s.wx1);
+                    }
+                    float* __restrict q = sc.q.data() + std::size_t(m) * W;
+                    bool first = true;
+                    for (int l = 0; l < K; ++l) {
+                        if (l == k) continue;
+                        const float* __restrict sl = sc.samples.data() + std::size_t(l) * W;
+                        if (first) std::copy_n(sl, n, q);
+                        else
+                            for (int i = 0; i < n; ++i) q[i] *= sl[i];
+                        first = false;
+                    }
+                    if (first) std::fill_n(q, n, 1.0f);  // a single layer: no other factor
+                    const float* __restrict sk = sc.samples.data() + std::size_t(k) * W;
+                    if (m == 0)
+                        for (int i = 0; i < n; ++i) model[i] = q[i] * sk[i];
+                    else
+                        for (int i = 0; i < n; ++i) model[i] += q[i] * sk[i];
+                }
+                for (int i = 0; i < n; ++i) model[i] *= inv_m;
+                const float* __restrict t = p.target + std::size_t(v) * plane + std::size_t(j) * W + c0;
+                if (owned) {
+                    if constexpr (Isa == 1) err += sq_error_avx2(t, model, p.scale, n);
+                    else err += sq_error_plain(t, model, p.scale, n);
+                }
+                for (int m = 0; m < M; ++m) {
+                    const float* __restrict q = sc.q.data() + std::size_t(m) * W;
+                    float* __restrict nr = sc.rows.data() + (std::size_t(vi) * 2 * M + 2 * m) * Wr + pad + c0;
+                    float* __restrict dr = nr + Wr;
+                    for (int i = 0; i < n; ++i) {
+                        nr[i] = t[i] * q[i];
+                        dr[i] = model[i] * q[i];
+                    }
+                }
+            }
+            // Z = Σ over the group's views of the horizontal backprojection of N_m and D_m.
+            src.resize(std::size_t(nv)), w0.resize(std::size_t(nv)), w1.resize(std::size_t(nv));
+            for (int c = 0; c < 2 * M; ++c) {
+                int used = 0;
+                for (int vi = 0; vi < nv; ++vi) {
+                    const int v = views[std::size_t(vi)];
+                    if (g.valid(v).width == 0) continue;
+                    const Shift back = opposite(g.shift(v, k));
+                    src[std::size_t(used)] = sc.rows.data() + (std::size_t(vi) * 2 * M + c) * Wr + pad + back.ax;
+                    w0[std::size_t(used)] = back.wx0, w1[std::size_t(used)] = back.wx1;
+                    ++used;
+                }
+                float* zc = sc.z.data() + (std::size_t(c) * span + std::size_t(j - j0)) * W;
+                if (used == 0) std::fill_n(zc, W, 0.0f);
+                else sum_taps<Isa>(zc, W, used, src.data(), w0.data(), w1.data());
+            }
+        }
+        // The vertical backprojection, once per group.
+        for (int c = 0; c < 2 * M; ++c) {
+            float* out = (c % 2 == 0 ? p.numerator : p.denominator)[std::size_t(c / 2)].data();
+            for (int nr = n0; nr < n1; ++nr) {
+                float* __restrict o = out + std::size_t(nr) * W;
+                const int t0 = nr + back_y.ay, t1 = t0 + 1;
+                if (back_y.wy0 != 0.0f && t0 >= j0 && t0 < j1) {
+                    const float* __restrict z0 = sc.z.data() + (std::size_t(c) * span + std::size_t(t0 - j0)) * W;
+                    const float wt = back_y.wy0;
+                    for (int i = 0; i < W; ++i) o[i] += wt * z0[i];
+                }
+                if (back_y.wy1 != 0.0f && t1 >= j0 && t1 < j1) {
+                    const float* __restrict z1 = sc.z.data() + (std::size_t(c) * span + std::size_t(t1 - j0)) * W;
+                    const float wt = back_y.wy1;
+                    for (int i = 0; i < W; ++i) o[i] += wt * z1[i];
+                }
+            }
+        }
+    }
+    return err;
+}
+
+double tensor_band_default(const TensorPass& p, int n0, int n1, TensorScratch& sc) {
+    return tensor_band_body<0>(p, n0, n1, sc);
+}
+[[gnu::target("avx2,fma")]] double tensor_band_avx2(const TensorPass& p, int n0, int n1, TensorScratch& sc) {
+    return tensor_band_body<1>(p, n0, n1, sc);
 }
 
 }  // namespace
+
+LayerFactorModel::LayerFactorModel(const RayGeometry& g, int frames, std::span<const float> target)
+    : g_(g), frames_(frames), target_(target), row_groups_(view_row_groups(g)) {}
 
 ResidualNorm LayerFactorModel::update_terms(int k, const solvers::Factors& f, float target_scale,
                                             std::vector<std::vector<float>>& numerator,
                                             std::vector<std::vector<float>>& denominator) const {
     const int W = g_.width(), H = g_.height(), K = g_.layer_count(), M = frames_;
     CD_ASSERT(int(numerator.size()) == M && int(denominator.size()) == M, "update terms per frame");
-    constexpr int band = 16;
+    CD_ASSERT(f.frames == M && f.factors == K, "factors {}x{} for a model of {}x{}", f.frames, f.factors, M, K);
+    int pad = 1;
+    for (int v = 0; v < g_.view_count(); ++v) {
+        const Shift back = opposite(g_.shift(v, k));
+        pad = std::max({pad, std::abs(back.ax) + 1, std::abs(back.ax + 1) + 1});
+    }
+    pad = std::min(pad, W + 1);
+    const TensorPass pass{g_, row_groups_, f, target_.data(), target_scale, k, numerator, denominator, pad};
+    // Bands of 32 layer rows: one layer's gathers reach at most two ray rows
+    // past the band, so the halo costs ~2/32.
+    constexpr int band = 32;
     const int bands = (H + band - 1) / band;
-    std::vector<double> err(bands, 0.0);
+    std::vector<double> err(std::size_t(bands), 0.0);
+    const bool avx2 = fused_use_avx2();
     for_rows(bands, std::int64_t(W) * band * g_.view_count() * K * M, 1, [&](std::int64_t bb, std::int64_t be) {
-      for (std::int64_t bi = bb; bi < be; ++bi) {
-        const int n0 = int(bi) * band, n1 = std::min(H, n0 + band);
-        RayRowScratch s(M, K, W);
-        // N_m and D_m for the ray rows of one view that this band gathers from.
-        const int span_rows = (n1 - n0) + 1;
-        std::vector<float> nd(std::size_t(2) * M * span_rows * W);
-        std::vector<float*> nrows(static_cast<std::size_t>(M)), drows(static_cast<std::size_t>(M));
-        for (int v = 0; v < g_.view_count(); ++v) {
-            const Shift back = opposite(g_.shift(v, k));
-            const Rect& r = g_.valid(v);
-            const int j0 = std::max(n0 + back.ay, r.y), j1 = std::min(n1 + back.ay + 1, r.y + r.height);
-            if (j1 <= j0) continue;
-            const int c0 = r.x, c1 = r.x + r.width;
-            for (int j = j0; j < j1; ++j) {
-                const float* tgt = target_.data() + std::size_t(v) * g_.plane_size() + std::size_t(j) * W;
-                const double e = model_row(g_, f, v, j, c0, c1, k, tgt, target_scale, s);
-                // Each valid ray row is owned by exactly one band (see docs/lightfield.md).
-                if (j < n1 + back.ay) err[bi] += e;
-                for (int m = 0; m < M; ++m) {
-                    nrows[std::size_t(m)] = nd.data() + ((std::size_t(2 * m) * span_rows) + (j - j0)) * W;
-                    drows[std::size_t(m)] = nd.data() + ((std::size_t(2 * m + 1) * span_rows) + (j - j0)) * W;
-                }
-                terms_row(M, W, c0, c1, tgt, s, nrows.data(), drows.data());
-            }
-            for (int m = 0; m < M; ++m) {
-                const PlaneRef np{nd.data() + std::size_t(2 * m) * span_rows * W, W, j0, {c0, j0, c1 - c0, j1 - j0}};
-                const PlaneRef dp{nd.data() + std::size_t(2 * m + 1) * span_rows * W, W, j0, {c0, j0, c1 - c0, j1 - j0}};
-                for (int n = n0; n < n1; ++n) {
-                    sample_row_add(numerator[m].data() + std::size_t(n) * W, 0, W, n, np, back);
-                    sample_row_add(denominator[m].data() + std::size_t(n) * W, 0, W, n, dp, back);
-                }
-            }
+        TensorScratch sc;
+        for (std::int64_t bi = bb; bi < be; ++bi) {
+            const int n0 = int(bi) * band, n1 = std::min(H, n0 + band);
+            err[std::size_t(bi)] = avx2 ? tensor_band_avx2(pass, n0, n1, sc) : tensor_band_default(pass, n0, n1, sc);
         }
-      }
     });
     return {sum_in_order(err), double(g_.valid_rays())};
 }

@@ -59,18 +59,22 @@ private:
     int k_;
 };
 
+// Views whose vertical shifts agree on every layer (the rows of a view grid),
+// in order of first appearance.
+std::vector<std::vector<int>> view_row_groups(const RayGeometry& g);
+
 // 1 on the valid rays, 0 elsewhere (the ray weights of the factor models).
 std::vector<float> valid_ray_weights(const RayGeometry& g);
 
 // The tensor display (and HR3D, its two-layer case): L̃ = (1/M) Σ_m Π_k P_k f_k^m
 // with weight 1 on the valid rays, the update terms computed in one fused pass
 // per layer: bands of layer rows gather from the ray rows they need, which are
-// computed on the fly, so no ray-sized vector besides the target exists.
+// computed on the fly, so no ray-sized vector besides the target exists. The
+// pass is separable over row groups of views like LayerStackOperator's.
 class LayerFactorModel : public solvers::FactorModel {
 public:
     // target: the view planes of one channel (view_count() * plane_size()).
-    LayerFactorModel(const RayGeometry& g, int frames, std::span<const float> target)
-        : g_(g), frames_(frames), target_(target) {}
+    LayerFactorModel(const RayGeometry& g, int frames, std::span<const float> target);
     int factor_count() const override { return g_.layer_count(); }
     int frame_count() const override { return frames_; }
     std::size_t factor_size(int) const override { return g_.plane_size(); }
@@ -83,6 +87,7 @@ private:
     const RayGeometry& g_;
     int frames_;
     std::span<const float> target_;
+    std::vector<std::vector<int>> row_groups_;
 };
 
 // How layer values combine along a ray.
