@@ -78,12 +78,13 @@ void solve_all_channels(benchmark::State& state, const LightFieldDisplay& d, dou
     state.counters["peak_rss_MiB"] = peak_rss_mib();
 }
 
-// Per channel and SART iteration: the fused forward + residual reads b and W and
-// writes r (3 ray planes), the adjoint reads r (1); layers are cache-resident.
+// Per channel and SART iteration: the fused pass reads b once (W is implicit,
+// the residual is never stored; layers and band buffers are cache-resident),
+// plus the halo rows read twice (at most 6 per band of 48 rows).
 void BM_Layered3D_Reference_Sart15(benchmark::State& state) {
     const LightFieldDisplay d = display(Method::layered3d, 5, 1, 15);
     const double rays = double(kN * kN) * kW * kH;
-    solve_all_channels(state, d, 3 * 4.0 * rays * 4.0);
+    solve_all_channels(state, d, 3 * 4.0 * rays * (54.0 / 48.0));
 }
 BENCHMARK(BM_Layered3D_Reference_Sart15)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
@@ -96,11 +97,11 @@ void BM_Layered3D_Reference_ProjectedGradient15(benchmark::State& state) {
 BENCHMARK(BM_Layered3D_Reference_ProjectedGradient15)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
 // Per channel, layer pass and NTF iteration: the target is read once (plus a
-// 1/16 halo); everything else is computed on the fly.
+// 2/32 halo); everything else is computed on the fly.
 void BM_Tensor3x3_Reference_Ntf50(benchmark::State& state) {
     const LightFieldDisplay d = display(Method::tensor, 3, 3, 50);
     const double rays = double(kN * kN) * kW * kH;
-    solve_all_channels(state, d, 3 * 3 * 4.0 * rays * (17.0 / 16.0));
+    solve_all_channels(state, d, 3 * 3 * 4.0 * rays * (34.0 / 32.0));
 }
 BENCHMARK(BM_Tensor3x3_Reference_Ntf50)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
@@ -166,6 +167,18 @@ void BM_SartPass_Fused(benchmark::State& state) {
     state.counters["peak_rss_MiB"] = peak_rss_mib();
 }
 BENCHMARK(BM_SartPass_Fused)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+
+// What Sart runs on the layer stack: the fused pass with the implicit weights
+// (W = 1/K on valid rays, not read from memory).
+void BM_SartPass_FusedImplicitW(benchmark::State& state) {
+    SartPassFixture f;
+    for (auto _ : state) {
+        f.op.residual_adjoint(f.x, f.b, {}, f.u);
+        benchmark::DoNotOptimize(f.u.data());
+    }
+    state.counters["peak_rss_MiB"] = peak_rss_mib();
+}
+BENCHMARK(BM_SartPass_FusedImplicitW)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 
 // One NTF layer pass of the tensor display (3 layers x 3 frames) on one
 // channel: the update terms of one layer.

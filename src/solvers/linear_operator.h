@@ -35,6 +35,10 @@ public:
     // applies A, then combines).
     virtual ResidualNorm weighted_residual(std::span<const float> x, std::span<const float> b,
                                            std::span<const float> w, std::span<float> r) const;
+    // True when the operator applies SART's row weights W = 1/(A·1) (0 where
+    // the sum is 0) itself: residual_adjoint and residual_norm then take an
+    // empty w to mean them, and no ray-sized weight vector is stored or read.
+    virtual bool implicit_inverse_row_sums() const { return false; }
     // u = Aᵀ(w ∘ (b − A x)), returning the residual norm of weighted_residual.
     // Operators override it to stream the rays once and never store the
     // residual (the default stores it in a temporary rows()-sized vector).

@@ -19,24 +19,29 @@ void invert_nonzero(std::vector<float>& v) {
 }  // namespace
 
 void Sart::prepare() {
-    w_.resize(op_.rows());
-    if (!op_.row_sums(w_)) {
-        const std::vector<float> ones_x(op_.cols(), 1.0f);
-        op_.apply(ones_x, w_);
+    if (op_.implicit_inverse_row_sums()) {
+        w_.clear();
+    } else {
+        w_.resize(op_.rows());
+        if (!op_.row_sums(w_)) {
+            const std::vector<float> ones_x(op_.cols(), 1.0f);
+            op_.apply(ones_x, w_);
+        }
+        invert_nonzero(w_);
     }
-    invert_nonzero(w_);
     v_.resize(op_.cols());
     {
         const std::vector<float> ones_y(op_.rows(), 1.0f);
         op_.apply_adjoint(ones_y, v_);
     }
     invert_nonzero(v_);
+    prepared_ = true;
 }
 
 SolveStatus Sart::solve(std::span<const float> b, std::span<float> x) {
     CD_ASSERT(b.size() == op_.rows() && x.size() == op_.cols(), "SART sizes: b {} of {}, x {} of {}", b.size(),
               op_.rows(), x.size(), op_.cols());
-    if (w_.size() != op_.rows() || v_.size() != op_.cols()) prepare();
+    if (!prepared_ || v_.size() != op_.cols()) prepare();
     begin();
     update_.resize(op_.cols());
     const float lo = lower_, hi = upper_;

@@ -25,6 +25,7 @@ public:
     // Runs from the initial guess in x (cols() entries, clamped first) towards A x = b.
     SolveStatus solve(std::span<const float> b, std::span<float> x);
 
+    // W; empty when the operator applies it itself (implicit_inverse_row_sums).
     const std::vector<float>& row_weights() const { return w_; }
     const std::vector<float>& column_weights() const { return v_; }
 
@@ -32,6 +33,7 @@ private:
     const LinearOperator& op_;
     float lower_ = -1e30f, upper_ = 1e30f;
     std::vector<float> w_, v_, update_;
+    bool prepared_ = false;
 };
 
 }  // namespace compdisp::solvers

@@ -4,6 +4,7 @@
 #include <limits>
 #include <vector>
 
+#include "core/error.h"
 #include "solvers/linear_operator.h"
 
 namespace compdisp::solvers {
@@ -57,6 +58,7 @@ ResidualNorm LinearOperator::weighted_residual(std::span<const float> x, std::sp
 
 ResidualNorm LinearOperator::residual_adjoint(std::span<const float> x, std::span<const float> b,
                                               std::span<const float> w, std::span<float> u) const {
+    CD_ASSERT(w.size() == rows(), "residual_adjoint: {} weights for {} rows", w.size(), rows());
     std::vector<float> r(rows());
     const ResidualNorm n = weighted_residual(x, b, w, r);
     apply_adjoint(r, u);
@@ -65,6 +67,7 @@ ResidualNorm LinearOperator::residual_adjoint(std::span<const float> x, std::spa
 
 ResidualNorm LinearOperator::residual_norm(std::span<const float> x, std::span<const float> b,
                                            std::span<const float> w) const {
+    CD_ASSERT(w.size() == rows(), "residual_norm: {} weights for {} rows", w.size(), rows());
     std::vector<float> r(rows());
     return weighted_residual(x, b, w, r);
 }

@@ -94,16 +94,23 @@ TEST(Sart, SameIteratesAsDenseListing) {
             const auto u = A.mul_t(r);
             for (std::size_t i = 0; i < xd.size(); ++i) xd[i] = std::clamp(xd[i] + V[i] * u[i], double(lo), double(hi));
         }
-        solvers::Sart sart(op);
-        sart.set_bounds(lo, hi);
-        solvers::SolveSettings s;
-        s.max_iterations = iterations;
-        sart.set_settings(s);
-        std::vector<float> x(op.cols(), 0.0f);
-        EXPECT_EQ(sart.solve(b, x), solvers::SolveStatus::max_iterations);
-        EXPECT_EQ(sart.iterations(), iterations);
-        EXPECT_EQ(sart.error().size(), std::size_t(iterations) + 1);
-        EXPECT_LT(max_abs_diff(x, xd), 2e-5) << iterations << " iterations";
+        // The layer stack applies W itself (fused pass); the dense operator
+        // goes through the generic stored-residual path with a stored W.
+        const DenseOperator dense_op(A);
+        for (const solvers::LinearOperator* o : {static_cast<const solvers::LinearOperator*>(&op),
+                                                 static_cast<const solvers::LinearOperator*>(&dense_op)}) {
+            solvers::Sart sart(*o);
+            sart.set_bounds(lo, hi);
+            solvers::SolveSettings s;
+            s.max_iterations = iterations;
+            sart.set_settings(s);
+            std::vector<float> x(op.cols(), 0.0f);
+            EXPECT_EQ(sart.solve(b, x), solvers::SolveStatus::max_iterations);
+            EXPECT_EQ(sart.iterations(), iterations);
+            EXPECT_EQ(sart.error().size(), std::size_t(iterations) + 1);
+            EXPECT_EQ(sart.row_weights().empty(), o == &op);
+            EXPECT_LT(max_abs_diff(x, xd), 2e-5) << iterations << " iterations";
+        }
     }
 }
 
@@ -363,6 +370,23 @@ TEST(LayerStackOperator, FusedResidualAdjointMatchesDense) {
         const auto only = op.residual_norm(x, b, w);
         EXPECT_NEAR(only.sum_squares, ss, 1e-5 * ss) << what;
         EXPECT_DOUBLE_EQ(only.rows, n) << what;
+        // The implicit weights (an empty w): W = 1/(A·1), 0 where the sum is 0.
+        const auto sums = A.mul(std::vector<double>(A.cols, 1.0));
+        std::vector<double> ri(ax.size());
+        double ssi = 0, ni = 0;
+        for (std::size_t i = 0; i < ri.size(); ++i) {
+            const double wi = sums[i] != 0 ? 1.0 / sums[i] : 0.0;
+            const double d = double(b[i]) - ax[i];
+            if (wi > 0) ssi += d * d, ni += 1;
+            ri[i] = wi * d;
+        }
+        const auto normi = op.residual_adjoint(x, b, {}, u);
+        EXPECT_LT(max_abs_diff(u, A.mul_t(ri)), 2e-5 * double(c.views * c.views)) << what;
+        EXPECT_NEAR(normi.sum_squares, ssi, 1e-5 * ssi) << what;
+        EXPECT_DOUBLE_EQ(normi.rows, ni) << what;
+        const auto onlyi = op.residual_norm(x, b, {});
+        EXPECT_NEAR(onlyi.sum_squares, ssi, 1e-5 * ssi) << what;
+        EXPECT_DOUBLE_EQ(onlyi.rows, ni) << what;
     }
 }
 

@@ -124,9 +124,9 @@ void invalid_columns_norm(const RayGeometry& g, int v, const float* b, const flo
 
 // The residual of ray row j of view v: row = w·(b − P x) on the valid columns
 // (the other columns are not written); returns Σ (b − P x)² and the count over
-// the valid columns with w > 0.
+// the valid columns with w > 0. A null w means the constant weight c.
 inline void residual_row(const RayGeometry& g, const float* x, int v, int j, const float* __restrict b,
-                         const float* __restrict w, float* __restrict row, float& ss, float& count) {
+                         const float* __restrict w, float c, float* __restrict row, float& ss, float& count) {
     const Rect& r = g.valid(v);
     const int c0 = r.x, c1 = r.x + r.width;
     for (int k = 0; k < g.layer_count(); ++k) {
@@ -135,6 +135,16 @@ inline void residual_row(const RayGeometry& g, const float* x, int v, int j, con
         else sample_row_add(row, c0, c1, j, layer, g.shift(v, k));
     }
     float s = 0, n = 0;
+    if (!w) {
+#pragma omp simd reduction(+ : s)
+        for (int i = c0; i < c1; ++i) {
+            const float d = b[i] - row[i];
+            s += d * d;
+            row[i] = c * d;
+        }
+        ss = s, count = float(c1 - c0);
+        return;
+    }
 #pragma omp simd reduction(+ : s, n)
     for (int i = c0; i < c1; ++i) {
         const float d = b[i] - row[i];
@@ -179,9 +189,10 @@ struct FusedPass {
     const std::vector<int>& hi_ay;  // and one past the highest
     const float* x;
     const float* b;
-    const float* w;
+    const float* w;  // null: the implicit weights 1/K on valid rays, 0 elsewhere
     float* u;
-    int pad;  // zeros either side of a residual row: the largest |horizontal tap offset| + 1
+    int pad;
+    float inv_k;  // zeros either side of a residual row: the largest |horizontal tap offset| + 1
 };
 
 // Per thread: K rows of vertically blended layers (stride W + 1, the last
@@ -292,6 +303,34 @@ inline void residual_plain(const float* __restrict b, const float* __restrict w,
     ss = ts + rs, count = tc + rc;
 }
 
+// o = c·(b − o) with a constant weight c > 0; ss = Σ (b − o)².
+inline void residual_const_plain(const float* __restrict b, float c, float* __restrict o, int n, float& ss) {
+    float s = 0;
+    for (int i = 0; i < n; ++i) {
+        const float d = b[i] - o[i];
+        s += d * d;
+        o[i] = c * d;
+    }
+    ss = s;
+}
+[[gnu::target("avx2,fma")]] inline void residual_const_avx2(const float* b, float c, float* o, int n, float& ss) {
+    __m256 s = _mm256_setzero_ps();
+    const __m256 cv = _mm256_set1_ps(c);
+    int i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256 d = _mm256_sub_ps(_mm256_loadu_ps(b + i), _mm256_loadu_ps(o + i));
+        s = _mm256_fmadd_ps(d, d, s);
+        _mm256_storeu_ps(o + i, _mm256_mul_ps(cv, d));
+    }
+    alignas(32) float ls[8];
+    _mm256_store_ps(ls, s);
+    float ts = 0;
+    for (float v : ls) ts += v;
+    float rs;
+    residual_const_plain(b + i, c, o + i, n - i, rs);
+    ss = ts + rs;
+}
+
 // One band [n0, n1) of layer rows: u on those rows, and the norm of the ray
 // rows [n0, n1). Per group, ray rows are visited once each (j outer, views
 // inner), so the blended layer rows, residual rows and Z rows are hot while used.
@@ -311,7 +350,8 @@ template <int Isa>
     for (std::size_t gi = 0; gi < p.groups.size(); ++gi) {
         const std::vector<int>& views = p.groups[gi];
         const int nv = int(views.size());
-        for (int v : views) invalid_rays_norm(g, v, n0, n1, p.b, p.w, ss, count);
+        if (p.w)
+            for (int v : views) invalid_rays_norm(g, v, n0, n1, p.b, p.w, ss, count);
         const Rect& rg = g.valid(views.front());  // the group shares its valid rows
         if (rg.height == 0) continue;
         // Every valid row of [n0, n1) is computed here, so each ray's norm is
@@ -353,9 +393,16 @@ template <int Isa>
                 }
                 sum_taps<Isa>(o, n, K, src.data(), w0.data(), w1.data());
                 const std::size_t off = std::size_t(v) * plane + std::size_t(j) * W + std::size_t(c0);
-                float row_ss = 0, row_n = 0;
-                if constexpr (Isa == 1) residual_avx2(p.b + off, p.w + off, o, n, row_ss, row_n);
-                else residual_plain(p.b + off, p.w + off, o, n, row_ss, row_n);
+                float row_ss = 0, row_n = float(n);
+                if (!p.w) {
+                    // The implicit SART weights: 1/K on every valid ray.
+                    if constexpr (Isa == 1) residual_const_avx2(p.b + off, p.inv_k, o, n, row_ss);
+                    else residual_const_plain(p.b + off, p.inv_k, o, n, row_ss);
+                } else if constexpr (Isa == 1) {
+                    residual_avx2(p.b + off, p.w + off, o, n, row_ss, row_n);
+                } else {
+                    residual_plain(p.b + off, p.w + off, o, n, row_ss, row_n);
+                }
                 if (owned) ss += row_ss, count += row_n;
             }
             // Z_k = Σ over the group's views of the horizontal backprojection of
@@ -417,7 +464,7 @@ bool fused_use_avx2() {
 
 ResidualNorm LayerStackOperator::residual_adjoint(std::span<const float> x, std::span<const float> b,
                                                   std::span<const float> w, std::span<float> u) const {
-    CD_ASSERT(x.size() == cols() && u.size() == cols() && b.size() == rows() && w.size() == rows(),
+    CD_ASSERT(x.size() == cols() && u.size() == cols() && b.size() == rows() && (w.empty() || w.size() == rows()),
               "residual adjoint sizes");
     const int H = g_.height(), W = g_.width(), K = g_.layer_count(), V = g_.view_count();
     const std::size_t G = row_groups_.size();
@@ -439,7 +486,8 @@ ResidualNorm LayerStackOperator::residual_adjoint(std::span<const float> x, std:
             pad = std::max({pad, std::abs(back.ax) + 1, std::abs(back.ax + 1) + 1});
         }
     pad = std::min(pad, W + 1);
-    const FusedPass pass{g_, row_groups_, lo_ay, hi_ay, x.data(), b.data(), w.data(), u.data(), pad};
+    const FusedPass pass{g_,       row_groups_,           lo_ay, hi_ay, x.data(), b.data(), w.empty() ? nullptr : w.data(),
+                         u.data(), pad, 1.0f / float(K)};
     // Bands of 48 rows: the halo rows computed twice cost ~(|Δay| + 1) / 48.
     constexpr int band = 48;
     const int bands = (H + band - 1) / band;
@@ -458,7 +506,9 @@ ResidualNorm LayerStackOperator::residual_adjoint(std::span<const float> x, std:
 
 ResidualNorm LayerStackOperator::residual_norm(std::span<const float> x, std::span<const float> b,
                                                std::span<const float> w) const {
-    CD_ASSERT(x.size() == cols() && b.size() == rows() && w.size() == rows(), "residual norm sizes");
+    CD_ASSERT(x.size() == cols() && b.size() == rows() && (w.empty() || w.size() == rows()), "residual norm sizes");
+    const bool implicit = w.empty();  // 1/K on valid rays, 0 elsewhere
+    const float inv_k = 1.0f / float(g_.layer_count());
     const int H = g_.height(), W = g_.width();
     const std::int64_t total = std::int64_t(g_.view_count()) * H;
     constexpr std::int64_t grain = 32;
@@ -471,13 +521,18 @@ ResidualNorm LayerStackOperator::residual_norm(std::span<const float> x, std::sp
             const Rect& r = g_.valid(v);
             const std::size_t off = std::size_t(ray_row) * W;
             if (j < r.y || j >= r.y + r.height || r.width == 0) {
+                if (implicit) continue;
                 for (int i = 0; i < W; ++i)
                     if (w[off + i] > 0.0f) ss += double(b[off + i]) * double(b[off + i]), n += 1;
                 continue;
             }
-            invalid_columns_norm(g_, v, b.data() + off, w.data() + off, ss, n);
             float row_ss, row_n;
-            residual_row(g_, x.data(), v, j, b.data() + off, w.data() + off, row.data(), row_ss, row_n);
+            if (implicit) {
+                residual_row(g_, x.data(), v, j, b.data() + off, nullptr, inv_k, row.data(), row_ss, row_n);
+            } else {
+                invalid_columns_norm(g_, v, b.data() + off, w.data() + off, ss, n);
+                residual_row(g_, x.data(), v, j, b.data() + off, w.data() + off, 0.0f, row.data(), row_ss, row_n);
+            }
             ss += row_ss, n += row_n;
         }
         sums[s / grain] = ss;

@@ -33,6 +33,9 @@ public:
                                            std::span<const float> w, std::span<float> u) const override;
     solvers::ResidualNorm residual_norm(std::span<const float> x, std::span<const float> b,
                                         std::span<const float> w) const override;
+    // W = 1/K on the valid rays and 0 elsewhere: the fused passes take it
+    // implicitly (an empty w), so SART reads one ray plane per pass, not two.
+    bool implicit_inverse_row_sums() const override { return true; }
     // K on the valid rays (every layer's bilinear weights sum to 1 there), 0 elsewhere.
     bool row_sums(std::span<float> out) const override;
     const RayGeometry& geometry() const { return g_; }
