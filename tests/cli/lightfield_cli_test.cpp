@@ -197,3 +197,13 @@ TEST(LightfieldCli, DisplayAndLightFieldMismatch) {
     expect_bad("lightfield " + lf.string() + " --display " + (dir / "typo.json").string(), dir / "o",
                {"typo.json", "/layers/bitz", "unknown key"});
 }
+
+TEST(LightfieldCli, DirectionalBacklightIsRefusedNotIgnored) {
+    const auto dir = fresh_temp_dir();
+    const auto lf = small_lightfield(dir);
+    write_bytes(dir / "dir.json", R"({"type": "lightfield", "method": "tensor", "frames": 2,
+      "layers": {"count": 3, "thickness_mm": 6, "pitch_mm": 0.5},
+      "backlight": {"type": "directional", "angular_samples": 3}})");
+    expect_bad("lightfield " + lf.string() + " --display " + (dir / "dir.json").string(), dir / "o",
+               {"dir.json", "/backlight/type", "uniform", "directional"});
+}

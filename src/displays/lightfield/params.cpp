@@ -107,6 +107,10 @@ LightFieldDisplay parse_display(const ConfigNode& root) {
     d.backlight_angular = backlight.integer("angular_samples", d.backlight_angular, 2, 16);
     if (d.directional_backlight && d.method != Method::tensor)
         backlight.fail("type", "uniform (a directional backlight is a tensor display mode)", bl, "not supported by this method");
+    // Refused rather than silently solved as a uniform backlight.
+    if (d.directional_backlight)
+        backlight.fail("type", "uniform (the tensor display's directional backlight mode is not implemented yet)", bl,
+                       "not implemented");
     if (backlight.has("peak_nits")) d.peak_nits = backlight.number("peak_nits", 500.0, {0.1, 100000.0});
 
     if (const Json* fov = root.raw("fov_deg"); fov && fov->is_number()) {
