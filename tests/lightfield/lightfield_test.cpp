@@ -8,6 +8,8 @@
 #include <random>
 
 #include "core/color.h"
+#include "core/config.h"
+#include "core/error.h"
 #include "displays/lightfield/geometry.h"
 #include "displays/lightfield/methods.h"
 #include "displays/lightfield/synth.h"
@@ -202,4 +204,26 @@ TEST(Methods, DeterministicSignals) {
     for (std::size_t i = 0; i < a.codes.size(); ++i) EXPECT_TRUE(a.codes[i] == b.codes[i]);
     EXPECT_EQ(a.psnr_history, b.psnr_history);
     EXPECT_EQ(a.psnr_history.size(), 6u);
+}
+
+// Until the directional backlight mode exists it is refused for every method
+// (it used to be accepted for tensor displays and solved as a uniform one).
+TEST(Params, DirectionalBacklightIsRefused) {
+    for (const char* method : {"tensor", "hr3d"}) {
+        const std::string text = std::string(R"({"type": "lightfield", "method": ")") + method +
+                                 R"(", "backlight": {"type": "directional", "angular_samples": 4}})";
+        const Config c = Config::parse(text, "d.json");
+        try {
+            (void)parse_display(c.root());
+            ADD_FAILURE() << method << ": accepted";
+        } catch (const UserError& e) {
+            const std::string what = e.what();
+            EXPECT_NE(what.find("d.json"), std::string::npos) << what;
+            EXPECT_NE(what.find("/backlight/type"), std::string::npos) << what;
+            EXPECT_NE(what.find("found: directional"), std::string::npos) << what;
+        }
+    }
+    const Config ok = Config::parse(R"({"type": "lightfield", "method": "tensor", "backlight": {"type": "uniform"}})",
+                                    "u.json");
+    EXPECT_FALSE(parse_display(ok.root()).directional_backlight);
 }
