@@ -743,7 +743,7 @@ template <int Isa>
         if (rg.height == 0) continue;
         const Shift back_y = opposite(g.shift(views.front(), k));
         const int j0 = std::max(rg.y, std::min(n0, n0 + back_y.ay));
-        const int j1 = std::min(rg.y + rg.height, std::max(n1, n1 + back_y.ay + 2));
+        const int j1 = std::min(rg.y + rg.height, std::max(n1, n1 + back_y.ay + 1));
         if (j1 <= j0) continue;
         const int span = j1 - j0;
         sc.z.resize(std::size_t(2 * M) * span * W);
