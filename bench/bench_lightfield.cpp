@@ -6,11 +6,15 @@
 // docs/performance.md), and the process's peak RSS.
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include <benchmark/benchmark.h>
 
 #include "displays/lightfield/methods.h"
 #include "displays/lightfield/operators.h"
 #include "displays/lightfield/synth.h"
+#include "solvers/ntf.h"
 #include "solvers/sart.h"
 
 using namespace compdisp;
@@ -74,12 +78,13 @@ void solve_all_channels(benchmark::State& state, const LightFieldDisplay& d, dou
     state.counters["peak_rss_MiB"] = peak_rss_mib();
 }
 
-// Per channel and SART iteration: the fused forward + residual reads b and W and
-// writes r (3 ray planes), the adjoint reads r (1); layers are cache-resident.
+// Per channel and SART iteration: the fused pass reads b once (W is implicit,
+// the residual is never stored; layers and band buffers are cache-resident),
+// plus the halo rows read twice (at most 6 per band of 48 rows).
 void BM_Layered3D_Reference_Sart15(benchmark::State& state) {
     const LightFieldDisplay d = display(Method::layered3d, 5, 1, 15);
     const double rays = double(kN * kN) * kW * kH;
-    solve_all_channels(state, d, 3 * 4.0 * rays * 4.0);
+    solve_all_channels(state, d, 3 * 4.0 * rays * (54.0 / 48.0));
 }
 BENCHMARK(BM_Layered3D_Reference_Sart15)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
@@ -92,11 +97,11 @@ void BM_Layered3D_Reference_ProjectedGradient15(benchmark::State& state) {
 BENCHMARK(BM_Layered3D_Reference_ProjectedGradient15)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
 // Per channel, layer pass and NTF iteration: the target is read once (plus a
-// 1/16 halo); everything else is computed on the fly.
+// 2/32 halo); everything else is computed on the fly.
 void BM_Tensor3x3_Reference_Ntf50(benchmark::State& state) {
     const LightFieldDisplay d = display(Method::tensor, 3, 3, 50);
     const double rays = double(kN * kN) * kW * kH;
-    solve_all_channels(state, d, 3 * 3 * 4.0 * rays * (17.0 / 16.0));
+    solve_all_channels(state, d, 3 * 3 * 4.0 * rays * (34.0 / 32.0));
 }
 BENCHMARK(BM_Tensor3x3_Reference_Ntf50)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
@@ -125,6 +130,71 @@ void BM_LayerStack_Adjoint(benchmark::State& state) {
     state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(op.rows() * 4));
 }
 BENCHMARK(BM_LayerStack_Adjoint)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One SART pass on one channel, the two ways: the residual stored as a ray
+// vector and then backprojected (before), and the fused band pass (now).
+struct SartPassFixture {
+    LightFieldDisplay d = display(Method::layered3d, 5, 1, 1);
+    RayGeometry g = make_geometry(d, kW, kH, kN, kN);
+    LayerStackOperator op{g};
+    std::vector<float> x, b, w, u;
+    SartPassFixture() : x(op.cols(), -0.1f), b(op.rows()), w(op.rows()), u(op.cols()) {
+        const auto& t = reference_targets()[0];
+        for (std::size_t i = 0; i < b.size(); ++i) b[i] = std::log(std::max(t[i], 1e-3f));
+        op.row_sums(w);
+        for (auto& v : w) v = v != 0 ? 1 / v : 0;
+    }
+};
+
+void BM_SartPass_ResidualThenAdjoint(benchmark::State& state) {
+    SartPassFixture f;
+    std::vector<float> r(f.op.rows());
+    for (auto _ : state) {
+        f.op.weighted_residual(f.x, f.b, f.w, r);
+        f.op.apply_adjoint(r, f.u);
+        benchmark::DoNotOptimize(f.u.data());
+    }
+    state.counters["peak_rss_MiB"] = peak_rss_mib();
+}
+BENCHMARK(BM_SartPass_ResidualThenAdjoint)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+
+void BM_SartPass_Fused(benchmark::State& state) {
+    SartPassFixture f;
+    for (auto _ : state) {
+        f.op.residual_adjoint(f.x, f.b, f.w, f.u);
+        benchmark::DoNotOptimize(f.u.data());
+    }
+    state.counters["peak_rss_MiB"] = peak_rss_mib();
+}
+BENCHMARK(BM_SartPass_Fused)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+
+// What Sart runs on the layer stack: the fused pass with the implicit weights
+// (W = 1/K on valid rays, not read from memory).
+void BM_SartPass_FusedImplicitW(benchmark::State& state) {
+    SartPassFixture f;
+    for (auto _ : state) {
+        f.op.residual_adjoint(f.x, f.b, {}, f.u);
+        benchmark::DoNotOptimize(f.u.data());
+    }
+    state.counters["peak_rss_MiB"] = peak_rss_mib();
+}
+BENCHMARK(BM_SartPass_FusedImplicitW)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+
+// One NTF layer pass of the tensor display (3 layers x 3 frames) on one
+// channel: the update terms of one layer.
+void BM_TensorPass_UpdateTerms(benchmark::State& state) {
+    const LightFieldDisplay d = display(Method::tensor, 3, 3, 1);
+    const RayGeometry g = make_geometry(d, kW, kH, kN, kN);
+    const auto& t = reference_targets()[0];
+    LayerFactorModel model(g, 3, t);
+    const solvers::Factors f = solvers::MultiplicativeNtf::random_start(model, 1, 0.25f, 1.0f);
+    std::vector<std::vector<float>> num(3, std::vector<float>(g.plane_size())), den = num;
+    for (auto _ : state) {
+        const auto r = model.update_terms(1, f, 1.0f, num, den);
+        benchmark::DoNotOptimize(r);
+    }
+}
+BENCHMARK(BM_TensorPass_UpdateTerms)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace
 

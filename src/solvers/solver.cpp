@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
+#include "core/error.h"
 #include "solvers/linear_operator.h"
 
 namespace compdisp::solvers {
@@ -52,6 +54,22 @@ ResidualNorm LinearOperator::weighted_residual(std::span<const float> x, std::sp
         r[i] = float(double(w[i]) * d);
     }
     return n;
+}
+
+ResidualNorm LinearOperator::residual_adjoint(std::span<const float> x, std::span<const float> b,
+                                              std::span<const float> w, std::span<float> u) const {
+    CD_ASSERT(w.size() == rows(), "residual_adjoint: {} weights for {} rows", w.size(), rows());
+    std::vector<float> r(rows());
+    const ResidualNorm n = weighted_residual(x, b, w, r);
+    apply_adjoint(r, u);
+    return n;
+}
+
+ResidualNorm LinearOperator::residual_norm(std::span<const float> x, std::span<const float> b,
+                                           std::span<const float> w) const {
+    CD_ASSERT(w.size() == rows(), "residual_norm: {} weights for {} rows", w.size(), rows());
+    std::vector<float> r(rows());
+    return weighted_residual(x, b, w, r);
 }
 
 }  // namespace compdisp::solvers

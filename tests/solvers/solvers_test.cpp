@@ -94,16 +94,23 @@ TEST(Sart, SameIteratesAsDenseListing) {
             const auto u = A.mul_t(r);
             for (std::size_t i = 0; i < xd.size(); ++i) xd[i] = std::clamp(xd[i] + V[i] * u[i], double(lo), double(hi));
         }
-        solvers::Sart sart(op);
-        sart.set_bounds(lo, hi);
-        solvers::SolveSettings s;
-        s.max_iterations = iterations;
-        sart.set_settings(s);
-        std::vector<float> x(op.cols(), 0.0f);
-        EXPECT_EQ(sart.solve(b, x), solvers::SolveStatus::max_iterations);
-        EXPECT_EQ(sart.iterations(), iterations);
-        EXPECT_EQ(sart.error().size(), std::size_t(iterations) + 1);
-        EXPECT_LT(max_abs_diff(x, xd), 2e-5) << iterations << " iterations";
+        // The layer stack applies W itself (fused pass); the dense operator
+        // goes through the generic stored-residual path with a stored W.
+        const DenseOperator dense_op(A);
+        for (const solvers::LinearOperator* o : {static_cast<const solvers::LinearOperator*>(&op),
+                                                 static_cast<const solvers::LinearOperator*>(&dense_op)}) {
+            solvers::Sart sart(*o);
+            sart.set_bounds(lo, hi);
+            solvers::SolveSettings s;
+            s.max_iterations = iterations;
+            sart.set_settings(s);
+            std::vector<float> x(op.cols(), 0.0f);
+            EXPECT_EQ(sart.solve(b, x), solvers::SolveStatus::max_iterations);
+            EXPECT_EQ(sart.iterations(), iterations);
+            EXPECT_EQ(sart.error().size(), std::size_t(iterations) + 1);
+            EXPECT_EQ(sart.row_weights().empty(), o == &op);
+            EXPECT_LT(max_abs_diff(x, xd), 2e-5) << iterations << " iterations";
+        }
     }
 }
 
@@ -316,4 +323,110 @@ TEST(MultiplicativeNtf, SeededStartIsDeterministic) {
             EXPECT_GE(x, 0.0f);
             EXPECT_LE(x, 1.0f);
         }
+}
+
+// The fused pass (residual and backprojection per band of rows, separable over
+// row groups of views) against the dense matrix: u = Aᵀ(w ∘ (b − A x)) and the
+// residual norm, on grids with several row groups, more views and layers than
+// one register block holds (4), views off the grid (singleton groups), large
+// shifts, and weights that are positive on invalid rays too.
+TEST(LayerStackOperator, FusedResidualAdjointMatchesDense) {
+    struct Case {
+        int layers, views;
+        double fov;
+        bool off_grid;
+        int width, height;
+    };
+    // Heights over 48 rows span several bands of the pass.
+    for (const Case c : {Case{3, 3, 6.0, false, 11, 37}, Case{5, 5, 8.0, false, 9, 20}, Case{6, 2, 20.0, false, 9, 30},
+                         Case{4, 3, 6.0, true, 7, 30}, Case{1, 1, 0.0, false, 5, 9}, Case{2, 2, 10.0, false, 5, 130}}) {
+        std::vector<double> depths;
+        for (int k = 0; k < c.layers; ++k) depths.push_back(c.layers == 1 ? 0.0 : -3.0 + 6.0 * k / (c.layers - 1));
+        auto views = lightfield::RayGeometry::grid_views(c.views, c.views, c.fov, c.fov * 0.8);
+        if (c.off_grid)
+            for (std::size_t v = 0; v < views.size(); ++v) views[v].vy += 0.003 * double(v);
+        const lightfield::RayGeometry g(c.width, c.height, 0.2, views, depths);
+        const Dense A = dense_layer_matrix(g);
+        LayerStackOperator op(g);
+        const auto x = random_vector(op.cols(), 21, -1.0f, 0.5f);
+        const auto b = random_vector(op.rows(), 22, -2.0f, 0.0f);
+        auto w = random_vector(op.rows(), 23, 0.0f, 1.0f);
+        for (std::size_t i = 0; i < w.size(); i += 7) w[i] = 0.0f;  // some rays off
+        std::vector<float> u(op.cols(), 99.0f);
+        const auto norm = op.residual_adjoint(x, b, w, u);
+        const auto ax = A.mul(to_double(x));
+        std::vector<double> r(ax.size());
+        double ss = 0, n = 0;
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            const double d = double(b[i]) - ax[i];
+            if (w[i] > 0) ss += d * d, n += 1;
+            r[i] = double(w[i]) * d;
+        }
+        const auto ud = A.mul_t(r);
+        const std::string what = std::to_string(c.layers) + " layers, " + std::to_string(c.views) + " views";
+        EXPECT_LT(max_abs_diff(u, ud), 2e-5 * double(c.views * c.views)) << what;
+        EXPECT_NEAR(norm.sum_squares, ss, 1e-5 * ss) << what;
+        EXPECT_DOUBLE_EQ(norm.rows, n) << what;
+        const auto only = op.residual_norm(x, b, w);
+        EXPECT_NEAR(only.sum_squares, ss, 1e-5 * ss) << what;
+        EXPECT_DOUBLE_EQ(only.rows, n) << what;
+        // The implicit weights (an empty w): W = 1/(A·1), 0 where the sum is 0.
+        const auto sums = A.mul(std::vector<double>(A.cols, 1.0));
+        std::vector<double> ri(ax.size());
+        double ssi = 0, ni = 0;
+        for (std::size_t i = 0; i < ri.size(); ++i) {
+            const double wi = sums[i] != 0 ? 1.0 / sums[i] : 0.0;
+            const double d = double(b[i]) - ax[i];
+            if (wi > 0) ssi += d * d, ni += 1;
+            ri[i] = wi * d;
+        }
+        const auto normi = op.residual_adjoint(x, b, {}, u);
+        EXPECT_LT(max_abs_diff(u, A.mul_t(ri)), 2e-5 * double(c.views * c.views)) << what;
+        EXPECT_NEAR(normi.sum_squares, ssi, 1e-5 * ssi) << what;
+        EXPECT_DOUBLE_EQ(normi.rows, ni) << what;
+        const auto onlyi = op.residual_norm(x, b, {});
+        EXPECT_NEAR(onlyi.sum_squares, ssi, 1e-5 * ssi) << what;
+        EXPECT_DOUBLE_EQ(onlyi.rows, ni) << what;
+    }
+}
+
+// The fused tensor pass against the reference factor model (explicit single
+// layer operators and stored ray vectors) on geometries with several bands of
+// rows, row groups of five views (more than one register block), views off the
+// grid, one and four layers.
+TEST(LayerFactorModel, FusedTermsMatchReferenceOnLargerGeometries) {
+    struct Case {
+        int layers, views, frames;
+        bool off_grid;
+    };
+    for (const Case c : {Case{3, 5, 2, false}, Case{4, 3, 3, true}, Case{1, 2, 2, false}}) {
+        std::vector<double> depths;
+        for (int k = 0; k < c.layers; ++k) depths.push_back(c.layers == 1 ? 1.0 : -3.0 + 6.0 * k / (c.layers - 1));
+        auto views = lightfield::RayGeometry::grid_views(c.views, c.views, 8.0, 6.0);
+        if (c.off_grid)
+            for (std::size_t v = 0; v < views.size(); ++v) views[v].vy += 0.004 * double(v);
+        const lightfield::RayGeometry g(9, 66, 0.2, views, depths);
+        const std::size_t R = std::size_t(g.view_count()) * g.plane_size();
+        const auto target = random_vector(R, 31, 0.05f, 0.95f);
+        const auto wf = lightfield::valid_ray_weights(g);
+        lightfield::LayerFactorModel model(g, c.frames, target);
+        std::vector<lightfield::SingleLayerOperator> ops;
+        for (int k = 0; k < c.layers; ++k) ops.emplace_back(g, k);
+        std::vector<const solvers::LinearOperator*> ptrs;
+        for (const auto& o : ops) ptrs.push_back(&o);
+        solvers::OperatorFactorModel ref(ptrs, c.frames, target, wf);
+        const solvers::Factors start = solvers::MultiplicativeNtf::random_start(model, 17, 0.2f, 1.0f);
+        for (int k = 0; k < c.layers; ++k) {
+            std::vector<std::vector<float>> n1(std::size_t(c.frames), std::vector<float>(g.plane_size(), 7.0f));
+            auto d1 = n1, n2 = n1, d2 = n1;
+            const auto e1 = model.update_terms(k, start, 0.8f, n1, d1);
+            const auto e2 = ref.update_terms(k, start, 0.8f, n2, d2);
+            EXPECT_NEAR(e1.sum_squares, e2.sum_squares, 1e-4 * e2.sum_squares) << c.layers << " layers, k " << k;
+            EXPECT_DOUBLE_EQ(e1.rows, e2.rows);
+            for (int m = 0; m < c.frames; ++m) {
+                EXPECT_LT(max_abs_diff(n1[std::size_t(m)], to_double(n2[std::size_t(m)])), 1e-4) << c.layers << " layers";
+                EXPECT_LT(max_abs_diff(d1[std::size_t(m)], to_double(d2[std::size_t(m)])), 1e-4) << c.layers << " layers";
+            }
+        }
+    }
 }
