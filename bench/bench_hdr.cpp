@@ -47,6 +47,12 @@ void BM_GenerateSimulate(benchmark::State& state) {
     MethodParams m;
     m.method = Method(state.range(0));
     FrameResult r;  // reused from frame to frame, as a video pipeline does
+    {
+        // One untimed frame allocates the buffers (first-touch page faults are not per-frame work).
+        LedFrame leds = dm.solve(target, m);
+        dm.finalize(leds);
+        dm.compensate_into(target, leds, r);
+    }
     for (auto _ : state) {
         LedFrame leds = dm.solve(target, m);
         dm.finalize(leds);
@@ -57,23 +63,42 @@ void BM_GenerateSimulate(benchmark::State& state) {
     state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_GenerateSimulate)
-    ->ArgsProduct({{int(Method::seetzen2004), int(Method::zerman2016), int(Method::global_dimming)}, {1, 3}})
+    ->ArgsProduct({{int(Method::seetzen2004), int(Method::zerman2016), int(Method::global_dimming), int(Method::full_backlight)}, {1, 3}})
     ->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()->UseRealTime();
 
-// The parts on their own.
+// The phases on their own: the LED solve (its one pass over the frame plus the
+// solver's work on the 120x68 solver grid), the backlight splat on the 480x270
+// simulation grid, and the fused per-pixel pass (which includes that splat).
 void BM_Solve(benchmark::State& state) {
     const DualModulation& dm = model();
-    const Image& target = frame(1);
+    const Image& target = frame(int(state.range(1)));
     MethodParams m;
     m.method = Method(state.range(0));
+    int iterations = 0;
     for (auto _ : state) {
         LedFrame leds = dm.solve(target, m);
+        iterations = leds.iterations;
         benchmark::DoNotOptimize(leds.drive.data());
     }
-    state.SetLabel(method_name(m.method));
+    state.SetLabel(method_name(m.method) + (state.range(1) == 1 ? " grey" : " rgb"));
+    state.counters["solver_iterations"] = iterations;
 }
-BENCHMARK(BM_Solve)->Arg(int(Method::seetzen2004))->Arg(int(Method::zerman2016))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_Solve)
+    ->ArgsProduct({{int(Method::seetzen2004), int(Method::zerman2016), int(Method::global_dimming)}, {1, 3}})
+    ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
+void BM_BacklightGrid(benchmark::State& state) {
+    const DualModulation& dm = model();
+    MethodParams m;
+    LedFrame leds = dm.solve(frame(1), m);
+    dm.finalize(leds);
+    for (auto _ : state) {
+        std::vector<float> grid = dm.backlight_grid(leds);
+        benchmark::DoNotOptimize(grid.data());
+    }
+}
+BENCHMARK(BM_BacklightGrid)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 void BM_Compensate(benchmark::State& state) {
     const DualModulation& dm = model();
@@ -82,11 +107,14 @@ void BM_Compensate(benchmark::State& state) {
     LedFrame leds = dm.solve(target, m);
     dm.finalize(leds);
     FrameResult r;
+    dm.compensate_into(target, leds, r);  // untimed: allocates the buffers
     for (auto _ : state) {
         dm.compensate_into(target, leds, r);
         benchmark::DoNotOptimize(r.perceived.data());
     }
     state.SetLabel(state.range(0) == 1 ? "grey" : "rgb");
+    // Streamed per frame: the target read, the perceived image and the LCD codes written.
+    state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(target.pixel_count()) * target.channels() * (4 + 4 + 2));
 }
 BENCHMARK(BM_Compensate)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 

@@ -202,6 +202,71 @@ TEST(HdrLcd, EncoderIsTheNearestCodeInCodeSpace) {
     EXPECT_EQ(e.encode(0.76f), 3);
 }
 
+// The row encoder (the single-step table where it fits, else the two-step one)
+// gives encode()'s code for every u, including each boundary and its float neighbours.
+TEST(HdrLcd, RowEncoderMatchesEncodeAtEveryBoundary) {
+    int with_fine = 0;
+    for (int bits : {1, 4, 8, 10, 12, 16})
+        for (double gamma : {1.0, 2.2, 2.4, 4.0}) {
+            LcdPanel lcd;
+            lcd.bits = bits;
+            lcd.gamma = gamma;
+            const LcdEncoder enc(lcd);
+            with_fine += enc.has_fine();
+            const int max = (1 << bits) - 1;
+            std::vector<float> u;
+            for (int c = 0; c < max; c += std::max(1, max / 4096)) {
+                const float t = float(std::pow((c + 0.5) / max, gamma));
+                for (float v : {std::nextafter(t, 0.0f), t, std::nextafter(t, 2.0f)})
+                    if (v >= 0.0f && v <= 1.0f) u.push_back(v);
+            }
+            for (int k = 0; k <= 20000; ++k) u.push_back(float(std::pow(double(rnd(std::uint32_t(k))), 1.0 + 6.0 * (k % 4))));
+            for (float v : {0.0f, 1e-30f, 1e-12f, 1.0f}) u.push_back(v);
+            std::vector<std::uint16_t> codes(u.size());
+            enc.encode_row(u.data(), int(u.size()), codes.data());
+            int mismatches = 0;
+            for (std::size_t i = 0; i < u.size(); ++i) mismatches += codes[i] != enc.encode(u[i]);
+            EXPECT_EQ(mismatches, 0) << bits << " bits, gamma " << gamma;
+        }
+    // The fast table exists for the usual panels (8-12 bits), not for 16 bits.
+    EXPECT_GE(with_fine, 12);
+    LcdPanel deep;
+    deep.bits = 16;
+    EXPECT_FALSE(LcdEncoder(deep).has_fine());
+    deep.bits = 10;
+    EXPECT_TRUE(LcdEncoder(deep).has_fine());
+}
+
+// The fused pass's LCD codes (vectorized where the CPU allows) are encode() of
+// clamp(Y / B, leak, 1) with B the upsampled backlight, value by value.
+TEST(HdrCompensate, CodesAreTheEncoderOfTheCompensation) {
+    const HdrDisplay d = display_from(small_json("", R"("psf": {"type": "gaussian", "sigma_px": 9})", 10));
+    const DualModulation dm(d);
+    const Image target = hdr_sunlit_scene(96, 64);
+    for (Method m : {Method::seetzen2004, Method::zerman2016}) {
+        MethodParams p;
+        p.method = m;
+        LedFrame leds = dm.solve(target, p);
+        dm.finalize(leds);
+        const FrameResult r = dm.compensate(target, leds);
+        const Image B = dm.backlight_image(r.backlight_grid);
+        const LcdEncoder enc(d.lcd);
+        const float leak = float(d.lcd.leakage), peak = float(d.backlight.peak_nits);
+        int mismatches = 0;
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 96; ++x) {
+                const float b = B.at(x, y, 0);
+                const float ib = b > 0.0f ? 1.0f / b : 1e30f;
+                for (int c = 0; c < 3; ++c) {
+                    const float T = std::min(std::max(target.at(x, y, c), 0.0f), peak) * ib;
+                    const float u = (std::min(std::max(T, leak), 1.0f) - leak) * (1.0f / (1.0f - leak));
+                    mismatches += r.lcd.at(x, y, c) != enc.encode(u);
+                }
+            }
+        EXPECT_EQ(mismatches, 0) << method_name(m);
+    }
+}
+
 TEST(HdrCompensate, ReproducesInRangeTargetsAndAgreesWithSimulate) {
     const HdrDisplay d = display_from(small_json("", R"("psf": {"type": "gaussian", "sigma_px": 9})", 12));
     const DualModulation dm(d);

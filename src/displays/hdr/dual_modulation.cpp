@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <limits>
 
+#include <immintrin.h>
+
 #include "core/error.h"
 #include "core/parallel.h"
 #include "perception/filter.h"
@@ -41,6 +43,34 @@ LcdEncoder::LcdEncoder(const LcdPanel& lcd) : max_code_((1 << lcd.bits) - 1) {
     // u = 1 falls at the start of the last bin, whose code must then be the top one.
     CD_ASSERT(table_.back() == max_code_, "LCD encoder table top {}", table_.back());
     for (std::size_t i = 0; i + 1 < table_.size(); ++i) max_scan_ = std::max(max_scan_, int(table_[i + 1]) - int(table_[i]));
+
+    // The single-step table: bins of bits + 2 kept mantissa bits hold at most one
+    // boundary on gamma panels (fewer than one code step per bin at any u); the
+    // first bin is the one below the bin of the first boundary.
+    // (At least 8 kept bits, so that an offset fits in 16 bits.)
+    const int fine_shift = 23 - std::max(lcd.bits + 2, 8);
+    const std::uint32_t first_boundary_bin = bits_of(threshold_[0]) >> fine_shift;
+    if (fine_shift >= 1 && first_boundary_bin >= 1) {
+        const std::uint32_t first = first_boundary_bin - 1, last = bits_of(1.0f) >> fine_shift;
+        if (last - first + 1 <= (1u << 19)) {
+            std::vector<std::uint32_t> fine(last - first + 1);
+            bool single = true;
+            fine[0] = std::uint32_t(1u << fine_shift) << 16;  // code 0, no boundary
+            for (std::uint32_t i = 1; i < fine.size() && single; ++i) {
+                const std::uint32_t lower = (first + i) << fine_shift;
+                const int c0 = search(0, max_code_, std::bit_cast<float>(lower));
+                const int c1 = i + 1 < fine.size() ? search(0, max_code_, std::bit_cast<float>((first + i + 1) << fine_shift)) : c0;
+                single = c1 - c0 <= 1;
+                const std::uint32_t offset = c1 > c0 ? bits_of(threshold_[std::size_t(c0)]) - lower : (1u << fine_shift);
+                fine[i] = std::uint32_t(c0) | (offset << 16);
+            }
+            if (single) {
+                fine_ = std::move(fine);
+                fine_shift_ = fine_shift;
+                fine_base_ = first;
+            }
+        }
+    }
 }
 
 // --- small grid operations for the solvers ---
@@ -88,25 +118,66 @@ struct CellStats {
         return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
     }
 
-    // Mean PU21 error of the cell's pixels shown on backlight B: positive where the
-    // LCD clips (Y > B), negative where it cannot darken (Y < B leak); each octave
-    // of the histogram stands for its pixels at their mean luminance.
-    float pu_error(int channel, int gx, int gy, float B, float leak) const {
+    // The mean luminance of every histogram octave and its PU21 value, for pu_error
+    // (they do not change during the refinement).
+    std::vector<float> hist_mean, hist_pu;
+    void prepare_pu() {
+        hist_mean.assign(hist_sum.size(), 0.0f);
+        hist_pu.assign(hist_sum.size(), 0.0f);
+        for (std::size_t k = 0; k < hist_sum.size(); ++k)
+            if (hist_count[k]) {
+                hist_mean[k] = hist_sum[k] / float(hist_count[k]);
+                hist_pu[k] = pu21_fast(hist_mean[k]);
+            }
+    }
+
+    // Mean PU21 error of the cell's pixels shown on backlight B (pu_b = its PU21 value):
+    // positive where the LCD clips (Y > B), negative where it cannot darken (Y < B leak);
+    // each octave of the histogram stands for its pixels at their mean luminance.
+    // Needs prepare_pu().
+    float pu_error(int channel, int gx, int gy, float B, float pu_b, float leak) const {
         const std::size_t cell = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
         const std::size_t base = ((std::size_t(channel) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
         double acc = 0;
-        const float pu_b = pu21_fast(B), pu_black = pu21_fast(B * leak);
+        const float black = B * leak;
+        float pu_black = 0;
+        bool have_black = false;
         for (int b = 0; b < kOctaves; ++b) {
             const std::uint32_t n = hist_count[base + std::size_t(b)];
             if (!n) continue;
-            const float y = hist_sum[base + std::size_t(b)] / float(n);
-            if (y > B) acc += double(n) * (pu21_fast(y) - pu_b);
-            else if (y < B * leak) acc += double(n) * (pu21_fast(y) - pu_black);
+            const float y = hist_mean[base + std::size_t(b)];
+            if (y > B) acc += double(n) * (hist_pu[base + std::size_t(b)] - pu_b);
+            else if (y < black) {
+                if (!have_black) {
+                    pu_black = pu21_fast(black);
+                    have_black = true;
+                }
+                acc += double(n) * (hist_pu[base + std::size_t(b)] - pu_black);
+            }
         }
         return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
     }
 };
 
+// Value selects (not std::max's reference select), which the vectorizer if-converts.
+inline float vmax(float a, float b) { return a > b ? a : b; }
+inline float vmin(float a, float b) { return a < b ? a : b; }
+
+// One row's LED drive luminance of LED channel lc, clamped to [0, peak]: a
+// channel of RGB LEDs, max(R, G, B) for white LEDs under an RGB LCD.
+void drive_row(const float* __restrict row, int W, int ch, int led_channels, int lc, float peak, float* __restrict out) {
+    if (ch == 1) {
+        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(row[x], 0.0f), peak);
+    } else if (led_channels == 3) {
+        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(row[3 * x + lc], 0.0f), peak);
+    } else {
+        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(vmax(row[3 * x], vmax(row[3 * x + 1], row[3 * x + 2])), 0.0f), peak);
+    }
+}
+
+// The one pass over the frame for the solvers. Per band of cell rows the drive
+// luminance is summed and maximized per pixel column (vector work, no serial
+// dependency), and reduced to cells once at the end of the band.
 CellStats cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak, bool histograms) {
     const int gw = model.grid_width(), gh = model.grid_height(), cell = model.cell();
     const int W = target.width(), H = target.height(), ch = target.channels();
@@ -120,70 +191,61 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
     if (histograms) s.hist_sum.assign(std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves, 0.0f);
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
+    const std::size_t Wz = std::size_t(W);
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
-        std::vector<double> sum(std::size_t(gw) * std::size_t(led_channels), 0.0);
-        std::vector<float> mx(sum.size(), 0.0f);
-        std::vector<int> count(std::size_t(gw), 0);
+        std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
+        std::vector<std::int32_t> bins(histograms ? Wz : 0);
         std::vector<std::uint32_t> sampled(std::size_t(gw), 0);
         for (int y = y0; y < y1; ++y) {
             const float* row = target.row(y);
-            for (int gx = 0; gx < gw; ++gx) {
-                const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
-                count[std::size_t(gx)] += x1 - x0;
-                for (int lc = 0; lc < led_channels; ++lc) {
-                    double acc = 0;
-                    float m = 0;
+            for (int lc = 0; lc < led_channels; ++lc) {
+                drive_row(row, W, ch, led_channels, lc, peak, drive.data());
+                float* __restrict cs = colsum.data() + std::size_t(lc) * Wz;
+                float* __restrict cm = colmax.data() + std::size_t(lc) * Wz;
+                const float* __restrict dv = drive.data();
+                for (int x = 0; x < W; ++x) {
+                    cs[x] += dv[x];
+                    cm[x] = vmax(cm[x], dv[x]);
+                }
+                if (!histograms || (y & 1) != 0) continue;
+                // The histogram from every other pixel of every other row: a quarter
+                // of the scatter work, hundreds of samples per cell all the same.
+                std::int32_t* __restrict bn = bins.data();
+                for (int x = 0; x < W; ++x) {
+                    const std::int32_t b = std::int32_t(std::bit_cast<std::uint32_t>(dv[x]) >> 23) - 127 + kOctaveBias;
+                    bn[x] = b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
+                }
+                for (int gx = 0; gx < gw; ++gx) {
+                    const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
                     const std::size_t hb = ((std::size_t(lc) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
-                    float* hs = histograms ? s.hist_sum.data() + hb : nullptr;
-                    std::uint32_t* hc = histograms ? s.hist_count.data() + hb : nullptr;
-                    auto value = [&](int x) {
-                        const float* p = row + std::size_t(x) * std::size_t(ch);
-                        float v;
-                        if (led_channels == 3) v = p[ch == 1 ? 0 : lc];
-                        else if (ch == 1) v = p[0];
-                        else v = std::max(p[0], std::max(p[1], p[2]));
-                        return std::min(std::max(v, 0.0f), peak);
-                    };
-                    if (histograms && (y & 1) == 0) {
-                        // The histogram from every other pixel of every other row: a quarter
-                        // of the scatter work, hundreds of samples per cell all the same.
-                        float a = 0;
-                        for (int x = x0; x < x1; ++x) {
-                            const float v = value(x);
-                            a += v;
-                            m = std::max(m, v);
-                        }
-                        acc += a;
-                        for (int x = x0; x < x1; x += 2) {
-                            const float v = value(x);
-                            const int b = std::clamp(int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias, 0, kOctaves - 1);
-                            hs[b] += v;
-                            ++hc[b];
-                        }
-                        if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0 + 1) / 2);
-                    } else {
-                        float a = 0;  // a cell row: few enough values for a float sum
-                        for (int x = x0; x < x1; ++x) {
-                            const float v = value(x);
-                            a += v;
-                            m = std::max(m, v);
-                        }
-                        acc += a;
+                    float* hs = s.hist_sum.data() + hb;
+                    std::uint32_t* hc = s.hist_count.data() + hb;
+                    for (int x = x0; x < x1; x += 2) {
+                        hs[bn[x]] += dv[x];
+                        ++hc[bn[x]];
                     }
-                    sum[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)] += acc;
-                    float& mm = mx[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)];
-                    mm = std::max(mm, m);
+                    if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0 + 1) / 2);
                 }
             }
         }
-        for (int lc = 0; lc < led_channels; ++lc)
-            for (int gx = 0; gx < gw; ++gx) {
-                const std::size_t k = std::size_t(lc) * std::size_t(gw) + std::size_t(gx);
-                s.mean[std::size_t(lc)].at(gx, int(gy)) = count[std::size_t(gx)] ? float(sum[k] / count[std::size_t(gx)]) : 0.0f;
-                s.pixels[std::size_t(gy) * std::size_t(gw) + std::size_t(gx)] = sampled[std::size_t(gx)];
-                s.max[std::size_t(lc)].at(gx, int(gy)) = mx[k];
+        for (int gx = 0; gx < gw; ++gx) {
+            const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
+            const double count = double(x1 - x0) * double(y1 - y0);
+            for (int lc = 0; lc < led_channels; ++lc) {
+                const float* cs = colsum.data() + std::size_t(lc) * Wz;
+                const float* cm = colmax.data() + std::size_t(lc) * Wz;
+                double sum = 0;
+                float m = 0;
+                for (int x = x0; x < x1; ++x) {
+                    sum += cs[x];
+                    m = vmax(m, cm[x]);
+                }
+                s.mean[std::size_t(lc)].at(gx, int(gy)) = count > 0 ? float(sum / count) : 0.0f;
+                s.max[std::size_t(lc)].at(gx, int(gy)) = m;
             }
+            s.pixels[std::size_t(gy) * std::size_t(gw) + std::size_t(gx)] = sampled[std::size_t(gx)];
+        }
     });
     return s;
 }
@@ -336,7 +398,8 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
         apply_power_cap(display_.power, out);
         return out;
     }
-    const CellStats stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
+    CellStats stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
+    if (m.method == Method::zerman2016) stats.prepare_pu();
     for (int c = 0; c < lc; ++c) {
         float* d = out.drive.data() + std::size_t(c) * std::size_t(n);
         const Grid& mean = stats.mean[std::size_t(c)];
@@ -402,7 +465,7 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
                 out.final_change_pu = change;
                 if (it > 0 && change < m.tolerance_pu) break;
                 for (std::size_t k = 0; k < grid.size(); ++k)
-                    err[k] = stats.pu_error(c, int(k % std::size_t(gw)), int(k / std::size_t(gw)), grid[k], leak);
+                    err[k] = stats.pu_error(c, int(k % std::size_t(gw)), int(k / std::size_t(gw)), grid[k], pu_prev[k], leak);
                 solver_->gather(err, num);
                 for (int i = 0; i < n; ++i) {
                     const float e = norm[std::size_t(i)] > 0 ? num[std::size_t(i)] / norm[std::size_t(i)] : 0.0f;
@@ -442,20 +505,38 @@ struct RowBacklight {
 
 namespace {
 // One row of the LCD compensation for white LEDs (one backlight value per pixel):
-// three simple passes over the row so that the arithmetic ones vectorize and the
-// table lookup of the encoder runs alone.
-// Value selects (not std::max's reference select), which the vectorizer if-converts.
-inline float vmax(float a, float b) { return a > b ? a : b; }
-inline float vmin(float a, float b) { return a < b ? a : b; }
+// simple passes over the row so that the arithmetic ones vectorize and the
+// table lookups of the encoder run alone.
 
+// The buffers and constants of one row of the white-LED compensation.
+struct RowJob {
+    const float* in;   // target row, CH values per pixel
+    const float* B;    // backlight per pixel
+    int W;
+    float leak, peak, reflected;
+    const LcdEncoder* enc;
+    std::uint16_t* codes;  // CH per pixel
+    float* out;            // CH per pixel
+    float* u;              // scratch, CH * W: relative LCD response wanted
+    float* t;              // scratch, CH * W: transmittance wanted (unclamped)
+    float* ib;             // scratch, W: 1 / B
+    float* bx;             // scratch, CH * W: B per value (CH = 3)
+};
+
+// The arithmetic passes (vectorized by the compiler): 1 / B, T, u, the clipping counts.
 template <int CH>
-[[gnu::always_inline]] inline void compensate_row_white(const float* __restrict in, const float* __restrict B, int W, float leak, float peak, float reflected,
-                          const LcdEncoder& enc, std::uint16_t* __restrict codes, float* __restrict out, float* __restrict u,
-                          float* __restrict t, float* __restrict ib, CompensationStats& s) {
+[[gnu::always_inline]] inline void compensate_row_arith(const RowJob& j, CompensationStats& s) {
     constexpr float kTol = 1e-3f;
+    const int W = j.W;
+    const float leak = j.leak, peak = j.peak;
     const float inv_range = 1.0f / (1.0f - leak), hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
-    // Simple passes over the row so that the arithmetic ones vectorize. With no
-    // backlight (B = 0) any light counts as clipped (1 / B taken as 1e30).
+    const float* __restrict in = j.in;
+    const float* __restrict B = j.B;
+    float* __restrict ib = j.ib;
+    float* __restrict t = j.t;
+    float* __restrict u = j.u;
+    float* __restrict bx = j.bx;
+    // With no backlight (B = 0) any light counts as clipped (1 / B taken as 1e30).
     // (The division is unconditional so that it vectorizes: a conditional one may trap.)
     for (int x = 0; x < W; ++x) {
         const float r = 1.0f / vmax(B[x], 1e-30f);
@@ -466,6 +547,7 @@ template <int CH>
             const float T = vmin(vmax(in[CH * x + c], 0.0f), peak) * ib[x];
             t[CH * x + c] = T;
             u[CH * x + c] = (vmin(vmax(T, leak), 1.0f) - leak) * inv_range;
+            if constexpr (CH > 1) bx[CH * x + c] = B[x];
         }
     int bright = 0, black = 0, any = 0, above = 0;
     for (int x = 0; x < W; ++x) {
@@ -481,39 +563,82 @@ template <int CH>
         any += pb | pk;
         above += ymax > over;
     }
-    enc.encode_row(u, CH * W, codes);
-    const float* tt = enc.transmittance().data();
-    for (int x = 0; x < W; ++x)
-        for (int c = 0; c < CH; ++c) out[CH * x + c] = B[x] * tt[codes[CH * x + c]] + reflected;
     s.clipped_bright += std::size_t(bright);
     s.raised_black += std::size_t(black);
     s.clipped_any += std::size_t(any);
     s.above_peak += std::size_t(above);
 }
 
+// Encode and shade, portable: codes from u, out = b * transmittance(code) + reflected.
+void encode_shade_baseline(const float* u, const float* b, int n, const LcdEncoder& enc, float reflected,
+                           std::uint16_t* __restrict codes, float* __restrict out) {
+    enc.encode_row(u, n, codes);
+    const float* tt = enc.transmittance().data();
+    for (int k = 0; k < n; ++k) out[k] = b[k] * tt[codes[k]] + reflected;
+}
+
+// The same with AVX2, 8 values at a time: one gather of the single-step table,
+// one of the transmittance; results bit-identical to the portable form (no FMA:
+// the forward model must round exactly as simulate() does). Outputs go straight
+// to memory (non-temporal stores) when aligned: nothing reads them soon, and it
+// saves reading every output line before writing it.
+[[gnu::target("avx2")]] void encode_shade_avx2(const float* u, const float* b, int n, const LcdEncoder& enc, float reflected,
+                                               std::uint16_t* __restrict codes, float* __restrict out) {
+    const LcdEncoder::Fine f = enc.fine();
+    const int* entries = reinterpret_cast<const int*>(f.entries);
+    const float* tt = enc.transmittance().data();
+    const __m128i shift = _mm_cvtsi32_si128(f.shift);
+    const __m256i base = _mm256_set1_epi32(int(f.base)), low16 = _mm256_set1_epi32(0xFFFF),
+                  mask = _mm256_set1_epi32(int((1u << f.shift) - 1u)), one = _mm256_set1_epi32(1);
+    const __m256 refl = _mm256_set1_ps(reflected);
+    const bool stream = reinterpret_cast<std::uintptr_t>(out) % 32 == 0 && reinterpret_cast<std::uintptr_t>(codes) % 16 == 0;
+    int k = 0;
+    for (; k + 8 <= n; k += 8) {
+        const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(u + k));
+        const __m256i bin = _mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, shift), base), base);
+        const __m256i e = _mm256_i32gather_epi32(entries, bin, 4);
+        // low bits >= offset, as low > offset - 1 (both below 2^16: signed compare is safe);
+        // a true compare is all ones (-1), so subtracting it steps to the next code.
+        const __m256i step = _mm256_cmpgt_epi32(_mm256_and_si256(v, mask), _mm256_sub_epi32(_mm256_srli_epi32(e, 16), one));
+        const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, low16), step);
+        const __m256 o = _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(b + k), _mm256_i32gather_ps(tt, c, 4)), refl);
+        const __m128i packed = _mm_packus_epi32(_mm256_castsi256_si128(c), _mm256_extracti128_si256(c, 1));
+        if (stream) {
+            _mm256_stream_ps(out + k, o);
+            _mm_stream_si128(reinterpret_cast<__m128i*>(codes + k), packed);
+        } else {
+            _mm256_storeu_ps(out + k, o);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(codes + k), packed);
+        }
+    }
+    if (stream) _mm_sfence();
+    if (k < n) encode_shade_baseline(u + k, b + k, n - k, enc, reflected, codes + k, out + k);
+}
+
 // The row pass for the baseline ISA and for AVX2 (8 floats per vector and
 // hardware gathers for the table lookups), chosen once at run time;
-// COMPDISP_NO_AVX2 forces the baseline. No FMA: the forward model must round
-// exactly as simulate() does.
-#define COMPDISP_ROW_ARGS                                                                                              \
-    const float *in, const float *B, int W, float leak, float peak, float reflected, const LcdEncoder &enc,            \
-        std::uint16_t *codes, float *out, float *u, float *t, float *ib, CompensationStats &s
-#define COMPDISP_ROW_CALL in, B, W, leak, peak, reflected, enc, codes, out, u, t, ib, s
-template <int CH>
-void row_baseline(COMPDISP_ROW_ARGS) { compensate_row_white<CH>(COMPDISP_ROW_CALL); }
-template <int CH>
-[[gnu::target("avx2")]] void row_avx2(COMPDISP_ROW_ARGS) { compensate_row_white<CH>(COMPDISP_ROW_CALL); }
+// COMPDISP_NO_AVX2 forces the baseline.
 bool use_avx2() {
     static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
     return yes;
 }
 template <int CH>
-void compensate_row(COMPDISP_ROW_ARGS) {
-    if (use_avx2()) row_avx2<CH>(COMPDISP_ROW_CALL);
-    else row_baseline<CH>(COMPDISP_ROW_CALL);
+void row_baseline(const RowJob& j, CompensationStats& s) {
+    compensate_row_arith<CH>(j, s);
+    encode_shade_baseline(j.u, CH > 1 ? j.bx : j.B, CH * j.W, *j.enc, j.reflected, j.codes, j.out);
 }
-#undef COMPDISP_ROW_ARGS
-#undef COMPDISP_ROW_CALL
+template <int CH>
+[[gnu::target("avx2")]] void row_avx2(const RowJob& j, CompensationStats& s) {
+    compensate_row_arith<CH>(j, s);
+    const float* b = CH > 1 ? j.bx : j.B;
+    if (j.enc->has_fine()) encode_shade_avx2(j.u, b, CH * j.W, *j.enc, j.reflected, j.codes, j.out);
+    else encode_shade_baseline(j.u, b, CH * j.W, *j.enc, j.reflected, j.codes, j.out);
+}
+template <int CH>
+void compensate_row(const RowJob& j, CompensationStats& s) {
+    if (use_avx2()) row_avx2<CH>(j, s);
+    else row_baseline<CH>(j, s);
+}
 }  // namespace
 
 FrameResult DualModulation::compensate(const Image& target, const LedFrame& leds) const {
@@ -547,7 +672,8 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     parallel_for(0, chunks, [&](std::int64_t k) {
         RowBacklight rb(sim.grid_width(), lc);
         std::vector<float> brow(static_cast<std::size_t>(W)), ibuf(static_cast<std::size_t>(W)),
-            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)), tbuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch));
+            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)), tbuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)),
+            bxbuf(ch > 1 ? static_cast<std::size_t>(W) * static_cast<std::size_t>(ch) : 0);
         CompensationStats s;
         const int y0 = int(k) * chunk_rows, y1 = std::min(H, y0 + chunk_rows);
         for (int y = y0; y < y1; ++y) {
@@ -562,10 +688,9 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                     const int i0 = cols.i0[std::size_t(x)];
                     brow[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
-                if (ch == 1)
-                    compensate_row<1>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
-                else
-                    compensate_row<3>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
+                const RowJob job{in, brow.data(), W, leak, peak, reflected, &encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), bxbuf.data()};
+                if (ch == 1) compensate_row<1>(job, s);
+                else compensate_row<3>(job, s);
                 continue;
             }
             for (int x = 0; x < W; ++x) {

@@ -38,15 +38,20 @@ public:
         return std::uint16_t(c);
     }
     // encode() over a row, with the tables held in locals (the compiler cannot
-    // prove that the code stores leave the tables alone).
+    // prove that the code stores leave the tables alone). u must be in [0, 1].
     void encode_row(const float* __restrict u, int n, std::uint16_t* __restrict codes) const {
+        if (!fine_.empty()) {
+            const Fine f = fine();
+            const std::uint32_t mask = (1u << f.shift) - 1u;
+            for (int k = 0; k < n; ++k) codes[k] = f.encode(bits_of(u[k]), mask);
+            return;
+        }
         const float* thr = threshold_.data();
         const std::uint16_t* tab = table_.data();
         const int shift = shift_;
         const std::uint32_t base = base_;
         if (max_scan_ <= 2) {
-            // At most two boundaries inside any bin: two branch-free steps (vectorizable).
-            // u is in [0, 1] here (the compensation clamps it).
+            // At most two boundaries inside any bin: two branch-free steps.
             for (int k = 0; k < n; ++k) {
                 const float v = u[k];
                 const std::uint32_t b = bits_of(v) >> shift;
@@ -59,6 +64,24 @@ public:
         }
         for (int k = 0; k < n; ++k) codes[k] = encode(u[k]);
     }
+    // The single-step table, where it is small enough (at most 2^19 bins) and fine
+    // enough (at most one code boundary per bin): per bin of the float's bits >> shift,
+    // the code of the bin's lower edge (low 16 bits) and the low-bit offset of the one
+    // boundary inside the bin (high 16 bits; 2^shift: none). The code of u in [0, 1] is
+    // then c0 + (low bits >= offset), exactly: non-negative floats order as their bits.
+    // Bin 0 also takes everything below the first bin, all of it under the first boundary.
+    struct Fine {
+        const std::uint32_t* entries;
+        int shift;
+        std::uint32_t base;
+        std::uint16_t encode(std::uint32_t ubits, std::uint32_t mask) const {
+            const std::uint32_t b = ubits >> shift;
+            const std::uint32_t e = entries[(b > base ? b : base) - base];
+            return std::uint16_t((e & 0xFFFFu) + ((ubits & mask) >= (e >> 16) ? 1u : 0u));
+        }
+    };
+    bool has_fine() const { return !fine_.empty(); }
+    Fine fine() const { return {fine_.data(), fine_shift_, fine_base_}; }
     // leak + (1 - leak) r(code), the LCD's transmittance factor.
     const std::vector<float>& transmittance() const { return transmittance_; }
     int max_code() const { return max_code_; }
@@ -83,6 +106,9 @@ private:
     std::vector<std::uint16_t> table_;  // per bin: the code of the bin's lower edge
     std::uint32_t base_ = 0;
     int max_scan_ = 0;  // most boundaries inside one bin
+    std::vector<std::uint32_t> fine_;  // the single-step table (empty where it does not fit)
+    int fine_shift_ = 0;
+    std::uint32_t fine_base_ = 0;
 };
 
 // LED drive values of one frame: relative drive in [0, 1] per LED and channel
