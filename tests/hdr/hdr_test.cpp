@@ -17,6 +17,7 @@
 #include "displays/hdr/evaluate.h"
 #include "displays/hdr/params.h"
 #include "perception/metrics.h"
+#include "perception/pu21.h"
 
 namespace compdisp::hdr {
 namespace {
@@ -265,6 +266,18 @@ TEST(HdrCompensate, CodesAreTheEncoderOfTheCompensation) {
             }
         EXPECT_EQ(mismatches, 0) << method_name(m);
     }
+}
+
+// The table PU21 used by the solver and the halo metric, against the formula.
+TEST(HdrPu21Fast, WithinOneHundredthOfPu21) {
+    double worst = 0;
+    for (int k = 0; k <= 100000; ++k) {
+        const double nits = std::pow(10.0, -3.0 + 8.0 * k / 100000.0);  // 0.001 ... 100000 cd/m², beyond both ends
+        worst = std::max(worst, std::abs(double(pu21_fast(float(nits))) - pu21_encode(nits)));
+    }
+    EXPECT_LT(worst, 0.01);
+    EXPECT_FLOAT_EQ(pu21_fast(0.0f), float(pu21_encode(0.0)));
+    EXPECT_FLOAT_EQ(pu21_fast(1e6f), float(pu21_encode(1e6)));
 }
 
 TEST(HdrCompensate, ReproducesInRangeTargetsAndAgreesWithSimulate) {

@@ -118,17 +118,28 @@ struct CellStats {
         return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
     }
 
-    // The mean luminance of every histogram octave and its PU21 value, for pu_error
-    // (they do not change during the refinement).
-    std::vector<float> hist_mean, hist_pu;
+    // The non-empty octaves of every cell (in octave order) with their pixel count,
+    // mean luminance and its PU21 value, for pu_error: they do not change during the
+    // refinement, which then visits a few octaves per cell instead of all of them.
+    struct Octave {
+        float count, mean, pu;
+    };
+    std::vector<Octave> octaves;
+    std::vector<std::uint32_t> octaves_begin;  // per (channel, cell), and one past the end
     void prepare_pu() {
-        hist_mean.assign(hist_sum.size(), 0.0f);
-        hist_pu.assign(hist_sum.size(), 0.0f);
-        for (std::size_t k = 0; k < hist_sum.size(); ++k)
-            if (hist_count[k]) {
-                hist_mean[k] = hist_sum[k] / float(hist_count[k]);
-                hist_pu[k] = pu21_fast(hist_mean[k]);
+        const std::size_t cells = hist_sum.size() / kOctaves;
+        octaves.clear();
+        octaves_begin.assign(cells + 1, 0);
+        for (std::size_t cell = 0; cell < cells; ++cell) {
+            octaves_begin[cell] = std::uint32_t(octaves.size());
+            for (std::size_t b = 0; b < kOctaves; ++b) {
+                const std::size_t k = cell * kOctaves + b;
+                if (!hist_count[k]) continue;
+                const float y = hist_sum[k] / float(hist_count[k]);
+                octaves.push_back({float(hist_count[k]), y, pu21_fast(y)});
             }
+        }
+        octaves_begin[cells] = std::uint32_t(octaves.size());
     }
 
     // Mean PU21 error of the cell's pixels shown on backlight B (pu_b = its PU21 value):
@@ -137,22 +148,20 @@ struct CellStats {
     // Needs prepare_pu().
     float pu_error(int channel, int gx, int gy, float B, float pu_b, float leak) const {
         const std::size_t cell = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
-        const std::size_t base = ((std::size_t(channel) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
+        const std::size_t index = std::size_t(channel) * std::size_t(gh) * std::size_t(gw) + cell;
         double acc = 0;
         const float black = B * leak;
         float pu_black = 0;
         bool have_black = false;
-        for (int b = 0; b < kOctaves; ++b) {
-            const std::uint32_t n = hist_count[base + std::size_t(b)];
-            if (!n) continue;
-            const float y = hist_mean[base + std::size_t(b)];
-            if (y > B) acc += double(n) * (hist_pu[base + std::size_t(b)] - pu_b);
-            else if (y < black) {
+        for (std::uint32_t o = octaves_begin[index]; o < octaves_begin[index + 1]; ++o) {
+            const Octave& oc = octaves[o];
+            if (oc.mean > B) acc += double(oc.count) * (oc.pu - pu_b);
+            else if (oc.mean < black) {
                 if (!have_black) {
                     pu_black = pu21_fast(black);
                     have_black = true;
                 }
-                acc += double(n) * (hist_pu[base + std::size_t(b)] - pu_black);
+                acc += double(oc.count) * (oc.pu - pu_black);
             }
         }
         return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
@@ -307,20 +316,38 @@ double pitch_of(const HdrDisplay& d) { return 0.5 * (d.backlight.layout.pitch_x 
 }  // namespace
 
 float pu21_fast(float nits) {
-    // PU21 on a table of log10 luminance over its clamped range [0.005, 10000] cd/m².
-    constexpr int kN = 4096;
-    static const std::vector<float> table = [] {
-        std::vector<float> t(kN + 1);
-        const double l0 = std::log10(kPu21MinNits), l1 = std::log10(kPu21MaxNits);
-        for (int i = 0; i <= kN; ++i) t[std::size_t(i)] = float(pu21_encode(std::pow(10.0, l0 + (l1 - l0) * i / kN)));
-        return t;
+    // PU21 on a table indexed by the float's bits: 256 bins per octave over PU21's
+    // clamped range [0.005, 10000] cd/m², each bin holding the value at its lower
+    // edge and the slope to the next edge (|error| < 0.01 PU, and no logarithm).
+    constexpr int kShift = 15;  // 8 mantissa bits kept
+    struct Table {
+        std::uint32_t first, last;  // bins of the range's ends
+        std::vector<float> value, slope;
+    };
+    static const Table t = [] {
+        Table tab;
+        tab.first = std::bit_cast<std::uint32_t>(float(kPu21MinNits)) >> kShift;
+        tab.last = std::bit_cast<std::uint32_t>(float(kPu21MaxNits)) >> kShift;
+        const std::size_t n = tab.last - tab.first + 1;
+        tab.value.resize(n);
+        tab.slope.resize(n);
+        auto edge = [&](std::size_t i) { return double(std::bit_cast<float>(std::uint32_t(tab.first + i) << kShift)); };
+        for (std::size_t i = 0; i < n; ++i) {
+            // The line through the bin's part inside the range (the end bins straddle its ends).
+            const double x0 = edge(i), a = std::max(x0, kPu21MinNits), b = std::min(edge(i + 1), kPu21MaxNits);
+            const double slope = (pu21_encode(b) - pu21_encode(a)) / (b - a);
+            tab.value[i] = float(pu21_encode(a) - slope * (a - x0));
+            tab.slope[i] = float(slope);
+        }
+        return tab;
     }();
-    static const float l0 = float(std::log10(kPu21MinNits)), scale = float(kN / (std::log10(kPu21MaxNits) - std::log10(kPu21MinNits)));
-    if (!(nits > float(kPu21MinNits))) return table[0];
-    if (nits >= float(kPu21MaxNits)) return table[kN];
-    const float f = (std::log10(nits) - l0) * scale;
-    const int i = std::min(int(f), kN - 1);
-    return table[std::size_t(i)] + (table[std::size_t(i) + 1] - table[std::size_t(i)]) * (f - float(i));
+    static const float lo = float(pu21_encode(kPu21MinNits)), hi = float(pu21_encode(kPu21MaxNits));
+    if (!(nits > float(kPu21MinNits))) return lo;
+    if (nits >= float(kPu21MaxNits)) return hi;
+    const std::uint32_t bits = std::bit_cast<std::uint32_t>(nits);
+    const std::size_t i = (bits >> kShift) - t.first;
+    const float x0 = std::bit_cast<float>((bits >> kShift) << kShift);
+    return t.value[i] + t.slope[i] * (nits - x0);
 }
 
 void temporal_filter(const TemporalFilter& f, const std::vector<float>& previous, std::vector<float>& drive) {
@@ -517,46 +544,37 @@ struct RowJob {
     const LcdEncoder* enc;
     std::uint16_t* codes;  // CH per pixel
     float* out;            // CH per pixel
-    float* u;              // scratch, CH * W: relative LCD response wanted
-    float* t;              // scratch, CH * W: transmittance wanted (unclamped)
+    float* u;              // scratch, CH * W: relative LCD response wanted (portable path)
     float* ib;             // scratch, W: 1 / B
-    float* bx;             // scratch, CH * W: B per value (CH = 3)
+    float* bx;             // scratch, CH * W: B per value (portable path, CH = 3)
 };
 
-// The arithmetic passes (vectorized by the compiler): 1 / B, T, u, the clipping counts.
+// 1 / B per pixel and the clipping counts. The counts need only each pixel's
+// largest and smallest channel: T = clamp(Y) / B is monotonic in Y, and so is
+// its float rounding.
 template <int CH>
-[[gnu::always_inline]] inline void compensate_row_arith(const RowJob& j, CompensationStats& s) {
-    constexpr float kTol = 1e-3f;
+[[gnu::always_inline]] inline void row_stats(const RowJob& j, CompensationStats& s) {
+    constexpr float kTol = 1e-3f;  // relative slack before a pixel counts as clipped
     const int W = j.W;
     const float leak = j.leak, peak = j.peak;
-    const float inv_range = 1.0f / (1.0f - leak), hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
+    const float hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
     const float* __restrict in = j.in;
     const float* __restrict B = j.B;
     float* __restrict ib = j.ib;
-    float* __restrict t = j.t;
-    float* __restrict u = j.u;
-    float* __restrict bx = j.bx;
     // With no backlight (B = 0) any light counts as clipped (1 / B taken as 1e30).
     // (The division is unconditional so that it vectorizes: a conditional one may trap.)
     for (int x = 0; x < W; ++x) {
         const float r = 1.0f / vmax(B[x], 1e-30f);
         ib[x] = B[x] > 0.0f ? r : 1e30f;
     }
-    for (int x = 0; x < W; ++x)
-        for (int c = 0; c < CH; ++c) {
-            const float T = vmin(vmax(in[CH * x + c], 0.0f), peak) * ib[x];
-            t[CH * x + c] = T;
-            u[CH * x + c] = (vmin(vmax(T, leak), 1.0f) - leak) * inv_range;
-            if constexpr (CH > 1) bx[CH * x + c] = B[x];
-        }
     int bright = 0, black = 0, any = 0, above = 0;
     for (int x = 0; x < W; ++x) {
-        float tmax = t[CH * x], tmin = t[CH * x], ymax = in[CH * x];
+        float ymax = in[CH * x], ymin = in[CH * x];
         for (int c = 1; c < CH; ++c) {
-            tmax = vmax(tmax, t[CH * x + c]);
-            tmin = vmin(tmin, t[CH * x + c]);
             ymax = vmax(ymax, in[CH * x + c]);
+            ymin = vmin(ymin, in[CH * x + c]);
         }
+        const float tmax = vmin(vmax(ymax, 0.0f), peak) * ib[x], tmin = vmin(vmax(ymin, 0.0f), peak) * ib[x];
         const int pb = tmax > hi, pk = (tmin < lo) & (B[x] > 0.0f);
         bright += pb;
         black += pk;
@@ -569,6 +587,12 @@ template <int CH>
     s.above_peak += std::size_t(above);
 }
 
+// The relative response wanted, u = (clamp(T, leak, 1) - leak) / (1 - leak), per value.
+inline float wanted_response(float y, float ib, float leak, float peak, float inv_range) {
+    const float T = vmin(vmax(y, 0.0f), peak) * ib;
+    return (vmin(vmax(T, leak), 1.0f) - leak) * inv_range;
+}
+
 // Encode and shade, portable: codes from u, out = b * transmittance(code) + reflected.
 void encode_shade_baseline(const float* u, const float* b, int n, const LcdEncoder& enc, float reflected,
                            std::uint16_t* __restrict codes, float* __restrict out) {
@@ -577,62 +601,108 @@ void encode_shade_baseline(const float* u, const float* b, int n, const LcdEncod
     for (int k = 0; k < n; ++k) out[k] = b[k] * tt[codes[k]] + reflected;
 }
 
-// The same with AVX2, 8 values at a time: one gather of the single-step table,
-// one of the transmittance; results bit-identical to the portable form (no FMA:
-// the forward model must round exactly as simulate() does). Outputs go straight
-// to memory (non-temporal stores) when aligned: nothing reads them soon, and it
-// saves reading every output line before writing it.
-[[gnu::target("avx2")]] void encode_shade_avx2(const float* u, const float* b, int n, const LcdEncoder& enc, float reflected,
-                                               std::uint16_t* __restrict codes, float* __restrict out) {
-    const LcdEncoder::Fine f = enc.fine();
-    const int* entries = reinterpret_cast<const int*>(f.entries);
-    const float* tt = enc.transmittance().data();
-    const __m128i shift = _mm_cvtsi32_si128(f.shift);
-    const __m256i base = _mm256_set1_epi32(int(f.base)), low16 = _mm256_set1_epi32(0xFFFF),
-                  mask = _mm256_set1_epi32(int((1u << f.shift) - 1u)), one = _mm256_set1_epi32(1);
-    const __m256 refl = _mm256_set1_ps(reflected);
-    const bool stream = reinterpret_cast<std::uintptr_t>(out) % 32 == 0 && reinterpret_cast<std::uintptr_t>(codes) % 16 == 0;
-    int k = 0;
-    for (; k + 8 <= n; k += 8) {
-        const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(u + k));
-        const __m256i bin = _mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, shift), base), base);
-        const __m256i e = _mm256_i32gather_epi32(entries, bin, 4);
-        // low bits >= offset, as low > offset - 1 (both below 2^16: signed compare is safe);
-        // a true compare is all ones (-1), so subtracting it steps to the next code.
-        const __m256i step = _mm256_cmpgt_epi32(_mm256_and_si256(v, mask), _mm256_sub_epi32(_mm256_srli_epi32(e, 16), one));
-        const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, low16), step);
-        const __m256 o = _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(b + k), _mm256_i32gather_ps(tt, c, 4)), refl);
-        const __m128i packed = _mm_packus_epi32(_mm256_castsi256_si128(c), _mm256_extracti128_si256(c, 1));
-        if (stream) {
-            _mm256_stream_ps(out + k, o);
-            _mm_stream_si128(reinterpret_cast<__m128i*>(codes + k), packed);
-        } else {
-            _mm256_storeu_ps(out + k, o);
-            _mm_storeu_si128(reinterpret_cast<__m128i*>(codes + k), packed);
+template <int CH>
+void row_baseline(const RowJob& j, CompensationStats& s) {
+    row_stats<CH>(j, s);
+    const float inv_range = 1.0f / (1.0f - j.leak);
+    for (int x = 0; x < j.W; ++x)
+        for (int c = 0; c < CH; ++c) {
+            j.u[CH * x + c] = wanted_response(j.in[CH * x + c], j.ib[x], j.leak, j.peak, inv_range);
+            if constexpr (CH > 1) j.bx[CH * x + c] = j.B[x];
         }
-    }
-    if (stream) _mm_sfence();
-    if (k < n) encode_shade_baseline(u + k, b + k, n - k, enc, reflected, codes + k, out + k);
+    encode_shade_baseline(j.u, CH > 1 ? j.bx : j.B, CH * j.W, *j.enc, j.reflected, j.codes, j.out);
 }
 
-// The row pass for the baseline ISA and for AVX2 (8 floats per vector and
-// hardware gathers for the table lookups), chosen once at run time;
+// The AVX2 form, 8 values at a time, in one pass from the target row to the
+// outputs: T and u, the single-step table (one gather), the transmittance (one
+// gather), the forward model. Bit-identical to the portable form (no FMA: the
+// forward model must round exactly as simulate() does). Outputs go straight to
+// memory (non-temporal stores) when aligned: nothing reads them soon, and it saves
+// reading every output line before writing it.
+struct Avx2Consts {
+    __m128i shift;
+    __m256i base, low16, mask, one;
+    __m256 zero, peak, leak, unit, inv_range, refl;
+    const int* entries;
+    const float* tt;
+};
+
+template <bool Stream>
+[[gnu::target("avx2"), gnu::always_inline]] inline void values8_avx2(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
+                                                                    std::uint16_t* codes, float* out) {
+    const __m256 T = _mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(_mm256_loadu_ps(in), k.zero), k.peak), ib);
+    const __m256 u = _mm256_mul_ps(_mm256_sub_ps(_mm256_min_ps(_mm256_max_ps(T, k.leak), k.unit), k.leak), k.inv_range);
+    const __m256i v = _mm256_castps_si256(u);
+    const __m256i bin = _mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, k.shift), k.base), k.base);
+    const __m256i e = _mm256_i32gather_epi32(k.entries, bin, 4);
+    // low bits >= offset, as low > offset - 1 (both below 2^16: the signed compare is
+    // safe); a true compare is all ones (-1), so subtracting it steps to the next code.
+    const __m256i step = _mm256_cmpgt_epi32(_mm256_and_si256(v, k.mask), _mm256_sub_epi32(_mm256_srli_epi32(e, 16), k.one));
+    const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, k.low16), step);
+    const __m256 o = _mm256_add_ps(_mm256_mul_ps(b, _mm256_i32gather_ps(k.tt, c, 4)), k.refl);
+    const __m128i packed = _mm_packus_epi32(_mm256_castsi256_si128(c), _mm256_extracti128_si256(c, 1));
+    if constexpr (Stream) {
+        _mm256_stream_ps(out, o);
+        _mm_stream_si128(reinterpret_cast<__m128i*>(codes), packed);
+    } else {
+        _mm256_storeu_ps(out, o);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(codes), packed);
+    }
+}
+
+template <int CH, bool Stream>
+[[gnu::target("avx2")]] int pixels_avx2(const RowJob& j, const Avx2Consts& k) {
+    int x = 0;
+    if constexpr (CH == 1) {
+        for (; x + 8 <= j.W; x += 8)
+            values8_avx2<Stream>(k, j.in + x, _mm256_loadu_ps(j.B + x), _mm256_loadu_ps(j.ib + x), j.codes + x, j.out + x);
+    } else {
+        // 8 RGB pixels are 24 values, 3 vectors; each gets its pixels' B and 1 / B.
+        const __m256i p0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2), p1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5),
+                      p2 = _mm256_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7);
+        for (; x + 8 <= j.W; x += 8) {
+            const __m256 b = _mm256_loadu_ps(j.B + x), r = _mm256_loadu_ps(j.ib + x);
+            const std::size_t v = std::size_t(3 * x);
+            values8_avx2<Stream>(k, j.in + v, _mm256_permutevar8x32_ps(b, p0), _mm256_permutevar8x32_ps(r, p0), j.codes + v, j.out + v);
+            values8_avx2<Stream>(k, j.in + v + 8, _mm256_permutevar8x32_ps(b, p1), _mm256_permutevar8x32_ps(r, p1), j.codes + v + 8, j.out + v + 8);
+            values8_avx2<Stream>(k, j.in + v + 16, _mm256_permutevar8x32_ps(b, p2), _mm256_permutevar8x32_ps(r, p2), j.codes + v + 16, j.out + v + 16);
+        }
+    }
+    if constexpr (Stream) _mm_sfence();
+    return x;
+}
+
+template <int CH>
+[[gnu::target("avx2")]] void row_avx2(const RowJob& j, CompensationStats& s) {
+    if (!j.enc->has_fine()) {
+        row_baseline<CH>(j, s);
+        return;
+    }
+    row_stats<CH>(j, s);
+    const LcdEncoder::Fine f = j.enc->fine();
+    const Avx2Consts k{_mm_cvtsi32_si128(f.shift), _mm256_set1_epi32(int(f.base)), _mm256_set1_epi32(0xFFFF),
+                       _mm256_set1_epi32(int((1u << f.shift) - 1u)), _mm256_set1_epi32(1), _mm256_setzero_ps(),
+                       _mm256_set1_ps(j.peak), _mm256_set1_ps(j.leak), _mm256_set1_ps(1.0f), _mm256_set1_ps(1.0f / (1.0f - j.leak)),
+                       _mm256_set1_ps(j.reflected), reinterpret_cast<const int*>(f.entries), j.enc->transmittance().data()};
+    const bool stream = reinterpret_cast<std::uintptr_t>(j.out) % 32 == 0 && reinterpret_cast<std::uintptr_t>(j.codes) % 16 == 0;
+    const int done = stream ? pixels_avx2<CH, true>(j, k) : pixels_avx2<CH, false>(j, k);
+    // The last pixels (fewer than 8), value by value.
+    const float inv_range = 1.0f / (1.0f - j.leak);
+    const float* tt = j.enc->transmittance().data();
+    for (int x = done; x < j.W; ++x)
+        for (int c = 0; c < CH; ++c) {
+            const std::size_t v = std::size_t(CH * x + c);
+            const std::uint16_t code = j.enc->encode(wanted_response(j.in[v], j.ib[x], j.leak, j.peak, inv_range));
+            j.codes[v] = code;
+            j.out[v] = j.B[x] * tt[code] + j.reflected;
+        }
+}
+
+// The row pass for the baseline ISA or for AVX2, chosen once at run time;
 // COMPDISP_NO_AVX2 forces the baseline.
 bool use_avx2() {
     static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
     return yes;
-}
-template <int CH>
-void row_baseline(const RowJob& j, CompensationStats& s) {
-    compensate_row_arith<CH>(j, s);
-    encode_shade_baseline(j.u, CH > 1 ? j.bx : j.B, CH * j.W, *j.enc, j.reflected, j.codes, j.out);
-}
-template <int CH>
-[[gnu::target("avx2")]] void row_avx2(const RowJob& j, CompensationStats& s) {
-    compensate_row_arith<CH>(j, s);
-    const float* b = CH > 1 ? j.bx : j.B;
-    if (j.enc->has_fine()) encode_shade_avx2(j.u, b, CH * j.W, *j.enc, j.reflected, j.codes, j.out);
-    else encode_shade_baseline(j.u, b, CH * j.W, *j.enc, j.reflected, j.codes, j.out);
 }
 template <int CH>
 void compensate_row(const RowJob& j, CompensationStats& s) {
@@ -672,7 +742,7 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     parallel_for(0, chunks, [&](std::int64_t k) {
         RowBacklight rb(sim.grid_width(), lc);
         std::vector<float> brow(static_cast<std::size_t>(W)), ibuf(static_cast<std::size_t>(W)),
-            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)), tbuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)),
+            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)),
             bxbuf(ch > 1 ? static_cast<std::size_t>(W) * static_cast<std::size_t>(ch) : 0);
         CompensationStats s;
         const int y0 = int(k) * chunk_rows, y1 = std::min(H, y0 + chunk_rows);
@@ -688,7 +758,7 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                     const int i0 = cols.i0[std::size_t(x)];
                     brow[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
-                const RowJob job{in, brow.data(), W, leak, peak, reflected, &encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), bxbuf.data()};
+                const RowJob job{in, brow.data(), W, leak, peak, reflected, &encoder_, codes, out, ubuf.data(), ibuf.data(), bxbuf.data()};
                 if (ch == 1) compensate_row<1>(job, s);
                 else compensate_row<3>(job, s);
                 continue;
