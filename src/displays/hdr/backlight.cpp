@@ -94,6 +94,23 @@ double BacklightModel::exact(double x, double y, std::span<const float> drive) c
     return sum * scale_;
 }
 
+void BacklightModel::splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1) const {
+    CD_ASSERT(drive.size() == leds_.size() && grid.size() == grid_size() && r0 >= 0 && r1 <= gh_, "splat sizes");
+    std::fill(grid.begin() + std::ptrdiff_t(r0) * gw_, grid.begin() + std::ptrdiff_t(r1) * gw_, 0.0f);
+    for (std::size_t i = 0; i < leds_.size(); ++i) {
+        const float d = drive[i];
+        const LedTable& t = leds_[i];
+        if (d == 0.0f || t.gy0 >= r1 || t.gy0 + t.ny <= r0) continue;
+        const int j0 = std::max(r0, t.gy0), j1 = std::min(r1, t.gy0 + t.ny);
+        for (int j = j0; j < j1; ++j) {
+            float* __restrict row = grid.data() + std::size_t(j) * std::size_t(gw_) + t.gx0;
+            const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j - t.gy0) * std::size_t(t.nx);
+            const float a = separable_ ? d * weights_[t.wy + std::size_t(j - t.gy0)] : d;
+            for (int k = 0; k < t.nx; ++k) row[k] += a * w[k];
+        }
+    }
+}
+
 void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) const {
     CD_ASSERT(drive.size() == leds_.size() && grid.size() == grid_size(), "splat sizes");
     // Bands of grid rows per task; every LED touching a band adds its rows there,
@@ -101,23 +118,10 @@ void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) 
     const int band = std::max(4, gh_ / (4 * std::max(1, thread_count())));
     const int bands = (gh_ + band - 1) / band;
     auto body = [&](std::int64_t b) {
-        const int r0 = int(b) * band, r1 = std::min(gh_, r0 + band);
-        std::fill(grid.begin() + std::ptrdiff_t(r0) * gw_, grid.begin() + std::ptrdiff_t(r1) * gw_, 0.0f);
-        for (std::size_t i = 0; i < leds_.size(); ++i) {
-            const float d = drive[i];
-            const LedTable& t = leds_[i];
-            if (d == 0.0f || t.gy0 >= r1 || t.gy0 + t.ny <= r0) continue;
-            const int j0 = std::max(r0, t.gy0), j1 = std::min(r1, t.gy0 + t.ny);
-            for (int j = j0; j < j1; ++j) {
-                float* __restrict row = grid.data() + std::size_t(j) * std::size_t(gw_) + t.gx0;
-                const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j - t.gy0) * std::size_t(t.nx);
-                const float a = separable_ ? d * weights_[t.wy + std::size_t(j - t.gy0)] : d;
-                for (int k = 0; k < t.nx; ++k) row[k] += a * w[k];
-            }
-        }
+        const int r0 = int(b) * band;
+        splat_rows(drive, grid, r0, std::min(gh_, r0 + band));
     };
-    // Small grids (the solver's) run on the calling thread: a parallel region costs
-    // more than the work, and much more when the cores are shared.
+    // Small splats run on the calling thread: a parallel region would cost more than the work.
     if (work_ < kParallelWork) {
         for (int b = 0; b < bands; ++b) body(b);
     } else {

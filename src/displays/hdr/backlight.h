@@ -30,6 +30,9 @@ public:
 
     // grid = sum_i drive_i * PSF_i at the cell centres, in cd/m² (drive relative, [0, 1]).
     void splat(std::span<const float> drive, std::span<float> grid) const;
+    // The same for grid rows [r0, r1) only (they are cleared first): bands of rows
+    // can be splatted by different threads, each with the LEDs in the same order.
+    void splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1) const;
     // out_i = sum over the cells of LED i's footprint of PSF_i(cell) * field(cell) (the transpose of splat).
     void gather(std::span<const float> field, std::span<float> out) const;
     // The same light evaluated exactly at one panel point, summing over every LED.
@@ -63,7 +66,9 @@ private:
     Columns columns_;
     int panel_width_, panel_height_;
     std::size_t work_ = 0;  // multiply-adds of one splat
-    static constexpr std::size_t kParallelWork = std::size_t(1) << 21;
+    // Splats and gathers of more multiply-adds than this run on all threads (the
+    // solver grid's, ~0.4 M for 2202 LEDs, are worth two threads on an idle machine).
+    static constexpr std::size_t kParallelWork = std::size_t(1) << 17;
 };
 
 // The default cell sizes: the simulation grid at about 1/8 of the smaller LED

@@ -230,10 +230,25 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
                     const std::size_t hb = ((std::size_t(lc) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
                     float* hs = s.hist_sum.data() + hb;
                     std::uint32_t* hc = s.hist_count.data() + hb;
+                    // Neighbouring pixels mostly share an octave: sum runs of one octave in
+                    // registers and add each run once (a short dependency chain per sample
+                    // instead of a store-to-load round trip through the histogram).
+                    int run_bin = bn[x0];
+                    float run_sum = 0;
+                    std::uint32_t run_count = 0;
                     for (int x = x0; x < x1; x += 2) {
-                        hs[bn[x]] += dv[x];
-                        ++hc[bn[x]];
+                        if (bn[x] != run_bin) {
+                            hs[run_bin] += run_sum;
+                            hc[run_bin] += run_count;
+                            run_bin = bn[x];
+                            run_sum = 0;
+                            run_count = 0;
+                        }
+                        run_sum += dv[x];
+                        ++run_count;
                     }
+                    hs[run_bin] += run_sum;
+                    hc[run_bin] += run_count;
                     if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0 + 1) / 2);
                 }
             }
@@ -476,23 +491,36 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
                 num(static_cast<std::size_t>(n)), norm(static_cast<std::size_t>(n));
             solver_->gather(std::vector<float>(grid.size(), 1.0f), norm);
             const float lo = float(display_.power.min_led_drive), hi = float(display_.power.led_drive_limit());
-            const int gw = solver_->grid_width();
+            const int gw = solver_->grid_width(), gh = solver_->grid_height();
+            // Two bands per thread: even halves when the cores are shared.
+            const int band = std::max(1, (gh + 2 * thread_count() - 1) / (2 * thread_count())), bands = (gh + band - 1) / band;
+            std::vector<double> change_bands(std::size_t(bands), 0.0);
             LedFrame one;
             one.channels = lc;
             for (int it = 0; it < m.max_iterations; ++it) {
-                solver_->splat(std::span<const float>(d, std::size_t(n)), grid);
+                // One parallel pass per iteration over bands of grid rows: the band's
+                // backlight, then per cell its PU21 value, change and the error of the
+                // cell's pixels; the change summed per band in a fixed order (deterministic).
+                parallel_for(0, bands, [&](std::int64_t b) {
+                    const int r0 = int(b) * band, r1 = std::min(gh, r0 + band);
+                    solver_->splat_rows(std::span<const float>(d, std::size_t(n)), grid, r0, r1);
+                    double band_change = 0;
+                    for (int gy = r0; gy < r1; ++gy)
+                        for (int gx = 0; gx < gw; ++gx) {
+                            const std::size_t k = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
+                            const float pu = pu21_fast(grid[k]);
+                            band_change += std::abs(pu - pu_prev[k]);
+                            pu_prev[k] = pu;
+                            err[k] = stats.pu_error(c, gx, gy, grid[k], pu, leak);
+                        }
+                    change_bands[std::size_t(b)] = band_change;
+                });
                 double change = 0;
-                for (std::size_t k = 0; k < grid.size(); ++k) {
-                    const float pu = pu21_fast(grid[k]);
-                    change += std::abs(pu - pu_prev[k]);
-                    pu_prev[k] = pu;
-                }
+                for (double r : change_bands) change += r;
                 change /= double(grid.size());
                 out.iterations = it + 1;
                 out.final_change_pu = change;
                 if (it > 0 && change < m.tolerance_pu) break;
-                for (std::size_t k = 0; k < grid.size(); ++k)
-                    err[k] = stats.pu_error(c, int(k % std::size_t(gw)), int(k / std::size_t(gw)), grid[k], pu_prev[k], leak);
                 solver_->gather(err, num);
                 for (int i = 0; i < n; ++i) {
                     const float e = norm[std::size_t(i)] > 0 ? num[std::size_t(i)] / norm[std::size_t(i)] : 0.0f;
