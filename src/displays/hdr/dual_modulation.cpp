@@ -172,6 +172,12 @@ struct CellStats {
 inline float vmax(float a, float b) { return a > b ? a : b; }
 inline float vmin(float a, float b) { return a < b ? a : b; }
 
+// The histogram octave of a drive luminance v >= 0: [2^(b - 9), 2^(b - 8)) cd/m², clamped to the ends.
+inline int octave_of(float v) {
+    const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
+    return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
+}
+
 // One row's LED drive luminance of LED channel lc, clamped to [0, peak]: a
 // channel of RGB LEDs, max(R, G, B) for white LEDs under an RGB LCD.
 void drive_row(const float* __restrict row, int W, int ch, int led_channels, int lc, float peak, float* __restrict out) {
@@ -204,7 +210,6 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
         std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
-        std::vector<std::int32_t> bins(histograms ? Wz : 0);
         std::vector<std::uint32_t> sampled(std::size_t(gw), 0);
         for (int y = y0; y < y1; ++y) {
             const float* row = target.row(y);
@@ -220,35 +225,45 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
                 if (!histograms || (y & 1) != 0) continue;
                 // The histogram from every other pixel of every other row: a quarter
                 // of the scatter work, hundreds of samples per cell all the same.
-                std::int32_t* __restrict bn = bins.data();
-                for (int x = 0; x < W; ++x) {
-                    const std::int32_t b = std::int32_t(std::bit_cast<std::uint32_t>(dv[x]) >> 23) - 127 + kOctaveBias;
-                    bn[x] = b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
-                }
                 for (int gx = 0; gx < gw; ++gx) {
                     const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
                     const std::size_t hb = ((std::size_t(lc) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
                     float* hs = s.hist_sum.data() + hb;
                     std::uint32_t* hc = s.hist_count.data() + hb;
-                    // Neighbouring pixels mostly share an octave: sum runs of one octave in
-                    // registers and add each run once (a short dependency chain per sample
-                    // instead of a store-to-load round trip through the histogram).
-                    int run_bin = bn[x0];
-                    float run_sum = 0;
-                    std::uint32_t run_count = 0;
-                    for (int x = x0; x < x1; x += 2) {
-                        if (bn[x] != run_bin) {
-                            hs[run_bin] += run_sum;
-                            hc[run_bin] += run_count;
-                            run_bin = bn[x];
-                            run_sum = 0;
-                            run_count = 0;
-                        }
-                        run_sum += dv[x];
-                        ++run_count;
+                    // Mostly a cell row's samples share one octave: then one sum (four
+                    // independent partial sums) and one update; otherwise runs of one
+                    // octave are summed in registers and added once each.
+                    int lo = octave_of(dv[x0]), hi = lo;
+                    float part[4] = {0, 0, 0, 0};
+                    std::uint32_t count = 0;
+                    for (int x = x0; x < x1; x += 2, ++count) {
+                        const int b = octave_of(dv[x]);
+                        lo = b < lo ? b : lo;
+                        hi = b > hi ? b : hi;
+                        part[count & 3] += dv[x];
                     }
-                    hs[run_bin] += run_sum;
-                    hc[run_bin] += run_count;
+                    if (lo == hi) {
+                        hs[lo] += (part[0] + part[1]) + (part[2] + part[3]);
+                        hc[lo] += count;
+                    } else {
+                        int run_bin = lo;
+                        float run_sum = 0;
+                        std::uint32_t run_count = 0;
+                        for (int x = x0; x < x1; x += 2) {
+                            const int b = octave_of(dv[x]);
+                            if (b != run_bin) {
+                                hs[run_bin] += run_sum;
+                                hc[run_bin] += run_count;
+                                run_bin = b;
+                                run_sum = 0;
+                                run_count = 0;
+                            }
+                            run_sum += dv[x];
+                            ++run_count;
+                        }
+                        hs[run_bin] += run_sum;
+                        hc[run_bin] += run_count;
+                    }
                     if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0 + 1) / 2);
                 }
             }
