@@ -66,9 +66,9 @@ private:
     Columns columns_;
     int panel_width_, panel_height_;
     std::size_t work_ = 0;  // multiply-adds of one splat
-    // Splats and gathers of more multiply-adds than this run on all threads (the
-    // solver grid's, ~0.4 M for 2202 LEDs, are worth two threads on an idle machine).
-    static constexpr std::size_t kParallelWork = std::size_t(1) << 17;
+    // Splats and gathers of more multiply-adds than this run on all threads; the
+    // solver grid's (~0.4 M for 2202 LEDs) stay on the calling thread.
+    static constexpr std::size_t kParallelWork = std::size_t(1) << 21;
 };
 
 // The default cell sizes: the simulation grid at about 1/8 of the smaller LED

@@ -507,31 +507,22 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             solver_->gather(std::vector<float>(grid.size(), 1.0f), norm);
             const float lo = float(display_.power.min_led_drive), hi = float(display_.power.led_drive_limit());
             const int gw = solver_->grid_width(), gh = solver_->grid_height();
-            // Two bands per thread: even halves when the cores are shared.
-            const int band = std::max(1, (gh + 2 * thread_count() - 1) / (2 * thread_count())), bands = (gh + band - 1) / band;
-            std::vector<double> change_bands(std::size_t(bands), 0.0);
             LedFrame one;
             one.channels = lc;
             for (int it = 0; it < m.max_iterations; ++it) {
-                // One parallel pass per iteration over bands of grid rows: the band's
-                // backlight, then per cell its PU21 value, change and the error of the
-                // cell's pixels; the change summed per band in a fixed order (deterministic).
-                parallel_for(0, bands, [&](std::int64_t b) {
-                    const int r0 = int(b) * band, r1 = std::min(gh, r0 + band);
-                    solver_->splat_rows(std::span<const float>(d, std::size_t(n)), grid, r0, r1);
-                    double band_change = 0;
-                    for (int gy = r0; gy < r1; ++gy)
-                        for (int gx = 0; gx < gw; ++gx) {
-                            const std::size_t k = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
-                            const float pu = pu21_fast(grid[k]);
-                            band_change += std::abs(pu - pu_prev[k]);
-                            pu_prev[k] = pu;
-                            err[k] = stats.pu_error(c, gx, gy, grid[k], pu, leak);
-                        }
-                    change_bands[std::size_t(b)] = band_change;
-                });
+                // On the calling thread, like the splat and gather of the solver grid: a
+                // parallel region per iteration would cost little on idle cores but a
+                // scheduler time slice per barrier whenever the cores are shared.
+                solver_->splat(std::span<const float>(d, std::size_t(n)), grid);
                 double change = 0;
-                for (double r : change_bands) change += r;
+                for (int gy = 0; gy < gh; ++gy)
+                    for (int gx = 0; gx < gw; ++gx) {
+                        const std::size_t k = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
+                        const float pu = pu21_fast(grid[k]);
+                        change += std::abs(pu - pu_prev[k]);
+                        pu_prev[k] = pu;
+                        err[k] = stats.pu_error(c, gx, gy, grid[k], pu, leak);
+                    }
                 change /= double(grid.size());
                 out.iterations = it + 1;
                 out.final_change_pu = change;

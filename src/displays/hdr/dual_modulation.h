@@ -21,7 +21,8 @@ namespace compdisp::hdr {
 // the nearest code in code space (gamma: round(u^(1/gamma) * max); LUT: the
 // LUT inverted by linear interpolation, then rounded), via a table indexed by
 // the float's exponent and top mantissa bits and a short search between the
-// exact code boundaries. Also the transmittance factor of every code.
+// exact code boundaries; for rows, a finer table with at most one boundary per
+// bin (one lookup, one integer compare). Also the transmittance factor of every code.
 class LcdEncoder {
 public:
     explicit LcdEncoder(const LcdPanel& lcd);
@@ -180,7 +181,7 @@ private:
 // time constant where it goes down (docs/hdr.md, "Video").
 void temporal_filter(const TemporalFilter& f, const std::vector<float>& previous, std::vector<float>& drive);
 
-// Fast PU21 (banding_glare) of cd/m² through a table in log luminance (|error| < 0.01 PU).
+// Fast PU21 (banding_glare) of cd/m² through a table indexed by the float's bits, no logarithm (|error| < 0.01 PU).
 float pu21_fast(float nits);
 
 }  // namespace compdisp::hdr
