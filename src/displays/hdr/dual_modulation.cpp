@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <limits>
 
+#include <immintrin.h>
+
 #include "core/error.h"
 #include "core/parallel.h"
 #include "perception/filter.h"
@@ -41,6 +43,34 @@ LcdEncoder::LcdEncoder(const LcdPanel& lcd) : max_code_((1 << lcd.bits) - 1) {
     // u = 1 falls at the start of the last bin, whose code must then be the top one.
     CD_ASSERT(table_.back() == max_code_, "LCD encoder table top {}", table_.back());
     for (std::size_t i = 0; i + 1 < table_.size(); ++i) max_scan_ = std::max(max_scan_, int(table_[i + 1]) - int(table_[i]));
+
+    // The single-step table: bins of bits + 2 kept mantissa bits hold at most one
+    // boundary on gamma panels (fewer than one code step per bin at any u); the
+    // first bin is the one below the bin of the first boundary.
+    // (At least 8 kept bits, so that an offset fits in 16 bits.)
+    const int fine_shift = 23 - std::max(lcd.bits + 2, 8);
+    const std::uint32_t first_boundary_bin = bits_of(threshold_[0]) >> fine_shift;
+    if (fine_shift >= 1 && first_boundary_bin >= 1) {
+        const std::uint32_t first = first_boundary_bin - 1, last = bits_of(1.0f) >> fine_shift;
+        if (last - first + 1 <= (1u << 19)) {
+            std::vector<std::uint32_t> fine(last - first + 1);
+            bool single = true;
+            fine[0] = std::uint32_t(1u << fine_shift) << 16;  // code 0, no boundary
+            for (std::uint32_t i = 1; i < fine.size() && single; ++i) {
+                const std::uint32_t lower = (first + i) << fine_shift;
+                const int c0 = search(0, max_code_, std::bit_cast<float>(lower));
+                const int c1 = i + 1 < fine.size() ? search(0, max_code_, std::bit_cast<float>((first + i + 1) << fine_shift)) : c0;
+                single = c1 - c0 <= 1;
+                const std::uint32_t offset = c1 > c0 ? bits_of(threshold_[std::size_t(c0)]) - lower : (1u << fine_shift);
+                fine[i] = std::uint32_t(c0) | (offset << 16);
+            }
+            if (single) {
+                fine_ = std::move(fine);
+                fine_shift_ = fine_shift;
+                fine_base_ = first;
+            }
+        }
+    }
 }
 
 // --- small grid operations for the solvers ---
@@ -88,25 +118,81 @@ struct CellStats {
         return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
     }
 
-    // Mean PU21 error of the cell's pixels shown on backlight B: positive where the
-    // LCD clips (Y > B), negative where it cannot darken (Y < B leak); each octave
-    // of the histogram stands for its pixels at their mean luminance.
-    float pu_error(int channel, int gx, int gy, float B, float leak) const {
+    // The non-empty octaves of every cell (in octave order) with their pixel count,
+    // mean luminance and its PU21 value, for pu_error: they do not change during the
+    // refinement, which then visits a few octaves per cell instead of all of them.
+    struct Octave {
+        float count, mean, pu;
+    };
+    std::vector<Octave> octaves;
+    std::vector<std::uint32_t> octaves_begin;  // per (channel, cell), and one past the end
+    void prepare_pu() {
+        const std::size_t cells = hist_sum.size() / kOctaves;
+        octaves.clear();
+        octaves_begin.assign(cells + 1, 0);
+        for (std::size_t cell = 0; cell < cells; ++cell) {
+            octaves_begin[cell] = std::uint32_t(octaves.size());
+            for (std::size_t b = 0; b < kOctaves; ++b) {
+                const std::size_t k = cell * kOctaves + b;
+                if (!hist_count[k]) continue;
+                const float y = hist_sum[k] / float(hist_count[k]);
+                octaves.push_back({float(hist_count[k]), y, pu21_fast(y)});
+            }
+        }
+        octaves_begin[cells] = std::uint32_t(octaves.size());
+    }
+
+    // Mean PU21 error of the cell's pixels shown on backlight B (pu_b = its PU21 value):
+    // positive where the LCD clips (Y > B), negative where it cannot darken (Y < B leak);
+    // each octave of the histogram stands for its pixels at their mean luminance.
+    // Needs prepare_pu().
+    float pu_error(int channel, int gx, int gy, float B, float pu_b, float leak) const {
         const std::size_t cell = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
-        const std::size_t base = ((std::size_t(channel) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
+        const std::size_t index = std::size_t(channel) * std::size_t(gh) * std::size_t(gw) + cell;
         double acc = 0;
-        const float pu_b = pu21_fast(B), pu_black = pu21_fast(B * leak);
-        for (int b = 0; b < kOctaves; ++b) {
-            const std::uint32_t n = hist_count[base + std::size_t(b)];
-            if (!n) continue;
-            const float y = hist_sum[base + std::size_t(b)] / float(n);
-            if (y > B) acc += double(n) * (pu21_fast(y) - pu_b);
-            else if (y < B * leak) acc += double(n) * (pu21_fast(y) - pu_black);
+        const float black = B * leak;
+        float pu_black = 0;
+        bool have_black = false;
+        for (std::uint32_t o = octaves_begin[index]; o < octaves_begin[index + 1]; ++o) {
+            const Octave& oc = octaves[o];
+            if (oc.mean > B) acc += double(oc.count) * (oc.pu - pu_b);
+            else if (oc.mean < black) {
+                if (!have_black) {
+                    pu_black = pu21_fast(black);
+                    have_black = true;
+                }
+                acc += double(oc.count) * (oc.pu - pu_black);
+            }
         }
         return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
     }
 };
 
+// Value selects (not std::max's reference select), which the vectorizer if-converts.
+inline float vmax(float a, float b) { return a > b ? a : b; }
+inline float vmin(float a, float b) { return a < b ? a : b; }
+
+// The histogram octave of a drive luminance v >= 0: [2^(b - 9), 2^(b - 8)) cd/m², clamped to the ends.
+inline int octave_of(float v) {
+    const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
+    return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
+}
+
+// One row's LED drive luminance of LED channel lc, clamped to [0, peak]: a
+// channel of RGB LEDs, max(R, G, B) for white LEDs under an RGB LCD.
+void drive_row(const float* __restrict row, int W, int ch, int led_channels, int lc, float peak, float* __restrict out) {
+    if (ch == 1) {
+        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(row[x], 0.0f), peak);
+    } else if (led_channels == 3) {
+        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(row[3 * x + lc], 0.0f), peak);
+    } else {
+        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(vmax(row[3 * x], vmax(row[3 * x + 1], row[3 * x + 2])), 0.0f), peak);
+    }
+}
+
+// The one pass over the frame for the solvers. Per band of cell rows the drive
+// luminance is summed and maximized per pixel column (vector work, no serial
+// dependency), and reduced to cells once at the end of the band.
 CellStats cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak, bool histograms) {
     const int gw = model.grid_width(), gh = model.grid_height(), cell = model.cell();
     const int W = target.width(), H = target.height(), ch = target.channels();
@@ -120,70 +206,85 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
     if (histograms) s.hist_sum.assign(std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves, 0.0f);
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
+    const std::size_t Wz = std::size_t(W);
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
-        std::vector<double> sum(std::size_t(gw) * std::size_t(led_channels), 0.0);
-        std::vector<float> mx(sum.size(), 0.0f);
-        std::vector<int> count(std::size_t(gw), 0);
+        std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
         std::vector<std::uint32_t> sampled(std::size_t(gw), 0);
         for (int y = y0; y < y1; ++y) {
             const float* row = target.row(y);
-            for (int gx = 0; gx < gw; ++gx) {
-                const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
-                count[std::size_t(gx)] += x1 - x0;
-                for (int lc = 0; lc < led_channels; ++lc) {
-                    double acc = 0;
-                    float m = 0;
+            for (int lc = 0; lc < led_channels; ++lc) {
+                drive_row(row, W, ch, led_channels, lc, peak, drive.data());
+                float* __restrict cs = colsum.data() + std::size_t(lc) * Wz;
+                float* __restrict cm = colmax.data() + std::size_t(lc) * Wz;
+                const float* __restrict dv = drive.data();
+                for (int x = 0; x < W; ++x) {
+                    cs[x] += dv[x];
+                    cm[x] = vmax(cm[x], dv[x]);
+                }
+                if (!histograms || (y & 1) != 0) continue;
+                // The histogram from every other pixel of every other row: a quarter
+                // of the scatter work, hundreds of samples per cell all the same.
+                for (int gx = 0; gx < gw; ++gx) {
+                    const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
                     const std::size_t hb = ((std::size_t(lc) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
-                    float* hs = histograms ? s.hist_sum.data() + hb : nullptr;
-                    std::uint32_t* hc = histograms ? s.hist_count.data() + hb : nullptr;
-                    auto value = [&](int x) {
-                        const float* p = row + std::size_t(x) * std::size_t(ch);
-                        float v;
-                        if (led_channels == 3) v = p[ch == 1 ? 0 : lc];
-                        else if (ch == 1) v = p[0];
-                        else v = std::max(p[0], std::max(p[1], p[2]));
-                        return std::min(std::max(v, 0.0f), peak);
-                    };
-                    if (histograms && (y & 1) == 0) {
-                        // The histogram from every other pixel of every other row: a quarter
-                        // of the scatter work, hundreds of samples per cell all the same.
-                        float a = 0;
-                        for (int x = x0; x < x1; ++x) {
-                            const float v = value(x);
-                            a += v;
-                            m = std::max(m, v);
-                        }
-                        acc += a;
-                        for (int x = x0; x < x1; x += 2) {
-                            const float v = value(x);
-                            const int b = std::clamp(int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias, 0, kOctaves - 1);
-                            hs[b] += v;
-                            ++hc[b];
-                        }
-                        if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0 + 1) / 2);
-                    } else {
-                        float a = 0;  // a cell row: few enough values for a float sum
-                        for (int x = x0; x < x1; ++x) {
-                            const float v = value(x);
-                            a += v;
-                            m = std::max(m, v);
-                        }
-                        acc += a;
+                    float* hs = s.hist_sum.data() + hb;
+                    std::uint32_t* hc = s.hist_count.data() + hb;
+                    // Mostly a cell row's samples share one octave: then one sum (four
+                    // independent partial sums) and one update; otherwise runs of one
+                    // octave are summed in registers and added once each.
+                    int lo = octave_of(dv[x0]), hi = lo;
+                    float part[4] = {0, 0, 0, 0};
+                    std::uint32_t count = 0;
+                    for (int x = x0; x < x1; x += 2, ++count) {
+                        const int b = octave_of(dv[x]);
+                        lo = b < lo ? b : lo;
+                        hi = b > hi ? b : hi;
+                        part[count & 3] += dv[x];
                     }
-                    sum[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)] += acc;
-                    float& mm = mx[std::size_t(lc) * std::size_t(gw) + std::size_t(gx)];
-                    mm = std::max(mm, m);
+                    if (lo == hi) {
+                        hs[lo] += (part[0] + part[1]) + (part[2] + part[3]);
+                        hc[lo] += count;
+                    } else {
+                        int run_bin = lo;
+                        float run_sum = 0;
+                        std::uint32_t run_count = 0;
+                        for (int x = x0; x < x1; x += 2) {
+                            const int b = octave_of(dv[x]);
+                            if (b != run_bin) {
+                                hs[run_bin] += run_sum;
+                                hc[run_bin] += run_count;
+                                run_bin = b;
+                                run_sum = 0;
+                                run_count = 0;
+                            }
+                            run_sum += dv[x];
+                            ++run_count;
+                        }
+                        hs[run_bin] += run_sum;
+                        hc[run_bin] += run_count;
+                    }
+                    if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0 + 1) / 2);
                 }
             }
         }
-        for (int lc = 0; lc < led_channels; ++lc)
-            for (int gx = 0; gx < gw; ++gx) {
-                const std::size_t k = std::size_t(lc) * std::size_t(gw) + std::size_t(gx);
-                s.mean[std::size_t(lc)].at(gx, int(gy)) = count[std::size_t(gx)] ? float(sum[k] / count[std::size_t(gx)]) : 0.0f;
-                s.pixels[std::size_t(gy) * std::size_t(gw) + std::size_t(gx)] = sampled[std::size_t(gx)];
-                s.max[std::size_t(lc)].at(gx, int(gy)) = mx[k];
+        for (int gx = 0; gx < gw; ++gx) {
+            const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
+            const double count = double(x1 - x0) * double(y1 - y0);
+            for (int lc = 0; lc < led_channels; ++lc) {
+                const float* cs = colsum.data() + std::size_t(lc) * Wz;
+                const float* cm = colmax.data() + std::size_t(lc) * Wz;
+                double sum = 0;
+                float m = 0;
+                for (int x = x0; x < x1; ++x) {
+                    sum += cs[x];
+                    m = vmax(m, cm[x]);
+                }
+                s.mean[std::size_t(lc)].at(gx, int(gy)) = count > 0 ? float(sum / count) : 0.0f;
+                s.max[std::size_t(lc)].at(gx, int(gy)) = m;
             }
+            s.pixels[std::size_t(gy) * std::size_t(gw) + std::size_t(gx)] = sampled[std::size_t(gx)];
+        }
     });
     return s;
 }
@@ -245,20 +346,38 @@ double pitch_of(const HdrDisplay& d) { return 0.5 * (d.backlight.layout.pitch_x 
 }  // namespace
 
 float pu21_fast(float nits) {
-    // PU21 on a table of log10 luminance over its clamped range [0.005, 10000] cd/m².
-    constexpr int kN = 4096;
-    static const std::vector<float> table = [] {
-        std::vector<float> t(kN + 1);
-        const double l0 = std::log10(kPu21MinNits), l1 = std::log10(kPu21MaxNits);
-        for (int i = 0; i <= kN; ++i) t[std::size_t(i)] = float(pu21_encode(std::pow(10.0, l0 + (l1 - l0) * i / kN)));
-        return t;
+    // PU21 on a table indexed by the float's bits: 256 bins per octave over PU21's
+    // clamped range [0.005, 10000] cd/m², each bin holding the value at its lower
+    // edge and the slope to the next edge (|error| < 0.01 PU, and no logarithm).
+    constexpr int kShift = 15;  // 8 mantissa bits kept
+    struct Table {
+        std::uint32_t first, last;  // bins of the range's ends
+        std::vector<float> value, slope;
+    };
+    static const Table t = [] {
+        Table tab;
+        tab.first = std::bit_cast<std::uint32_t>(float(kPu21MinNits)) >> kShift;
+        tab.last = std::bit_cast<std::uint32_t>(float(kPu21MaxNits)) >> kShift;
+        const std::size_t n = tab.last - tab.first + 1;
+        tab.value.resize(n);
+        tab.slope.resize(n);
+        auto edge = [&](std::size_t i) { return double(std::bit_cast<float>(std::uint32_t(tab.first + i) << kShift)); };
+        for (std::size_t i = 0; i < n; ++i) {
+            // The line through the bin's part inside the range (the end bins straddle its ends).
+            const double x0 = edge(i), a = std::max(x0, kPu21MinNits), b = std::min(edge(i + 1), kPu21MaxNits);
+            const double slope = (pu21_encode(b) - pu21_encode(a)) / (b - a);
+            tab.value[i] = float(pu21_encode(a) - slope * (a - x0));
+            tab.slope[i] = float(slope);
+        }
+        return tab;
     }();
-    static const float l0 = float(std::log10(kPu21MinNits)), scale = float(kN / (std::log10(kPu21MaxNits) - std::log10(kPu21MinNits)));
-    if (!(nits > float(kPu21MinNits))) return table[0];
-    if (nits >= float(kPu21MaxNits)) return table[kN];
-    const float f = (std::log10(nits) - l0) * scale;
-    const int i = std::min(int(f), kN - 1);
-    return table[std::size_t(i)] + (table[std::size_t(i) + 1] - table[std::size_t(i)]) * (f - float(i));
+    static const float lo = float(pu21_encode(kPu21MinNits)), hi = float(pu21_encode(kPu21MaxNits));
+    if (!(nits > float(kPu21MinNits))) return lo;
+    if (nits >= float(kPu21MaxNits)) return hi;
+    const std::uint32_t bits = std::bit_cast<std::uint32_t>(nits);
+    const std::size_t i = (bits >> kShift) - t.first;
+    const float x0 = std::bit_cast<float>((bits >> kShift) << kShift);
+    return t.value[i] + t.slope[i] * (nits - x0);
 }
 
 void temporal_filter(const TemporalFilter& f, const std::vector<float>& previous, std::vector<float>& drive) {
@@ -336,7 +455,8 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
         apply_power_cap(display_.power, out);
         return out;
     }
-    const CellStats stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
+    CellStats stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
+    if (m.method == Method::zerman2016) stats.prepare_pu();
     for (int c = 0; c < lc; ++c) {
         float* d = out.drive.data() + std::size_t(c) * std::size_t(n);
         const Grid& mean = stats.mean[std::size_t(c)];
@@ -386,23 +506,27 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
                 num(static_cast<std::size_t>(n)), norm(static_cast<std::size_t>(n));
             solver_->gather(std::vector<float>(grid.size(), 1.0f), norm);
             const float lo = float(display_.power.min_led_drive), hi = float(display_.power.led_drive_limit());
-            const int gw = solver_->grid_width();
+            const int gw = solver_->grid_width(), gh = solver_->grid_height();
             LedFrame one;
             one.channels = lc;
             for (int it = 0; it < m.max_iterations; ++it) {
+                // On the calling thread, like the splat and gather of the solver grid: a
+                // parallel region per iteration would cost little on idle cores but a
+                // scheduler time slice per barrier whenever the cores are shared.
                 solver_->splat(std::span<const float>(d, std::size_t(n)), grid);
                 double change = 0;
-                for (std::size_t k = 0; k < grid.size(); ++k) {
-                    const float pu = pu21_fast(grid[k]);
-                    change += std::abs(pu - pu_prev[k]);
-                    pu_prev[k] = pu;
-                }
+                for (int gy = 0; gy < gh; ++gy)
+                    for (int gx = 0; gx < gw; ++gx) {
+                        const std::size_t k = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
+                        const float pu = pu21_fast(grid[k]);
+                        change += std::abs(pu - pu_prev[k]);
+                        pu_prev[k] = pu;
+                        err[k] = stats.pu_error(c, gx, gy, grid[k], pu, leak);
+                    }
                 change /= double(grid.size());
                 out.iterations = it + 1;
                 out.final_change_pu = change;
                 if (it > 0 && change < m.tolerance_pu) break;
-                for (std::size_t k = 0; k < grid.size(); ++k)
-                    err[k] = stats.pu_error(c, int(k % std::size_t(gw)), int(k / std::size_t(gw)), grid[k], leak);
                 solver_->gather(err, num);
                 for (int i = 0; i < n; ++i) {
                     const float e = norm[std::size_t(i)] > 0 ? num[std::size_t(i)] / norm[std::size_t(i)] : 0.0f;
@@ -442,78 +566,183 @@ struct RowBacklight {
 
 namespace {
 // One row of the LCD compensation for white LEDs (one backlight value per pixel):
-// three simple passes over the row so that the arithmetic ones vectorize and the
-// table lookup of the encoder runs alone.
-// Value selects (not std::max's reference select), which the vectorizer if-converts.
-inline float vmax(float a, float b) { return a > b ? a : b; }
-inline float vmin(float a, float b) { return a < b ? a : b; }
+// simple passes over the row so that the arithmetic ones vectorize and the
+// table lookups of the encoder run alone.
 
+// The buffers and constants of one row of the white-LED compensation.
+struct RowJob {
+    const float* in;   // target row, CH values per pixel
+    const float* B;    // backlight per pixel
+    int W;
+    float leak, peak, reflected;
+    const LcdEncoder* enc;
+    std::uint16_t* codes;  // CH per pixel
+    float* out;            // CH per pixel
+    float* u;              // scratch, CH * W: relative LCD response wanted (portable path)
+    float* ib;             // scratch, W: 1 / B
+    float* bx;             // scratch, CH * W: B per value (portable path, CH = 3)
+};
+
+// 1 / B per pixel and the clipping counts. The counts need only each pixel's
+// largest and smallest channel: T = clamp(Y) / B is monotonic in Y, and so is
+// its float rounding.
 template <int CH>
-[[gnu::always_inline]] inline void compensate_row_white(const float* __restrict in, const float* __restrict B, int W, float leak, float peak, float reflected,
-                          const LcdEncoder& enc, std::uint16_t* __restrict codes, float* __restrict out, float* __restrict u,
-                          float* __restrict t, float* __restrict ib, CompensationStats& s) {
-    constexpr float kTol = 1e-3f;
-    const float inv_range = 1.0f / (1.0f - leak), hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
-    // Simple passes over the row so that the arithmetic ones vectorize. With no
-    // backlight (B = 0) any light counts as clipped (1 / B taken as 1e30).
+[[gnu::always_inline]] inline void row_stats(const RowJob& j, CompensationStats& s) {
+    constexpr float kTol = 1e-3f;  // relative slack before a pixel counts as clipped
+    const int W = j.W;
+    const float leak = j.leak, peak = j.peak;
+    const float hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
+    const float* __restrict in = j.in;
+    const float* __restrict B = j.B;
+    float* __restrict ib = j.ib;
+    // With no backlight (B = 0) any light counts as clipped (1 / B taken as 1e30).
     // (The division is unconditional so that it vectorizes: a conditional one may trap.)
     for (int x = 0; x < W; ++x) {
         const float r = 1.0f / vmax(B[x], 1e-30f);
         ib[x] = B[x] > 0.0f ? r : 1e30f;
     }
-    for (int x = 0; x < W; ++x)
-        for (int c = 0; c < CH; ++c) {
-            const float T = vmin(vmax(in[CH * x + c], 0.0f), peak) * ib[x];
-            t[CH * x + c] = T;
-            u[CH * x + c] = (vmin(vmax(T, leak), 1.0f) - leak) * inv_range;
-        }
     int bright = 0, black = 0, any = 0, above = 0;
     for (int x = 0; x < W; ++x) {
-        float tmax = t[CH * x], tmin = t[CH * x], ymax = in[CH * x];
+        float ymax = in[CH * x], ymin = in[CH * x];
         for (int c = 1; c < CH; ++c) {
-            tmax = vmax(tmax, t[CH * x + c]);
-            tmin = vmin(tmin, t[CH * x + c]);
             ymax = vmax(ymax, in[CH * x + c]);
+            ymin = vmin(ymin, in[CH * x + c]);
         }
+        const float tmax = vmin(vmax(ymax, 0.0f), peak) * ib[x], tmin = vmin(vmax(ymin, 0.0f), peak) * ib[x];
         const int pb = tmax > hi, pk = (tmin < lo) & (B[x] > 0.0f);
         bright += pb;
         black += pk;
         any += pb | pk;
         above += ymax > over;
     }
-    enc.encode_row(u, CH * W, codes);
-    const float* tt = enc.transmittance().data();
-    for (int x = 0; x < W; ++x)
-        for (int c = 0; c < CH; ++c) out[CH * x + c] = B[x] * tt[codes[CH * x + c]] + reflected;
     s.clipped_bright += std::size_t(bright);
     s.raised_black += std::size_t(black);
     s.clipped_any += std::size_t(any);
     s.above_peak += std::size_t(above);
 }
 
-// The row pass for the baseline ISA and for AVX2 (8 floats per vector and
-// hardware gathers for the table lookups), chosen once at run time;
-// COMPDISP_NO_AVX2 forces the baseline. No FMA: the forward model must round
-// exactly as simulate() does.
-#define COMPDISP_ROW_ARGS                                                                                              \
-    const float *in, const float *B, int W, float leak, float peak, float reflected, const LcdEncoder &enc,            \
-        std::uint16_t *codes, float *out, float *u, float *t, float *ib, CompensationStats &s
-#define COMPDISP_ROW_CALL in, B, W, leak, peak, reflected, enc, codes, out, u, t, ib, s
+// The relative response wanted, u = (clamp(T, leak, 1) - leak) / (1 - leak), per value.
+inline float wanted_response(float y, float ib, float leak, float peak, float inv_range) {
+    const float T = vmin(vmax(y, 0.0f), peak) * ib;
+    return (vmin(vmax(T, leak), 1.0f) - leak) * inv_range;
+}
+
+// Encode and shade, portable: codes from u, out = b * transmittance(code) + reflected.
+void encode_shade_baseline(const float* u, const float* b, int n, const LcdEncoder& enc, float reflected,
+                           std::uint16_t* __restrict codes, float* __restrict out) {
+    enc.encode_row(u, n, codes);
+    const float* tt = enc.transmittance().data();
+    for (int k = 0; k < n; ++k) out[k] = b[k] * tt[codes[k]] + reflected;
+}
+
 template <int CH>
-void row_baseline(COMPDISP_ROW_ARGS) { compensate_row_white<CH>(COMPDISP_ROW_CALL); }
+void row_baseline(const RowJob& j, CompensationStats& s) {
+    row_stats<CH>(j, s);
+    const float inv_range = 1.0f / (1.0f - j.leak);
+    for (int x = 0; x < j.W; ++x)
+        for (int c = 0; c < CH; ++c) {
+            j.u[CH * x + c] = wanted_response(j.in[CH * x + c], j.ib[x], j.leak, j.peak, inv_range);
+            if constexpr (CH > 1) j.bx[CH * x + c] = j.B[x];
+        }
+    encode_shade_baseline(j.u, CH > 1 ? j.bx : j.B, CH * j.W, *j.enc, j.reflected, j.codes, j.out);
+}
+
+// The AVX2 form, 8 values at a time, in one pass from the target row to the
+// outputs: T and u, the single-step table (one gather), the transmittance (one
+// gather), the forward model. Bit-identical to the portable form (no FMA: the
+// forward model must round exactly as simulate() does). Outputs go straight to
+// memory (non-temporal stores) when aligned: nothing reads them soon, and it saves
+// reading every output line before writing it.
+struct Avx2Consts {
+    __m128i shift;
+    __m256i base, low16, mask, one;
+    __m256 zero, peak, leak, unit, inv_range, refl;
+    const int* entries;
+    const float* tt;
+};
+
+template <bool Stream>
+[[gnu::target("avx2"), gnu::always_inline]] inline void values8_avx2(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
+                                                                    std::uint16_t* codes, float* out) {
+    const __m256 T = _mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(_mm256_loadu_ps(in), k.zero), k.peak), ib);
+    const __m256 u = _mm256_mul_ps(_mm256_sub_ps(_mm256_min_ps(_mm256_max_ps(T, k.leak), k.unit), k.leak), k.inv_range);
+    const __m256i v = _mm256_castps_si256(u);
+    const __m256i bin = _mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, k.shift), k.base), k.base);
+    const __m256i e = _mm256_i32gather_epi32(k.entries, bin, 4);
+    // low bits >= offset, as low > offset - 1 (both below 2^16: the signed compare is
+    // safe); a true compare is all ones (-1), so subtracting it steps to the next code.
+    const __m256i step = _mm256_cmpgt_epi32(_mm256_and_si256(v, k.mask), _mm256_sub_epi32(_mm256_srli_epi32(e, 16), k.one));
+    const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, k.low16), step);
+    const __m256 o = _mm256_add_ps(_mm256_mul_ps(b, _mm256_i32gather_ps(k.tt, c, 4)), k.refl);
+    const __m128i packed = _mm_packus_epi32(_mm256_castsi256_si128(c), _mm256_extracti128_si256(c, 1));
+    if constexpr (Stream) {
+        _mm256_stream_ps(out, o);
+        _mm_stream_si128(reinterpret_cast<__m128i*>(codes), packed);
+    } else {
+        _mm256_storeu_ps(out, o);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(codes), packed);
+    }
+}
+
+template <int CH, bool Stream>
+[[gnu::target("avx2")]] int pixels_avx2(const RowJob& j, const Avx2Consts& k) {
+    int x = 0;
+    if constexpr (CH == 1) {
+        for (; x + 8 <= j.W; x += 8)
+            values8_avx2<Stream>(k, j.in + x, _mm256_loadu_ps(j.B + x), _mm256_loadu_ps(j.ib + x), j.codes + x, j.out + x);
+    } else {
+        // 8 RGB pixels are 24 values, 3 vectors; each gets its pixels' B and 1 / B.
+        const __m256i p0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2), p1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5),
+                      p2 = _mm256_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7);
+        for (; x + 8 <= j.W; x += 8) {
+            const __m256 b = _mm256_loadu_ps(j.B + x), r = _mm256_loadu_ps(j.ib + x);
+            const std::size_t v = std::size_t(3 * x);
+            values8_avx2<Stream>(k, j.in + v, _mm256_permutevar8x32_ps(b, p0), _mm256_permutevar8x32_ps(r, p0), j.codes + v, j.out + v);
+            values8_avx2<Stream>(k, j.in + v + 8, _mm256_permutevar8x32_ps(b, p1), _mm256_permutevar8x32_ps(r, p1), j.codes + v + 8, j.out + v + 8);
+            values8_avx2<Stream>(k, j.in + v + 16, _mm256_permutevar8x32_ps(b, p2), _mm256_permutevar8x32_ps(r, p2), j.codes + v + 16, j.out + v + 16);
+        }
+    }
+    if constexpr (Stream) _mm_sfence();
+    return x;
+}
+
 template <int CH>
-[[gnu::target("avx2")]] void row_avx2(COMPDISP_ROW_ARGS) { compensate_row_white<CH>(COMPDISP_ROW_CALL); }
+[[gnu::target("avx2")]] void row_avx2(const RowJob& j, CompensationStats& s) {
+    if (!j.enc->has_fine()) {
+        row_baseline<CH>(j, s);
+        return;
+    }
+    row_stats<CH>(j, s);
+    const LcdEncoder::Fine f = j.enc->fine();
+    const Avx2Consts k{_mm_cvtsi32_si128(f.shift), _mm256_set1_epi32(int(f.base)), _mm256_set1_epi32(0xFFFF),
+                       _mm256_set1_epi32(int((1u << f.shift) - 1u)), _mm256_set1_epi32(1), _mm256_setzero_ps(),
+                       _mm256_set1_ps(j.peak), _mm256_set1_ps(j.leak), _mm256_set1_ps(1.0f), _mm256_set1_ps(1.0f / (1.0f - j.leak)),
+                       _mm256_set1_ps(j.reflected), reinterpret_cast<const int*>(f.entries), j.enc->transmittance().data()};
+    const bool stream = reinterpret_cast<std::uintptr_t>(j.out) % 32 == 0 && reinterpret_cast<std::uintptr_t>(j.codes) % 16 == 0;
+    const int done = stream ? pixels_avx2<CH, true>(j, k) : pixels_avx2<CH, false>(j, k);
+    // The last pixels (fewer than 8), value by value.
+    const float inv_range = 1.0f / (1.0f - j.leak);
+    const float* tt = j.enc->transmittance().data();
+    for (int x = done; x < j.W; ++x)
+        for (int c = 0; c < CH; ++c) {
+            const std::size_t v = std::size_t(CH * x + c);
+            const std::uint16_t code = j.enc->encode(wanted_response(j.in[v], j.ib[x], j.leak, j.peak, inv_range));
+            j.codes[v] = code;
+            j.out[v] = j.B[x] * tt[code] + j.reflected;
+        }
+}
+
+// The row pass for the baseline ISA or for AVX2, chosen once at run time;
+// COMPDISP_NO_AVX2 forces the baseline.
 bool use_avx2() {
     static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
     return yes;
 }
 template <int CH>
-void compensate_row(COMPDISP_ROW_ARGS) {
-    if (use_avx2()) row_avx2<CH>(COMPDISP_ROW_CALL);
-    else row_baseline<CH>(COMPDISP_ROW_CALL);
+void compensate_row(const RowJob& j, CompensationStats& s) {
+    if (use_avx2()) row_avx2<CH>(j, s);
+    else row_baseline<CH>(j, s);
 }
-#undef COMPDISP_ROW_ARGS
-#undef COMPDISP_ROW_CALL
 }  // namespace
 
 FrameResult DualModulation::compensate(const Image& target, const LedFrame& leds) const {
@@ -547,7 +776,8 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     parallel_for(0, chunks, [&](std::int64_t k) {
         RowBacklight rb(sim.grid_width(), lc);
         std::vector<float> brow(static_cast<std::size_t>(W)), ibuf(static_cast<std::size_t>(W)),
-            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)), tbuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch));
+            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)),
+            bxbuf(ch > 1 ? static_cast<std::size_t>(W) * static_cast<std::size_t>(ch) : 0);
         CompensationStats s;
         const int y0 = int(k) * chunk_rows, y1 = std::min(H, y0 + chunk_rows);
         for (int y = y0; y < y1; ++y) {
@@ -562,10 +792,9 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                     const int i0 = cols.i0[std::size_t(x)];
                     brow[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
-                if (ch == 1)
-                    compensate_row<1>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
-                else
-                    compensate_row<3>(in, brow.data(), W, leak, peak, reflected, encoder_, codes, out, ubuf.data(), tbuf.data(), ibuf.data(), s);
+                const RowJob job{in, brow.data(), W, leak, peak, reflected, &encoder_, codes, out, ubuf.data(), ibuf.data(), bxbuf.data()};
+                if (ch == 1) compensate_row<1>(job, s);
+                else compensate_row<3>(job, s);
                 continue;
             }
             for (int x = 0; x < W; ++x) {
