@@ -26,7 +26,7 @@ compdisp_test(bitdepth_tests SOURCES bitdepth/patterns_test.cpp bitdepth/mixing_
 
 # CLI tests run the real binary: bad input, messages, exit codes, no partial output.
 compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp cli/tonemap_cli_test.cpp
-  cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp LIBS compdisp::core)
+  cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp cli/track_cli_test.cpp LIBS compdisp::core)
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests compdisp)
 
@@ -40,8 +40,26 @@ compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp LIBS compd
 target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(render_tests SOURCES render/camera_test.cpp render/raycaster_test.cpp render/gl_test.cpp
+  render/udp_track_test.cpp render/gltf_test.cpp
   LIBS compdisp::render compdisp::perception)
 target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The window tests (and the CLI's `view`) need an X server: run them under
+# xvfb-run where it is installed (make test, CI), else against $DISPLAY; they
+# skip with a message only when no display can be opened.
+add_executable(window_tests render/window_test.cpp cli/view_cli_test.cpp)
+target_link_libraries(window_tests PRIVATE compdisp::render compdisp::perception compdisp::core GTest::gtest
+  GTest::gtest_main compdisp::warnings)
+target_include_directories(window_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(window_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(window_tests compdisp)
+find_program(XVFB_RUN xvfb-run)
+if(XVFB_RUN)
+  add_test(NAME window_tests COMMAND ${XVFB_RUN} -a -s "-screen 0 1024x768x24" $<TARGET_FILE:window_tests>)
+else()
+  add_test(NAME window_tests COMMAND window_tests)
+endif()
+set_tests_properties(window_tests PROPERTIES LABELS unit ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 300)
 
 compdisp_test(multiplanar_tests SOURCES multiplanar/generate_test.cpp LIBS compdisp::multiplanar)
 target_include_directories(multiplanar_tests PRIVATE ${PROJECT_SOURCE_DIR})

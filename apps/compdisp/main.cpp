@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
     cli::add_tonemap_command(app, global);
     cli::add_lightfield_command(app, global);
     cli::add_multiplanar_command(app, global);
+    cli::add_track_send_command(app, global);
+    cli::add_view_command(app, global);
 
     try {
         app.parse(argc, argv);

@@ -76,19 +76,6 @@ bool has_extension(const char* list, const char* name) {
     return false;
 }
 
-// Marks every loaded library (the GL driver that EGL just pulled in among them)
-// as never unloaded: a later context reuses the driver instead of loading it
-// again, and sanitizer reports about the driver's own allocations keep their
-// symbols after eglTerminate.
-void pin_loaded_libraries() {
-    dl_iterate_phdr(
-        [](dl_phdr_info* info, std::size_t, void*) {
-            if (info->dlpi_name && info->dlpi_name[0]) dlopen(info->dlpi_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
-            return 0;
-        },
-        nullptr);
-}
-
 class EglHeadlessContext final : public GlContext {
 public:
     EglHeadlessContext() {
@@ -137,7 +124,7 @@ public:
             fail("eglCreateContext(OpenGL 4.5 core): " + egl_error_name(eglGetError()) + " on " + platform);
         make_current();
         query_info(platform);
-        pin_loaded_libraries();
+        detail::pin_loaded_libraries();
     }
 
     ~EglHeadlessContext() override {
@@ -174,6 +161,19 @@ private:
 };
 
 }  // namespace
+
+// Marks every loaded library (the GL driver that EGL just pulled in among them)
+// as never unloaded: a later context reuses the driver instead of loading it
+// again, and sanitizer reports about the driver's own allocations keep their
+// symbols after eglTerminate.
+void detail::pin_loaded_libraries() {
+    dl_iterate_phdr(
+        [](dl_phdr_info* info, std::size_t, void*) {
+            if (info->dlpi_name && info->dlpi_name[0]) dlopen(info->dlpi_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+            return 0;
+        },
+        nullptr);
+}
 
 std::unique_ptr<GlContext> create_headless_context() { return std::make_unique<EglHeadlessContext>(); }
 

@@ -1,6 +1,6 @@
 // One OpenGL context abstraction for every backend: headless through EGL
 // (Mesa llvmpipe in CI, the vendor driver on a GPU) and, later, a window with
-// vsync for driving real panels. Code that renders takes a GlContext& and never
+// vsync for driving real panels (render/window_context.h). Code that renders takes a GlContext& and never
 // asks which backend it has; a windowed backend adds a default framebuffer
 // and swap_buffers().
 #pragma once
@@ -48,5 +48,11 @@ protected:
 // Throws UserError (field "OpenGL context") naming the EGL error when no such
 // context can be made on this machine.
 std::unique_ptr<GlContext> create_headless_context();
+
+namespace detail {
+// Marks every loaded library (the GL driver a backend just pulled in among
+// them) as never unloaded; both backends call it after making their context.
+void pin_loaded_libraries();
+}  // namespace detail
 
 }  // namespace compdisp::render

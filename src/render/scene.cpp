@@ -11,6 +11,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/image_io.h"
+#include "render/gltf_loader.h"
 
 namespace compdisp::render {
 
@@ -392,7 +393,7 @@ Scene parse_scene(const ConfigNode& node) {
         }
         const std::string name = o.string("name", fmt::format("object{}", scene.objects.size()));
         if (o.has("mesh")) {
-            Scene loaded = load_obj(o.file_path("mesh"));
+            Scene loaded = load_mesh(o.file_path("mesh"));
             const int mesh0 = int(scene.meshes.size()), mat0 = int(scene.materials.size()),
                       tex0 = int(scene.textures.size());
             for (auto& t : loaded.textures) scene.textures.push_back(std::move(t));
@@ -439,10 +440,25 @@ Scene parse_scene(const ConfigNode& node) {
     return scene;
 }
 
-Scene load_scene(const std::filesystem::path& path) {
+namespace {
+std::string lower_extension(const std::filesystem::path& path) {
     std::string ext = path.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext;
+}
+}  // namespace
+
+Scene load_mesh(const std::filesystem::path& path) {
+    const std::string ext = lower_extension(path);
     if (ext == ".obj") return load_obj(path);
+    if (ext == ".gltf" || ext == ".glb") return load_gltf(path);
+    throw_user_error(path.string(), "mesh", "a mesh file: .obj, .gltf or .glb", ext.empty() ? "no extension" : ext,
+                     "unsupported mesh format");
+}
+
+Scene load_scene(const std::filesystem::path& path) {
+    const std::string ext = lower_extension(path);
+    if (ext == ".obj" || ext == ".gltf" || ext == ".glb") return load_mesh(path);
     const Config config = Config::load(path);
     Scene s = parse_scene(config.root());
     config.require_all_keys_known();

@@ -112,7 +112,11 @@ Texture make_checker_texture(int size, int squares, const Vec3& srgb_a, const Ve
 // object per shape. Throws UserError naming the file when it does not load.
 Scene load_obj(const std::filesystem::path& path);
 
-// A scene description (JSON, see docs/render.md) or an OBJ file.
+// A mesh file as a scene: OBJ (tinyobjloader) or glTF 2.0 .gltf/.glb (Assimp,
+// render/gltf_loader.h), chosen by the extension; another extension is a UserError.
+Scene load_mesh(const std::filesystem::path& path);
+
+// A scene description (JSON, see docs/render.md), an OBJ or a glTF file.
 Scene load_scene(const std::filesystem::path& path);
 // A scene from a JSON object (the "scene" of a display description, say).
 Scene parse_scene(const ConfigNode& node);

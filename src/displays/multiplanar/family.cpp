@@ -247,12 +247,15 @@ void run(const Config& display, const std::optional<fs::path>& scene_path, const
             throw_user_error("", "--method", "single_pass, multi_pass", *opts.method, "unknown method");
         d.method = *opts.method == "single_pass" ? Method::single_pass : Method::multi_pass;
     }
-    if (opts.eye || opts.track) {
+    if (opts.eye || opts.track || opts.track_stream) {
         d.viewer.eye.reset();
         d.viewer.track.reset();
         d.viewer.source_field = opts.eye ? "--eye" : "--track";
         if (opts.eye) d.viewer.eye = *opts.eye;
-        else {
+        else if (opts.track_stream) {
+            d.viewer.track = *opts.track_stream;
+            d.viewer.track_source = opts.track_stream_source;
+        } else {
             d.viewer.track = HeadTrack::load(*opts.track);
             d.viewer.track_source = opts.track->string();
         }
