@@ -188,7 +188,11 @@ void UdpHeadReceiver::loop() {
                 ++counts_.out_of_order;
                 continue;
             }
-            if (!packets_.empty()) counts_.lost += std::uint32_t(packet->sequence - packets_.back().sequence - 1u);
+            if (!packets_.empty()) {
+                // A jump of more than a million is a restarted sender, not a million lost packets.
+                const std::uint32_t gap = packet->sequence - packets_.back().sequence - 1u;
+                if (gap < 1000000u) counts_.lost += gap;
+            }
             samples_.push_back({t, packet->eye});
             packets_.push_back(*packet);
             ++counts_.accepted;
