@@ -55,7 +55,7 @@ target_compile_definitions(window_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:comp
 add_dependencies(window_tests compdisp)
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
-  add_test(NAME window_tests COMMAND ${XVFB_RUN} -a -s "-screen 0 1024x768x24" $<TARGET_FILE:window_tests>)
+  add_test(NAME window_tests COMMAND ${XVFB_RUN} -a -s "-screen 0 1024x768x24 -noreset" $<TARGET_FILE:window_tests>)
 else()
   add_test(NAME window_tests COMMAND window_tests)
 endif()

@@ -20,16 +20,24 @@ namespace {
 // GLFW reports errors through a callback; keep the last one for the message.
 std::mutex glfw_mutex;
 std::string last_glfw_error;
-int glfw_users = 0;  // open windows; GLFW is terminated when the last one closes
+// GLFW stays initialised (its X connection open) from the first use to the
+// process exit: an X server resets when its last client disconnects, and a
+// window opened during that reset fails (seen with Xvfb between tests).
+bool glfw_ready = false;
 
 void on_glfw_error(int code, const char* description) {
     last_glfw_error = fmt::format("{} (GLFW error 0x{:05x})", description ? description : "unknown", code);
 }
 
 bool init_glfw(std::string* why) {
+    if (glfw_ready) return true;
     glfwSetErrorCallback(on_glfw_error);
     last_glfw_error.clear();
-    if (glfwInit() == GLFW_TRUE) return true;
+    if (glfwInit() == GLFW_TRUE) {
+        glfw_ready = true;
+        std::atexit([] { glfwTerminate(); });
+        return true;
+    }
     if (why) {
         const char* display = std::getenv("DISPLAY");
         *why = last_glfw_error.empty() ? std::string("glfwInit failed") : last_glfw_error;
@@ -76,13 +84,6 @@ struct WindowContext::Impl {
     GLFWwindow* window = nullptr;
 };
 
-namespace {
-void on_framebuffer_size(GLFWwindow* w, int, int) {
-    // The size itself is re-read in poll_events; here only count the event.
-    if (auto* counter = static_cast<int*>(glfwGetWindowUserPointer(w))) ++*counter;
-}
-}  // namespace
-
 WindowContext::WindowContext(const WindowOptions& o) : impl_(std::make_unique<Impl>()) {
     if (o.width < 1 || o.height < 1 || o.width > 16384 || o.height > 16384)
         throw_user_error("", "window size", "1..16384 x 1..16384 pixels", fmt::format("{} x {}", o.width, o.height),
@@ -90,7 +91,6 @@ WindowContext::WindowContext(const WindowOptions& o) : impl_(std::make_unique<Im
     std::lock_guard lock(glfw_mutex);
     std::string why;
     if (!init_glfw(&why)) fail("no window system: " + why);
-    ++glfw_users;
     glfwDefaultWindowHints();
     glfwWindowHint(GLFW_CLIENT_API, GLFW_OPENGL_API);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
@@ -108,7 +108,6 @@ WindowContext::WindowContext(const WindowOptions& o) : impl_(std::make_unique<Im
         int count = 0;
         GLFWmonitor** monitors = glfwGetMonitors(&count);
         if (o.monitor < 0 || o.monitor >= count) {
-            if (--glfw_users == 0) glfwTerminate();
             throw_user_error("", "monitor", fmt::format("0..{}", count - 1), fmt::format("{}", o.monitor),
                              count == 0 ? "no monitor is connected" : "no such monitor");
         }
@@ -124,11 +123,8 @@ WindowContext::WindowContext(const WindowOptions& o) : impl_(std::make_unique<Im
     impl_->window = glfwCreateWindow(width, height, o.title.c_str(), monitor, nullptr);
     if (!impl_->window) {
         const std::string error = last_glfw_error.empty() ? "glfwCreateWindow failed" : last_glfw_error;
-        if (--glfw_users == 0) glfwTerminate();
         fail("no OpenGL 4.5 core context for a window: " + error);
     }
-    glfwSetWindowUserPointer(impl_->window, &resize_events_);
-    glfwSetFramebufferSizeCallback(impl_->window, on_framebuffer_size);
     glfwMakeContextCurrent(impl_->window);
     swap_interval_ = o.swap_interval;
     glfwSwapInterval(swap_interval_);
@@ -146,7 +142,6 @@ WindowContext::~WindowContext() {
         if (glfwGetCurrentContext() == impl_->window) glfwMakeContextCurrent(nullptr);
         glfwDestroyWindow(impl_->window);
     }
-    if (--glfw_users == 0) glfwTerminate();
 }
 
 void WindowContext::make_current() { glfwMakeContextCurrent(impl_->window); }
@@ -158,7 +153,9 @@ void WindowContext::swap_buffers() {
 
 void WindowContext::poll_events() {
     glfwPollEvents();
+    const int w = fb_width_, h = fb_height_;
     glfwGetFramebufferSize(impl_->window, &fb_width_, &fb_height_);
+    resize_events_ += w != fb_width_ || h != fb_height_;
 }
 
 bool WindowContext::should_close() const { return glfwWindowShouldClose(impl_->window) == GLFW_TRUE; }
@@ -194,9 +191,7 @@ Image WindowContext::read_back_buffer(int channels) const {
 
 bool window_system_available(std::string* why) {
     std::lock_guard lock(glfw_mutex);
-    if (!init_glfw(why)) return false;
-    if (glfw_users == 0) glfwTerminate();
-    return true;
+    return init_glfw(why);
 }
 
 std::unique_ptr<WindowContext> create_window_context(const WindowOptions& options) {

@@ -52,12 +52,14 @@ public:
     bool should_close() const;
     void request_close();
     // Asks the window system for a new client size; framebuffer_size() follows
-    // once the window system has applied it (after poll_events).
+    // once the window system has applied it (after poll_events). Mesa's software
+    // GLX gives the back buffer its new size at the next present, so the first
+    // frame drawn after a resize may still be cut to the old size there.
     void resize(int width, int height);
     // The default framebuffer in pixels (differs from the window size on HiDPI screens).
     int framebuffer_width() const { return fb_width_; }
     int framebuffer_height() const { return fb_height_; }
-    int resize_events() const { return resize_events_; }
+    int resize_events() const { return resize_events_; }  // size changes seen by poll_events
 
     // Binds the default framebuffer for drawing, whole-window viewport.
     void bind_default_framebuffer() const;

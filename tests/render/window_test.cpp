@@ -43,8 +43,8 @@ void main() {
 })";
 
 void draw_pattern(WindowContext& w) {
-    static GLuint vao = 0;
-    if (!vao) glCreateVertexArrays(1, &vao);
+    GLuint vao = 0;  // per call: vertex arrays belong to one context
+    glCreateVertexArrays(1, &vao);
     ShaderProgram p("pattern", {{ShaderStage::vertex, kPatternVertex}, {ShaderStage::fragment, kPatternFragment}});
     w.bind_default_framebuffer();
     p.use();
@@ -52,6 +52,7 @@ void draw_pattern(WindowContext& w) {
     glBindVertexArray(vao);
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindVertexArray(0);
+    glDeleteVertexArrays(1, &vao);
     check_gl("draw_pattern");
 }
 
@@ -153,6 +154,8 @@ TEST(WindowContext, ResizeReachesTheDefaultFramebufferAndCloseIsHonoured) {
     ASSERT_EQ(w->framebuffer_width(), 120);
     ASSERT_EQ(w->framebuffer_height(), 70);
     EXPECT_GE(w->resize_events(), 1);
+    // Mesa's software GLX resizes the back buffer at a present (window_context.h).
+    w->present();
     draw_pattern(*w);
     expect_pattern(w->read_back_buffer());
     w->present();
