@@ -55,8 +55,9 @@ const std::string kCube = R"({"type": "multiplanar", "preset": "cube", "size": 0
   "simulate": {"image_size": 32}, "evaluate": {"raskar": false}, "viewer": {"eye": [0.12, 0.25, 0.9]}})";
 std::string track_csv() {
     std::string s = "t,x,y,z\n";
+    // 45 ms apart: a span of 6 samples (0.225 s) is far from a multiple of the 1/30 s frame step.
     for (int i = 0; i < 10; ++i) {
-        const double t = i / 30.0;
+        const double t = i * 0.045;
         s += std::to_string(t) + "," + std::to_string(0.12 + 0.3 * t) + ",0.25,0.9\n";
     }
     return s;
@@ -79,15 +80,17 @@ TEST(TrackCli, MultiplanarRendersAlongAUdpStreamFromTrackSend) {
     std::ifstream in(dir / "out/report.json");
     const auto data = nlohmann::json::parse(in)["sections"][0]["data"];
     const auto& frames = data["frames"];
-    // 6 samples 1/30 s apart: 6 frames at the default 30 fps, eyes on the track's line.
-    ASSERT_EQ(frames.size(), 6u);
+    // 6 samples over 0.225 s: 7 frames at the default 30 fps, eyes on the track's line
+    // (x moves; where the receiver caught a loop's restart, the prediction may
+    // extrapolate across the jump back, so x is only bounded loosely).
+    ASSERT_EQ(frames.size(), 7u);
     for (const auto& f : frames) {
         EXPECT_NEAR(f["eye"][1].get<double>(), 0.25, 1e-9);
         EXPECT_NEAR(f["eye"][2].get<double>(), 0.9, 1e-9);
-        EXPECT_GE(f["eye"][0].get<double>(), 0.12 - 1e-6);
-        EXPECT_LE(f["eye"][0].get<double>(), 0.12 + 0.3 * 0.3 + 1e-6);
+        EXPECT_GE(f["eye"][0].get<double>(), -0.01);
+        EXPECT_LE(f["eye"][0].get<double>(), 0.12 + 0.3 * 0.405 + 0.01);
     }
-    EXPECT_TRUE(fs::exists(dir / "out/signals/frame0005/facet00.png"));
+    EXPECT_TRUE(fs::exists(dir / "out/signals/frame0006/facet00.png"));
     fs::remove_all(dir);
 }
 
