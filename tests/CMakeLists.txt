@@ -45,3 +45,6 @@ target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(multiplanar_tests SOURCES multiplanar/generate_test.cpp LIBS compdisp::multiplanar)
 target_include_directories(multiplanar_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+compdisp_test(curved_tests SOURCES curved/curved_test.cpp LIBS compdisp::curved)
+target_include_directories(curved_tests PRIVATE ${PROJECT_SOURCE_DIR})

@@ -33,5 +33,6 @@ void add_hdr_command(CLI::App& app, const GlobalOptions& global);
 void add_tonemap_command(CLI::App& app, const GlobalOptions& global);
 void add_lightfield_command(CLI::App& app, const GlobalOptions& global);
 void add_multiplanar_command(CLI::App& app, const GlobalOptions& global);
+void add_curved_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace compdisp::cli

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
     cli::add_tonemap_command(app, global);
     cli::add_lightfield_command(app, global);
     cli::add_multiplanar_command(app, global);
+    cli::add_curved_command(app, global);
 
     try {
         app.parse(argc, argv);

@@ -10,6 +10,7 @@ add_subdirectory(bitdepth)
 add_subdirectory(hdr)
 add_subdirectory(lightfield)
 add_subdirectory(multiplanar)
+add_subdirectory(curved)
 
 # register_builtin_families(): links every family into the CLI.
 add_library(compdisp_families builtin_families.cpp)
@@ -17,4 +18,4 @@ add_library(compdisp::families ALIAS compdisp_families)
 target_link_libraries(compdisp_families
   PUBLIC compdisp::displays
   PRIVATE compdisp::bitdepth compdisp::hdr compdisp::tonemap compdisp::lightfield compdisp::multiplanar
-          compdisp::warnings)
+          compdisp::curved compdisp::warnings)

@@ -1,5 +1,6 @@
 #include "displays/bitdepth/family.h"
 #include "displays/hdr/family.h"
+#include "displays/curved/family.h"
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
 #include "displays/registry.h"
@@ -17,6 +18,7 @@ void register_builtin_families() {
     tonemap::register_family();
     lightfield::register_family();
     multiplanar::register_family();
+    curved::register_family();
 }
 
 }  // namespace compdisp

@@ -1,0 +1,35 @@
+// The `curved` family: view-dependent base textures for curved (parametric)
+// displays — spheres, domes, cylinders, a torus patch (Harish & Narayanan,
+// "View Dependent Parametric Displays", JVRC 2011). docs/curved.md.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+
+#include "core/config.h"
+#include "core/output_dir.h"
+#include "core/progress.h"
+#include "displays/curved/params.h"
+#include "displays/registry.h"
+#include "render/camera.h"
+#include "render/scene.h"
+#include "report/report.h"
+
+namespace compdisp::curved {
+
+struct RunOptions {
+    std::optional<render::Vec3> eye;              // --eye: overrides the viewer
+    std::optional<std::filesystem::path> track;   // --track: overrides the viewer
+};
+
+// `scene`: a scene JSON, an OBJ, or "builtin:NAME"; none: the display's "scene", else a built-in one sized to the display.
+void run(const Config& display, const std::optional<std::filesystem::path>& scene, const RunOptions& options,
+         OutputDir& out, Report& report, ProgressCallback progress);
+void demo(DemoContext& ctx);
+void register_family();
+
+// The default content: outside viewers see the built-in 'depths' scene inside
+// the surface; inside viewers a 'checker_room' around the display.
+render::Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& builtin = std::nullopt);
+
+}  // namespace compdisp::curved
