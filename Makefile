@@ -35,6 +35,7 @@ bench: build
 	$(BUILD)/bench/bench_hdr
 	$(BUILD)/bench/bench_lightfield
 	$(BUILD)/bench/bench_multiplanar --benchmark_filter="/(1|6|12|120|1024)/(10000|100000)/"
+	$(BUILD)/bench/bench_curved
 	bench/compare_imagemagick.sh $(BUILD)
 	$(BUILD)/bench/bench_tonemap
 	bench/compare_pfstmo.sh $(BUILD) lcd_office lcd lcd_bright crt

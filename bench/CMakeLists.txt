@@ -15,3 +15,6 @@ add_executable(bench_lightfield bench_lightfield.cpp)
 target_link_libraries(bench_lightfield PRIVATE compdisp::lightfield benchmark::benchmark compdisp::warnings)
 add_executable(bench_multiplanar bench_multiplanar.cpp)
 target_link_libraries(bench_multiplanar PRIVATE compdisp::multiplanar benchmark::benchmark compdisp::warnings)
+
+add_executable(bench_curved bench_curved.cpp)
+target_link_libraries(bench_curved PRIVATE compdisp::curved benchmark::benchmark compdisp::warnings)

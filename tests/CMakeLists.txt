@@ -26,7 +26,7 @@ compdisp_test(bitdepth_tests SOURCES bitdepth/patterns_test.cpp bitdepth/mixing_
 
 # CLI tests run the real binary: bad input, messages, exit codes, no partial output.
 compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp cli/tonemap_cli_test.cpp
-  cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp LIBS compdisp::core)
+  cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp cli/curved_cli_test.cpp LIBS compdisp::core)
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests compdisp)
 

@@ -261,7 +261,7 @@ GlResult run_gl(render::GlContext& gl, const GlCase& c) {
     PatchList patches, flat_patches;
     r.stats = gen.render(c.eye, c.d.threshold_px, c.d.max_level, &r.tess, &patches);
     Image flat;
-    gen.render(c.eye, c.d.threshold_px, 1, &flat, &flat_patches);
+    gen.render(c.eye, c.d.threshold_px, 1, &flat, &flat_patches, 64);
     const render::RayCaster rc(world);
     r.reference = ray_cast_base_texture(rc, c.d, c.eye);
     r.mask = visibility_mask(c.d, c.eye);

@@ -113,7 +113,7 @@ Outcome process(GlContext& gl, const CurvedDisplay& d, const Scene& scene, Outpu
     // Without tessellation (level 1): straight edges between per-vertex ray-cast corners.
     Image flat;
     PatchList flat_patches;
-    const auto flat_stats = generator.render(eye, d.threshold_px, 1, &flat, &flat_patches);
+    const auto flat_stats = generator.render(eye, d.threshold_px, 1, &flat, &flat_patches, 64);
     const double flat_psnr = multiplanar::masked_psnr(reference, flat, mask);
     const Projector proj(d, eye);
     const EdgeDeviation dev = measure_edge_deviation(first_patches, proj, d.threshold_px, d.max_level);

@@ -25,8 +25,19 @@ std::optional<Vec2> Projector::st(const Vec3& world) const {
     const Vec3 dir = world - eye_;
     if (dir.squaredNorm() <= 0) return std::nullopt;
     const auto hit = display_.surface->first_hit(eye_, dir, display_.side == ViewSide::inside, 0.0);
-    if (!hit) return std::nullopt;
-    return mapping_.to_texture(hit->uv);
+    if (hit) return mapping_.to_texture(hit->uv);
+    // A sphere seen from outside: a ray that misses lands on the silhouette (the
+    // surface point towards the ray's closest approach), which is continuous with
+    // the hits, so triangles across the silhouette still cover it; the fragment
+    // stage keeps only texels whose ray meets the triangle itself.
+    if (display_.surface->kind() == SurfaceKind::sphere && display_.side == ViewSide::outside) {
+        const Vec3& c = display_.surface->center();
+        const Vec3 closest = eye_ + std::max(0.0, (c - eye_).dot(dir) / dir.squaredNorm()) * dir;
+        if ((closest - c).squaredNorm() <= 0) return std::nullopt;
+        const Vec2 uv = display_.surface->params(c + (closest - c).normalized());
+        return mapping_.to_texture(uv);
+    }
+    return std::nullopt;
 }
 
 std::optional<Vec2> Projector::apex_st(const Vec3& q, const Vec3& toward) const {
@@ -180,7 +191,7 @@ void process(const WTri& t, int depth, const PrepassContext& c, ChunkOut& out) {
     };
     if (!st[0] || !st[1] || !st[2]) {
         // Some eye rays miss the surface (an outside viewer, near the silhouette): split, keep the pieces that land.
-        if (depth >= 8 || (!st[0] && !st[1] && !st[2] && depth >= 5)) {
+        if (depth >= 8) {
             ++out.dropped;
             return;
         }
@@ -490,7 +501,6 @@ void main() {
 const char* kFragment = R"(
 flat in vec3 f_a, f_b, f_c, f_na, f_nb, f_nc;
 flat in vec2 f_ta, f_tb, f_tc;
-uniform vec2 u_tex_size;
 uniform float u_near, u_far;
 layout(location = 0) out vec4 o_color;
 void main() {
@@ -511,6 +521,9 @@ void main() {
     float d00 = dot(e1, e1), d01 = dot(e1, e2), d11 = dot(e2, e2), d20 = dot(r, e1), d21 = dot(r, e2);
     float den = d00 * d11 - d01 * d01;
     float b1 = (d11 * d20 - d01 * d21) / den, b2 = (d00 * d21 - d01 * d20) / den, b0 = 1.0 - b1 - b2;
+    // Rasterized coverage may exceed the exact curve by less than the threshold: keep only texels whose ray meets the triangle.
+    const float eps = -1e-4;
+    if (b0 < eps || b1 < eps || b2 < eps) discard;
     gl_FragDepth = (1.0 / u_near - 1.0 / dist) / (1.0 / u_near - 1.0 / u_far);
     vec3 normal = b0 * f_na + b1 * f_nb + b2 * f_nc;
     vec2 tuv = b0 * f_ta + b1 * f_tb + b2 * f_tc;
@@ -526,7 +539,6 @@ void main() {
 }
 )";
 const char* kBackgroundFragment = R"(
-uniform vec2 u_tex_size;
 uniform vec3 u_background;
 layout(location = 0) out vec4 o_color;
 void main() {
@@ -594,19 +606,21 @@ struct TessellationGenerator::Impl {
 TessellationGenerator::TessellationGenerator(GlContext& gl, const WorldScene& scene, const CurvedDisplay& d) {
     gl.make_current();
     impl_ = std::make_unique<Impl>(scene, d);
+    // llvmpipe compiles shader variants at the first draw: do it here, outside any timing.
+    render(d.surface->center() + Vec3(0, 0, 3 * d.surface->bounding_radius() + 1), d.threshold_px, d.max_level, nullptr);
 }
 TessellationGenerator::~TessellationGenerator() = default;
 unsigned TessellationGenerator::texture() const { return impl_->target.color_texture(); }
 
 TessellationGenerator::Stats TessellationGenerator::render(const Vec3& eye, double threshold_px, int max_level, Image* out,
-                                                           PatchList* patches_out) {
+                                                           PatchList* patches_out, int split_level) {
     using clock = std::chrono::steady_clock;
     Impl& m = *impl_;
     const CurvedDisplay& d = m.display;
     Stats stats;
     const auto t0 = clock::now();
     const Projector proj(d, eye);
-    PatchList list = build_patches(m.scene, proj, threshold_px, max_level, d.near_z);
+    PatchList list = build_patches(m.scene, proj, threshold_px, split_level > 0 ? split_level : max_level, d.near_z);
     const auto t1 = clock::now();
     stats.prepass_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
     stats.patches = list.patches;
@@ -645,7 +659,12 @@ TessellationGenerator::Stats TessellationGenerator::render(const Vec3& eye, doub
     for (std::size_t g = 0; g < list.groups.size(); ++g) {
         if (list.groups[g].count == 0) continue;
         m.materials.bind_material(m.program, g);
-        glDrawArraysInstanced(GL_PATCHES, GLint(list.groups[g].first), GLsizei(list.groups[g].count), 2);
+        // Batches of patches: llvmpipe's tessellator slows down more than linearly
+        // with the patches of one draw (and misplaces vertices in very large draws).
+        constexpr std::size_t kBatch = 3 * 512;
+        for (std::size_t first = 0; first < list.groups[g].count; first += kBatch)
+            glDrawArraysInstanced(GL_PATCHES, GLint(list.groups[g].first + first),
+                                  GLsizei(std::min(kBatch, list.groups[g].count - first)), 2);
     }
     glEndQuery(GL_PRIMITIVES_GENERATED);
     glBindVertexArray(0);

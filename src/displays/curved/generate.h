@@ -105,7 +105,10 @@ public:
         std::size_t patches = 0, primitives_generated = 0;
     };
     // Renders the base texture for `eye` into the GPU target; `read`: also into an Image.
-    Stats render(const Vec3& eye, double threshold_px, int max_level, Image* out, PatchList* patches_out = nullptr);
+    // `split_level`: the level the CPU pre-pass splits triangles to fit (0: max_level); a
+    // larger one than max_level renders coarser than the threshold (the untessellated baseline).
+    Stats render(const Vec3& eye, double threshold_px, int max_level, Image* out, PatchList* patches_out = nullptr,
+                 int split_level = 0);
     // The GL texture of the last render (linear RGBA32F), for the simulation.
     unsigned texture() const;
 

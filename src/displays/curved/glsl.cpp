@@ -170,9 +170,15 @@ bool to_params(vec2 st, out vec2 uv) {
 
 // Base-texture coordinates of what the eye sees in the direction of a world point.
 bool world_st(vec3 w, out vec2 st) {
-    vec3 q;
+    vec3 q, o = u_eye - u_center, d = w - u_eye;
     st = vec2(0);
-    if (!surface_hit(u_eye - u_center, w - u_eye, q)) return false;
+    if (!surface_hit(o, d, q)) {
+        // A sphere seen from outside: a miss lands on the silhouette (Projector::st).
+        if (u_surface != 0 || u_inside) return false;
+        vec3 closest = o + max(0.0, dot(-o, d) / dot(d, d)) * d;
+        if (dot(closest, closest) <= 0.0) return false;
+        q = u_radius * normalize(closest);
+    }
     st = to_texture(params_of(q));
     return true;
 }

@@ -65,7 +65,7 @@ CurvedDisplay parse_display(const ConfigNode& root) {
     d.panel_bits = root.integer("panel_bits", 8, 1, 16);
     const ConfigNode tess = root.child("tessellation");
     d.threshold_px = tess.number("threshold_px", 1.0, {0.1, 64});
-    d.max_level = tess.integer("max_level", 64, 1, 64);
+    d.max_level = tess.integer("max_level", 8, 1, 64);
     d.near_z = root.number("near", 0.01, Range::positive());
     d.far_z = root.number("far", 100.0, Range::positive());
     if (d.far_z <= d.near_z) root.fail("far", fmt::format("> near ({})", d.near_z), fmt::format("{}", d.far_z), "far plane before the near plane");

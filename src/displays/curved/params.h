@@ -36,7 +36,7 @@ struct CurvedDisplay {
     int texture_width = 1024, texture_height = 512;  // base texture
     int panel_bits = 8;
     double threshold_px = 1.0;   // tessellation: longest projected edge piece, base-texture px, [0.1, 64]
-    int max_level = 64;          // GL tessellation level cap, [1, 64]
+    int max_level = 8;           // GL tessellation level cap, [1, 64] (the pre-pass splits triangles to fit)
     double near_z = 0.01, far_z = 100;
     Method method = Method::tessellation;
     CurvedViewer viewer;
