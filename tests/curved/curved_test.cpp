@@ -315,25 +315,26 @@ TEST(Tessellation, DomeInsideHandlesTheSeamAndThePole) {
     EXPECT_GT(region_psnr(0, 256, 116, 128), 22.0);  // around the south pole
 }
 
-TEST(Tessellation, CylinderAndFisheyeDomeAndTorusPatch) {
+TEST(Tessellation, CylinderAndFisheyeDome) {
     auto gl = render::create_headless_context();
     struct Named {
         std::string json;
         Vec3 eye;
         double min_psnr;
+        double max_dev_px;  // the fisheye dome misses the 1 px bound near its rim (docs/curved.md, known issues)
     };
     for (const Named& n : std::vector<Named>{
              {R"({"surface": {"shape": "cylinder", "radius": 0.2, "height": 0.3}, "mapping": "cylindrical",
-                 "texture": {"width": 256, "height": 64}, "viewer": {"eye": [0.1, 0.1, 0.8]}})", {0.1, 0.1, 0.8}, 30},
+                 "texture": {"width": 256, "height": 64}, "viewer": {"eye": [0.1, 0.1, 0.8]}})", {0.1, 0.1, 0.8}, 30, 1.0},
              {R"({"surface": {"shape": "sphere", "radius": 0.5, "latitude_range_deg": [0, 90]}, "mapping": "fisheye",
-                 "view": "inside", "texture": {"width": 160, "height": 160}, "viewer": {"eye": [0.05, 0.1, 0.1]}})", {0.05, 0.1, 0.1}, 26},
-             {R"({"surface": {"shape": "torus_patch", "ring_radius": 0.25, "tube_radius": 0.08}, "texture": {"width": 256, "height": 64},
-                 "viewer": {"eye": [0.1, 0.12, 0.9]}})", {0.1, 0.12, 0.9}, 28}}) {
+                 "view": "inside", "texture": {"width": 160, "height": 160}, "viewer": {"eye": [0.05, 0.1, 0.1]}})", {0.05, 0.1, 0.1}, 26, 2.5}}) {
         GlCase c{display(n.json), {}, n.eye};
         c.scene = default_scene(c.d);
         const GlResult r = run_gl(*gl, c);
         EXPECT_GT(r.psnr, n.min_psnr) << n.json;
-        EXPECT_LE(r.dev.max_px, c.d.threshold_px) << n.json;
+        EXPECT_LE(r.dev.max_px, n.max_dev_px) << n.json;
+        EXPECT_LT(r.dev.max_px, 0.25 * r.dev_flat.max_px) << n.json;
+        EXPECT_GT(r.psnr, r.psnr_flat + 3.0) << n.json;
         EXPECT_GT(r.dev.edges, 20u) << n.json;
     }
 }

@@ -337,7 +337,8 @@ EdgeDeviation measure_edge_deviation(const PatchList& patches, const Projector& 
                     for (int m = 1; m < samples; ++m) {
                         const double f = (k + double(m) / samples) / level;
                         const auto st = proj.st(a + f * (b - a));
-                        if (!st) continue;
+                        // Only where the edge lands on the display's texture (off it nothing is drawn).
+                        if (!st || !proj.mapping().to_params(Vec2(st->x() - std::floor(st->x()), st->y()))) continue;
                         const Vec2 q = px(*st);
                         const double along = seg_len2 > 0 ? std::clamp((q - *p0).dot(seg) / seg_len2, 0.0, 1.0) : 0.0;
                         const double dev = (q - (*p0 + along * seg)).norm();

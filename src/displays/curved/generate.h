@@ -84,7 +84,8 @@ PatchList build_patches(const render::WorldScene& scene, const Projector& proj, 
 // How far rasterized edges stray from the exact curves: for every outer edge of
 // every patch (pole-fan spokes excepted), the tessellated polyline (vertices at
 // k/level, exactly projected) against the exact projection of dense points on
-// the straight scene edge (distance to the polyline's piece, base-texture px).
+// the straight scene edge (distance to the polyline's piece, base-texture px),
+// over the points that land on the display's part of the texture.
 struct EdgeDeviation {
     double max_px = 0, rms_px = 0;
     std::size_t edges = 0, samples = 0;

@@ -85,7 +85,7 @@ public:
     Vec3 point(const Vec2& uv) const override;
     Vec3 normal(const Vec2& uv) const override;
     Vec2 params(const Vec3& p) const override;
-    std::vector<SurfaceHit> intersect_all(const Vec3& o, const Vec3& d, bool extended, double t_min) const override;
+    std::vector<SurfaceHit> intersect_all(const Vec3& o, const Vec3& d, bool extended, double t_min = 1e-9) const override;
     double side(const Vec3& p) const override { return (p - center_).norm() - radius_; }
     double bounding_radius() const override { return radius_; }
     Vec2 v_extent() const override;
@@ -113,7 +113,7 @@ public:
     Vec3 point(const Vec2& uv) const override;
     Vec3 normal(const Vec2& uv) const override;
     Vec2 params(const Vec3& p) const override;
-    std::vector<SurfaceHit> intersect_all(const Vec3& o, const Vec3& d, bool extended, double t_min) const override;
+    std::vector<SurfaceHit> intersect_all(const Vec3& o, const Vec3& d, bool extended, double t_min = 1e-9) const override;
     double side(const Vec3& p) const override;
     double bounding_radius() const override { return std::hypot(radius_, height_ / 2); }
     std::optional<double> axial_fraction(double v) const override { return v; }
@@ -145,7 +145,7 @@ public:
     Vec3 point(const Vec2& uv) const override;
     Vec3 normal(const Vec2& uv) const override;
     Vec2 params(const Vec3& p) const override;
-    std::vector<SurfaceHit> intersect_all(const Vec3& o, const Vec3& d, bool extended, double t_min) const override;
+    std::vector<SurfaceHit> intersect_all(const Vec3& o, const Vec3& d, bool extended, double t_min = 1e-9) const override;
     double side(const Vec3& p) const override;
     double bounding_radius() const override { return ring_ + tube_; }
     std::optional<double> axial_fraction(double) const override { return std::nullopt; }
