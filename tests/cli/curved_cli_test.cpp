@@ -101,9 +101,9 @@ TEST(CurvedCli, BadInputIsOneClearLine) {
     const fs::path out = dir / "out";
     auto display = [&](const std::string& name, const std::string& text) { return write(dir, name, text).string(); };
     const std::string r0 = display("r0.json", R"({"type": "curved", "surface": {"shape": "sphere", "radius": 0}})");
-    expect_bad_input("curved --display " + r0 + " -o " + out.string(), out, {"r0.json", "/surface/radius", "> 0"});
+    expect_bad_input("curved --display " + r0 + " -o " + out.string(), out, {"r0.json", "/surface/radius", "(0, inf]"});
     const std::string h0 = display("h0.json", R"({"type": "curved", "surface": {"shape": "cylinder", "radius": 0.2, "height": -1}, "mapping": "cylindrical"})");
-    expect_bad_input("curved --display " + h0 + " -o " + out.string(), out, {"h0.json", "/surface/height", "> 0"});
+    expect_bad_input("curved --display " + h0 + " -o " + out.string(), out, {"h0.json", "/surface/height", "(0, inf]"});
     const std::string spindle = display("spindle.json", R"({"type": "curved", "surface": {"shape": "torus_patch", "ring_radius": 0.1, "tube_radius": 0.2}})");
     expect_bad_input("curved --display " + spindle + " -o " + out.string(), out, {"spindle.json", "/surface/tube_radius", "< ring_radius"});
     const std::string sphere = display("sphere.json", kSphere);

@@ -124,12 +124,12 @@ void check_eye(const CurvedDisplay& d, const Vec3& eye, const std::string& field
 }
 
 std::vector<render::HeadSample> viewer_frames(const CurvedDisplay& d) {
-    if (d.viewer.eye) return {{0.0, *d.viewer.eye}};
-    const auto& track = *d.viewer.track;
     std::vector<render::HeadSample> frames;
-    if (track.samples().size() == 1) frames.push_back(track.samples().front());
+    if (d.viewer.eye) frames.push_back({0.0, *d.viewer.eye});
+    else if (d.viewer.track->samples().size() == 1) frames.push_back(d.viewer.track->samples().front());
     else
         for (int i = 0; i < d.viewer.max_frames; ++i) {
+            const auto& track = *d.viewer.track;
             const double t = track.start() + i / d.viewer.fps;
             if (t > track.end() + 1e-9) break;
             frames.push_back({t, track.predict(t, d.viewer.latency_ms / 1000.0)});
