@@ -35,5 +35,6 @@ void add_lightfield_command(CLI::App& app, const GlobalOptions& global);
 void add_multiplanar_command(CLI::App& app, const GlobalOptions& global);
 void add_track_send_command(CLI::App& app, const GlobalOptions& global);
 void add_view_command(CLI::App& app, const GlobalOptions& global);
+void add_curved_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace compdisp::cli

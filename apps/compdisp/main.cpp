@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
     cli::add_multiplanar_command(app, global);
     cli::add_track_send_command(app, global);
     cli::add_view_command(app, global);
+    cli::add_curved_command(app, global);
 
     try {
         app.parse(argc, argv);
