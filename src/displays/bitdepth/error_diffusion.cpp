@@ -839,8 +839,6 @@ struct FastQuantizer {
             mid_lo[j] = j == 0 ? -inf : q.mid[static_cast<std::size_t>(j - 1)];
             mid_hi[j] = j == nl - 1 ? inf : q.mid[static_cast<std::size_t>(j)];
         }
-        // One comparison (with the midpoint above the prediction) when the cubics
-        // predict the code to within a half; otherwise two (to within one).
         // Smooth responses (gamma, sRGB, PQ; measured ones with steps off by up to
         // ~20%) take a quadratic within half a code: one comparison. Rougher ones a
         // cubic within one code: two comparisons. (A cubic within half a code was
@@ -855,7 +853,7 @@ struct FastQuantizer {
         }
     }
 
-    // Fits the per-octave cubics to the code curve shifted by `offset`.
+    // Fits per-octave polynomials of `degree` (2 or 3) to the code curve shifted by `offset`.
     void fit(const Quantizer& q, double offset, int degree) {
         const int n = degree + 1;  // unknowns
         const int nl = levels;
