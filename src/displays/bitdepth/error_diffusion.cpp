@@ -1238,7 +1238,8 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
         }
     };
 
-    // Blocks whose 16 steps keep every lane inside its row: [first_interior, end_interior).
+    // Blocks whose 16 steps keep every lane inside its row: t0 >= first_interior (lane 15 has
+    // started) and t0 + 16 <= L (lane 0 has not ended).
     const int first_interior = (S * (kLanes - 1) + kLanes - 1) / kLanes * kLanes;
     const bool full = rows == kLanes;
     for (int t0 = 0; t0 < nsteps; t0 += kLanes) {
