@@ -1,10 +1,20 @@
-// Runs the compdisp binary for CLI tests: exit code and stdout+stderr together.
+// Runs the compdisp binary for CLI tests: exit code and stdout+stderr together;
+// and the helpers the families' CLI tests share.
 #pragma once
 
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace compdisp::test_util {
 
@@ -26,5 +36,35 @@ inline CliResult run_cli(const std::string& args) {
 }
 
 inline bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// A fresh, empty directory: <tmp>/compdisp_<prefix>_<name>_<pid>.
+inline std::filesystem::path fresh_temp_dir(const std::string& prefix, const std::string& name) {
+    const std::filesystem::path p =
+        std::filesystem::temp_directory_path() / ("compdisp_" + prefix + "_" + name + "_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(p);
+    std::filesystem::create_directories(p);
+    return p;
+}
+
+inline std::filesystem::path write_text(const std::filesystem::path& dir, const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+}
+
+// The data of the first section of an output directory's report.json.
+inline nlohmann::json first_section_data(const std::filesystem::path& out) {
+    std::ifstream in(out / "report.json");
+    return nlohmann::json::parse(in)["sections"][0]["data"];
+}
+
+// Bad input: exit code 2, one line naming every part, and no output directory.
+inline void expect_bad_input(const std::string& args, const std::filesystem::path& out,
+                             const std::vector<std::string>& parts) {
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.code, 2) << r.out;
+    for (const auto& p : parts) EXPECT_TRUE(contains(r.out, p)) << "missing '" << p << "' in: " << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+    EXPECT_FALSE(std::filesystem::exists(out)) << "partial output left behind";
+}
 
 }  // namespace compdisp::test_util

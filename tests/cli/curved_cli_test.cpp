@@ -13,43 +13,26 @@
 namespace fs = std::filesystem;
 using compdisp::test_util::contains;
 using compdisp::test_util::run_cli;
+using compdisp::test_util::write_text;
+using compdisp::test_util::expect_bad_input;
+using compdisp::test_util::first_section_data;
 
 namespace {
-fs::path temp_dir(const std::string& name) {
-    const fs::path p = fs::temp_directory_path() / ("compdisp_curved_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-}
-fs::path write(const fs::path& dir, const std::string& name, const std::string& text) {
-    std::ofstream(dir / name) << text;
-    return dir / name;
-}
-nlohmann::json section_data(const fs::path& out) {
-    std::ifstream in(out / "report.json");
-    return nlohmann::json::parse(in)["sections"][0]["data"];
-}
-void expect_bad_input(const std::string& args, const fs::path& out, const std::vector<std::string>& parts) {
-    const auto r = run_cli(args);
-    EXPECT_EQ(r.code, 2) << r.out;
-    for (const auto& p : parts) EXPECT_TRUE(contains(r.out, p)) << "missing '" << p << "' in: " << r.out;
-    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
-    EXPECT_FALSE(fs::exists(out)) << "partial output left behind";
-}
+fs::path temp_dir(const std::string& name) { return compdisp::test_util::fresh_temp_dir("curved", name); }
 const std::string kSphere = R"({"type": "curved", "surface": {"shape": "sphere", "radius": 0.2}, "texture": {"width": 192, "height": 96},
   "simulate": {"image_size": 48, "mesh_segments": 64, "supersample": 1}, "viewer": {"eye": [0.1, 0.15, 0.7]}})";
 }  // namespace
 
 TEST(CurvedCli, SphereWritesTheBaseTextureAndMeetsTheCriteria) {
     const fs::path dir = temp_dir("sphere");
-    const fs::path display = write(dir, "sphere.json", kSphere);
+    const fs::path display = write_text(dir, "sphere.json", kSphere);
     const auto r = run_cli("-q curved builtin:depths --display " + display.string() + " -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_TRUE(fs::exists(dir / "out/signals/base_texture.png"));
     EXPECT_TRUE(fs::exists(dir / "out/perceived/viewer.exr"));
     EXPECT_TRUE(fs::exists(dir / "out/perceived/third_person.png"));
     EXPECT_TRUE(fs::exists(dir / "out/report.html"));
-    const auto e = section_data(dir / "out")["evaluation"];
+    const auto e = first_section_data(dir / "out")["evaluation"];
     EXPECT_LE(e["edge_deviation_max_px"].get<double>(), 1.0);
     EXPECT_GT(e["base_texture_psnr_db"].get<double>(), 28.0);
     EXPECT_GT(e["base_texture_psnr_db"].get<double>(), e["base_texture_psnr_untessellated_db"].get<double>());
@@ -59,15 +42,15 @@ TEST(CurvedCli, SphereWritesTheBaseTextureAndMeetsTheCriteria) {
 
 TEST(CurvedCli, TrackGivesOneBaseTexturePerFrameAndRunDispatches) {
     const fs::path dir = temp_dir("track");
-    const fs::path display = write(dir, "sphere.json", kSphere);
-    const fs::path track = write(dir, "track.csv", "t,x,y,z\n0,0.1,0.15,0.7\n0.1,0.12,0.15,0.7\n");
+    const fs::path display = write_text(dir, "sphere.json", kSphere);
+    const fs::path track = write_text(dir, "track.csv", "t,x,y,z\n0,0.1,0.15,0.7\n0.1,0.12,0.15,0.7\n");
     auto r = run_cli("-q curved --display " + display.string() + " --track " + track.string() + " -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_TRUE(fs::exists(dir / "out/signals/frame00000/base_texture.png"));
     EXPECT_TRUE(fs::exists(dir / "out/signals/frame00001/base_texture.png"));
     r = run_cli("-q run " + display.string() + " -o " + (dir / "out2").string());
     ASSERT_EQ(r.code, 0) << r.out;
-    EXPECT_EQ(section_data(dir / "out2")["surface"].get<std::string>(), "sphere");
+    EXPECT_EQ(first_section_data(dir / "out2")["surface"].get<std::string>(), "sphere");
     fs::remove_all(dir);
 }
 
@@ -85,7 +68,7 @@ TEST(CurvedCli, EveryExampleRuns) {
         j["texture"] = {{"width", std::max(16, w / 8)}, {"height", std::max(16, h / 8)}};
         j["simulate"] = {{"image_size", 32}, {"supersample", 1}, {"mesh_segments", 32}};
         if (j["viewer"].contains("track")) j["viewer"]["track"] = (entry.path().parent_path() / j["viewer"]["track"].get<std::string>()).string();
-        const fs::path small = write(dir, entry.path().filename().string(), j.dump());
+        const fs::path small = write_text(dir, entry.path().filename().string(), j.dump());
         const fs::path out = dir / ("out_" + entry.path().stem().string());
         const auto r = run_cli("-q run " + small.string() + " -o " + out.string());
         EXPECT_EQ(r.code, 0) << entry.path() << ": " << r.out;
@@ -99,7 +82,7 @@ TEST(CurvedCli, EveryExampleRuns) {
 TEST(CurvedCli, BadInputIsOneClearLine) {
     const fs::path dir = temp_dir("bad");
     const fs::path out = dir / "out";
-    auto display = [&](const std::string& name, const std::string& text) { return write(dir, name, text).string(); };
+    auto display = [&](const std::string& name, const std::string& text) { return write_text(dir, name, text).string(); };
     const std::string r0 = display("r0.json", R"({"type": "curved", "surface": {"shape": "sphere", "radius": 0}})");
     expect_bad_input("curved --display " + r0 + " -o " + out.string(), out, {"r0.json", "/surface/radius", "(0, inf]"});
     const std::string h0 = display("h0.json", R"({"type": "curved", "surface": {"shape": "cylinder", "radius": 0.2, "height": -1}, "mapping": "cylindrical"})");

@@ -13,43 +13,26 @@
 namespace fs = std::filesystem;
 using compdisp::test_util::contains;
 using compdisp::test_util::run_cli;
+using compdisp::test_util::write_text;
+using compdisp::test_util::expect_bad_input;
+using compdisp::test_util::first_section_data;
 
 namespace {
-fs::path temp_dir(const std::string& name) {
-    const fs::path p = fs::temp_directory_path() / ("compdisp_mp_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-}
-fs::path write(const fs::path& dir, const std::string& name, const std::string& text) {
-    std::ofstream(dir / name) << text;
-    return dir / name;
-}
-nlohmann::json section_data(const fs::path& out) {
-    std::ifstream in(out / "report.json");
-    return nlohmann::json::parse(in)["sections"][0]["data"];
-}
-void expect_bad_input(const std::string& args, const fs::path& out, const std::vector<std::string>& parts) {
-    const auto r = run_cli(args);
-    EXPECT_EQ(r.code, 2) << r.out;
-    for (const auto& p : parts) EXPECT_TRUE(contains(r.out, p)) << "missing '" << p << "' in: " << r.out;
-    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
-    EXPECT_FALSE(fs::exists(out)) << "partial output left behind";
-}
+fs::path temp_dir(const std::string& name) { return compdisp::test_util::fresh_temp_dir("mp", name); }
 const std::string kCube = R"({"type": "multiplanar", "preset": "cube", "size": 0.3, "facet_pixels": 48,
   "simulate": {"image_size": 64}, "viewer": {"eye": [0.12, 0.25, 0.9]}})";
 }  // namespace
 
 TEST(MultiplanarCli, CubeWritesFacetsQuiltAndMeetsTheCriteria) {
     const fs::path dir = temp_dir("cube");
-    const fs::path display = write(dir, "cube.json", kCube);
+    const fs::path display = write_text(dir, "cube.json", kCube);
     const auto r = run_cli("-q multiplanar builtin:depths --display " + display.string() + " -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     for (int f = 0; f < 5; ++f) EXPECT_TRUE(fs::exists(dir / "out/signals" / ("facet0" + std::to_string(f) + ".png")));
     EXPECT_TRUE(fs::exists(dir / "out/signals/quilt0.png"));
     EXPECT_TRUE(fs::exists(dir / "out/perceived/viewer.exr"));
     EXPECT_TRUE(fs::exists(dir / "out/perceived/third_person.png"));
-    const auto data = section_data(dir / "out");
+    const auto data = first_section_data(dir / "out");
     EXPECT_GE(data["agreement"]["fraction_within_1_code"].get<double>(), 0.999);
     const auto& e = data["errors"]["single_pass"];
     EXPECT_LT(e["seam_error_max_px"].get<double>(), 0.5);
@@ -64,8 +47,8 @@ TEST(MultiplanarCli, CubeWritesFacetsQuiltAndMeetsTheCriteria) {
 
 TEST(MultiplanarCli, EyeOverrideAndTrackGiveFramesAndMultiPassSignals) {
     const fs::path dir = temp_dir("track");
-    const fs::path display = write(dir, "cube.json", kCube);
-    const fs::path track = write(dir, "track.csv", "t,x,y,z\n0,0.1,0.2,0.9\n0.1,0.12,0.2,0.9\n");
+    const fs::path display = write_text(dir, "cube.json", kCube);
+    const fs::path track = write_text(dir, "track.csv", "t,x,y,z\n0,0.1,0.2,0.9\n0.1,0.12,0.2,0.9\n");
     auto r = run_cli("-q multiplanar --display " + display.string() + " --track " + track.string() +
                      " --method multi_pass -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
@@ -73,7 +56,7 @@ TEST(MultiplanarCli, EyeOverrideAndTrackGiveFramesAndMultiPassSignals) {
     EXPECT_TRUE(fs::exists(dir / "out/signals/frame0001/facet04.png"));
     r = run_cli("-q multiplanar --display " + display.string() + " --eye -0.4,0.3,0.7 -o " + (dir / "out2").string());
     ASSERT_EQ(r.code, 0) << r.out;
-    const auto data = section_data(dir / "out2");
+    const auto data = first_section_data(dir / "out2");
     EXPECT_DOUBLE_EQ(data["frames"][0]["eye"][0].get<double>(), -0.4);
     EXPECT_EQ(data["frames"][0]["lit_facets"].get<int>(), 3);  // front, -x, top
     fs::remove_all(dir);
@@ -94,7 +77,7 @@ TEST(MultiplanarCli, EveryExampleRuns) {
         j["simulate"] = {{"image_size", 48}, {"supersample", 1}};
         j["evaluate"] = {{"raskar", false}};
         if (j["viewer"].contains("track")) j["viewer"]["track"] = (entry.path().parent_path() / j["viewer"]["track"].get<std::string>()).string();
-        const fs::path small = write(dir, entry.path().filename().string(), j.dump());
+        const fs::path small = write_text(dir, entry.path().filename().string(), j.dump());
         const fs::path out = dir / ("out_" + entry.path().stem().string());
         const auto r = run_cli("-q run " + small.string() + " -o " + out.string());
         EXPECT_EQ(r.code, 0) << entry.path() << ": " << r.out;
@@ -106,7 +89,7 @@ TEST(MultiplanarCli, EveryExampleRuns) {
 TEST(MultiplanarCli, BadInputIsOneClearLine) {
     const fs::path dir = temp_dir("bad");
     const fs::path out = dir / "out";
-    auto display = [&](const std::string& name, const std::string& text) { return write(dir, name, text).string(); };
+    auto display = [&](const std::string& name, const std::string& text) { return write_text(dir, name, text).string(); };
     const std::string d1 = display("collinear.json", R"({"type": "multiplanar", "facets": [
         {"corners": [[0,0,0], [1,0,0], [2,0,0], [3,0,0]], "pixels": 16}]})");
     expect_bad_input("multiplanar --display " + d1 + " -o " + out.string(), out, {"collinear.json", "/facets/0/corners", "degenerate"});
@@ -120,7 +103,7 @@ TEST(MultiplanarCli, BadInputIsOneClearLine) {
     expect_bad_input("multiplanar --display " + cube + " --eye 0.05,0.05,0.15 -o " + out.string(), out, {"--eye", "on the surface"});
     expect_bad_input("multiplanar " + (dir / "missing.obj").string() + " --display " + cube + " -o " + out.string(), out,
                      {"missing.obj", "mesh does not load"});
-    const fs::path broken = write(dir, "broken.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");
+    const fs::path broken = write_text(dir, "broken.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");
     expect_bad_input("multiplanar " + broken.string() + " --display " + cube + " -o " + out.string(), out, {"broken.obj", "mesh"});
     const std::string d4 = display("rect.json", R"({"type": "multiplanar", "facets": [
         {"corners": [[0,0,0], [1,0,0], [0.2,1,0]], "resolution": [32, 16]}]})");

@@ -20,25 +20,11 @@
 namespace fs = std::filesystem;
 using compdisp::test_util::contains;
 using compdisp::test_util::run_cli;
+using compdisp::test_util::write_text;
+using compdisp::test_util::expect_bad_input;
 
 namespace {
-fs::path temp_dir(const std::string& name) {
-    const fs::path p = fs::temp_directory_path() / ("compdisp_track_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-}
-fs::path write(const fs::path& dir, const std::string& name, const std::string& text) {
-    std::ofstream(dir / name) << text;
-    return dir / name;
-}
-void expect_bad_input(const std::string& args, const fs::path& out, const std::vector<std::string>& parts) {
-    const auto r = run_cli(args);
-    EXPECT_EQ(r.code, 2) << r.out;
-    for (const auto& p : parts) EXPECT_TRUE(contains(r.out, p)) << "missing '" << p << "' in: " << r.out;
-    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
-    EXPECT_FALSE(fs::exists(out)) << "partial output left behind";
-}
+fs::path temp_dir(const std::string& name) { return compdisp::test_util::fresh_temp_dir("track", name); }
 // A UDP port that was free a moment ago.
 int free_udp_port() {
     const int s = ::socket(AF_INET, SOCK_DGRAM, 0);
@@ -66,8 +52,8 @@ std::string track_csv() {
 
 TEST(TrackCli, MultiplanarRendersAlongAUdpStreamFromTrackSend) {
     const fs::path dir = temp_dir("stream");
-    const fs::path display = write(dir, "cube.json", kCube);
-    const fs::path track = write(dir, "track.csv", track_csv());
+    const fs::path display = write_text(dir, "cube.json", kCube);
+    const fs::path track = write_text(dir, "track.csv", track_csv());
     const int port = free_udp_port();
     // The sender loops the track (2 s in all), so the receiver sees it whenever it comes up.
     compdisp::test_util::CliResult sent;
@@ -96,8 +82,8 @@ TEST(TrackCli, MultiplanarRendersAlongAUdpStreamFromTrackSend) {
 
 TEST(TrackCli, BadInputIsExitCode2WithTheFieldAndRange) {
     const fs::path dir = temp_dir("bad");
-    const fs::path display = write(dir, "cube.json", kCube);
-    const fs::path track = write(dir, "track.csv", track_csv());
+    const fs::path display = write_text(dir, "cube.json", kCube);
+    const fs::path track = write_text(dir, "track.csv", track_csv());
     const fs::path out = dir / "out";
     const std::string mp = "multiplanar builtin:depths --display " + display.string() + " -o " + out.string();
     expect_bad_input(mp + " --track udp://127.0.0.1:99999 --track-samples 3", out, {"--track", "1..65535", "bad UDP port"});
@@ -112,7 +98,7 @@ TEST(TrackCli, BadInputIsExitCode2WithTheFieldAndRange) {
     expect_bad_input("track-send " + track.string() + " --port 5005 --host 1.2.3", out, {"--host", "IPv4"});
     expect_bad_input("track-send " + track.string() + " --port 5005 --speed 0", out, {"--speed", "(0, 1000]"});
     expect_bad_input("track-send " + (dir / "missing.csv").string() + " --port 5005", out, {"missing.csv"});
-    const fs::path bad = write(dir, "bad.csv", "0,0,0,1\n0.1,0,0\n");
+    const fs::path bad = write_text(dir, "bad.csv", "0,0,0,1\n0.1,0,0\n");
     expect_bad_input("track-send " + bad.string() + " --port 5005", out, {"bad.csv", "line 2"});
     fs::remove_all(dir);
 }

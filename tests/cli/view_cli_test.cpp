@@ -15,12 +15,7 @@ using compdisp::test_util::contains;
 using compdisp::test_util::run_cli;
 
 namespace {
-fs::path temp_dir(const std::string& name) {
-    const fs::path p = fs::temp_directory_path() / ("compdisp_view_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-}
+fs::path temp_dir(const std::string& name) { return compdisp::test_util::fresh_temp_dir("view", name); }
 CodeImage gradient(int w, int h, int phase) {
     CodeImage c(w, h, 3, 8);
     for (int y = 0; y < h; ++y)
