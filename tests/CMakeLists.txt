@@ -41,7 +41,7 @@ compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp LIBS compd
 target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(render_tests SOURCES render/camera_test.cpp render/raycaster_test.cpp render/gl_test.cpp
-  render/udp_track_test.cpp render/gltf_test.cpp
+  render/udp_track_test.cpp render/gltf_test.cpp render/viewer_test.cpp
   LIBS compdisp::render compdisp::perception)
 target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
 

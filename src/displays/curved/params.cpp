@@ -73,31 +73,13 @@ CurvedDisplay parse_display(const ConfigNode& root) {
                                                                                                   : Method::ray_cast;
 
     const double r = d.surface->bounding_radius();
-    const ConfigNode v = root.child("viewer");
-    d.viewer.source_field = v.path();
-    const int sources = int(v.has("eye")) + int(v.has("track")) + int(v.has("orbit"));
-    if (sources > 1) v.fail("eye", "one of \"eye\", \"track\", \"orbit\"", fmt::format("{} of them", sources), "conflicting viewer sources");
-    d.viewer.fps = v.number("fps", 30, {1, 1000});
-    d.viewer.latency_ms = v.number("latency_ms", 0, {0, 1000});
-    d.viewer.max_frames = v.integer("max_frames", 120, 1, 100000);
-    if (v.has("track")) {
-        d.viewer.track = render::HeadTrack::load(v.file_path("track"));
-        d.viewer.track_source = v.file_path("track").string();
-        d.viewer.source_field = v.path_of("track");
-    } else if (v.has("orbit")) {
-        const ConfigNode o = v.child("orbit");
-        const double radius = o.number("radius", d.side == ViewSide::inside ? 0.3 * r : 4 * r, Range::positive());
-        d.viewer.track = render::HeadTrack::orbit(center, radius, o.number("height", d.side == ViewSide::inside ? 0 : r, {}),
-                                                  o.number("arc_deg", 60, {0, 360}), o.number("duration", 2, Range::positive()),
-                                                  o.integer("frames", 3, 1, 100000));
-        d.viewer.track_source = "orbit";
-        d.viewer.source_field = v.path_of("orbit");
-    } else {
-        const Vec3 fallback = d.side == ViewSide::inside ? center + Vec3(0.1 * r, -0.2 * r, 0.15 * r)
-                                                         : center + Vec3(0.5 * r, 0.8 * r, 3.5 * r);
-        d.viewer.eye = vec3(v.numbers("eye", {fallback.x(), fallback.y(), fallback.z()}, 3));
-        d.viewer.source_field = v.path_of("eye");
-    }
+    const bool inside = d.side == ViewSide::inside;
+    d.viewer = render::parse_viewer(
+        root.child("viewer"),
+        {.eye = center + (inside ? Vec3(0.1 * r, -0.2 * r, 0.15 * r) : Vec3(0.5 * r, 0.8 * r, 3.5 * r)),
+         .orbit_center = center,
+         .orbit_radius = inside ? 0.3 * r : 4 * r,
+         .orbit_height = inside ? 0 : r});
     const ConfigNode sim = root.child("simulate");
     d.simulate_size = sim.integer("image_size", 256, 16, 4096);
     d.supersample = sim.integer("supersample", 2, 1, 4);
@@ -124,16 +106,7 @@ void check_eye(const CurvedDisplay& d, const Vec3& eye, const std::string& field
 }
 
 std::vector<render::HeadSample> viewer_frames(const CurvedDisplay& d) {
-    std::vector<render::HeadSample> frames;
-    if (d.viewer.eye) frames.push_back({0.0, *d.viewer.eye});
-    else if (d.viewer.track->samples().size() == 1) frames.push_back(d.viewer.track->samples().front());
-    else
-        for (int i = 0; i < d.viewer.max_frames; ++i) {
-            const auto& track = *d.viewer.track;
-            const double t = track.start() + i / d.viewer.fps;
-            if (t > track.end() + 1e-9) break;
-            frames.push_back({t, track.predict(t, d.viewer.latency_ms / 1000.0)});
-        }
+    std::vector<render::HeadSample> frames = d.viewer.frames();
     for (const auto& f : frames) check_eye(d, f.eye, d.viewer.source_field);
     return frames;
 }

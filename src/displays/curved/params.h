@@ -11,22 +11,13 @@
 
 #include "core/config.h"
 #include "displays/curved/surface.h"
-#include "render/head_track.h"
+#include "render/viewer.h"
 
 namespace compdisp::curved {
 
 enum class Method { tessellation, ray_cast };
 std::string method_name(Method m);
 enum class ViewSide { outside, inside };
-
-struct CurvedViewer {
-    std::optional<Vec3> eye;
-    std::optional<render::HeadTrack> track;
-    std::string track_source;
-    double fps = 30, latency_ms = 0;
-    int max_frames = 120;
-    std::string source_field;  // JSON path (or --eye / --track) for messages
-};
 
 struct CurvedDisplay {
     std::shared_ptr<const ParametricSurface> surface;
@@ -39,7 +30,7 @@ struct CurvedDisplay {
     int max_level = 8;           // GL tessellation level cap, [1, 64] (the pre-pass splits triangles to fit)
     double near_z = 0.01, far_z = 100;
     Method method = Method::tessellation;
-    CurvedViewer viewer;
+    render::ViewerSettings viewer;
     int simulate_size = 256, supersample = 2, mesh_segments = 256;
     std::optional<Vec3> third_person_eye;
     const Json* scene = nullptr;

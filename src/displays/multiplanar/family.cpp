@@ -86,7 +86,7 @@ Outcome process(GlContext& gl, const MultiplanarDisplay& d, const Scene& scene, 
     // Check every eye before anything is rendered.
     std::vector<std::vector<bool>> lit;
     for (const auto& fr : frames)
-        lit.push_back(visible_facets(d.facets, fr.eye, d.source, d.viewer.source_field + "/eye"));
+        lit.push_back(visible_facets(d.facets, fr.eye, d.source, d.viewer.source_field));
 
     const fs::path signals = out.signals() / prefix, perceived = out.perceived() / prefix;
     fs::create_directories(signals);
@@ -252,19 +252,9 @@ void run(const Config& display, const std::optional<fs::path>& scene_path, const
             throw_user_error("", "--method", "single_pass, multi_pass", *opts.method, "unknown method");
         d.method = *opts.method == "single_pass" ? Method::single_pass : Method::multi_pass;
     }
-    if (opts.eye || opts.track || opts.track_stream) {
-        d.viewer.eye.reset();
-        d.viewer.track.reset();
-        d.viewer.source_field = opts.eye ? "--eye" : "--track";
-        if (opts.eye) d.viewer.eye = *opts.eye;
-        else if (opts.track_stream) {
-            d.viewer.track = *opts.track_stream;
-            d.viewer.track_source = opts.track_stream_source;
-        } else {
-            d.viewer.track = HeadTrack::load(*opts.track);
-            d.viewer.track_source = opts.track->string();
-        }
-    }
+    if (opts.eye) d.viewer.use_eye(*opts.eye);
+    else if (opts.track_stream) d.viewer.use_track(*opts.track_stream, opts.track_stream_source);
+    else if (opts.track) d.viewer.use_track(HeadTrack::load(*opts.track), opts.track->string());
     Scene scene;
     if (scene_path) scene = load_content(scene_path, d.center, d.radius);
     else if (d.scene_node) scene = parse_scene(*d.scene_node);

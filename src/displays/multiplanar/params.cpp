@@ -77,26 +77,11 @@ MultiplanarDisplay parse_display(const ConfigNode& root) {
     for (const auto& f : d.facets)
         for (const auto& p : f.polygon) d.radius = std::max(d.radius, (p - d.center).norm());
 
-    const ConfigNode v = root.child("viewer");
-    d.viewer.source_field = v.path();
-    const int sources = int(v.has("eye")) + int(v.has("track")) + int(v.has("orbit"));
-    if (sources > 1) v.fail("eye", "one of \"eye\", \"track\", \"orbit\"", fmt::format("{} of them", sources), "conflicting viewer sources");
-    d.viewer.fps = v.number("fps", 30, {1, 1000});
-    d.viewer.latency_ms = v.number("latency_ms", 0, {0, 1000});
-    d.viewer.max_frames = v.integer("max_frames", 120, 1, 100000);
-    if (v.has("track")) {
-        d.viewer.track = render::HeadTrack::load(v.file_path("track"));
-        d.viewer.track_source = v.file_path("track").string();
-    } else if (v.has("orbit")) {
-        const ConfigNode o = v.child("orbit");
-        const double radius = o.number("radius", 4 * d.radius, Range::positive());
-        d.viewer.track = render::HeadTrack::orbit(d.center, radius, o.number("height", d.radius, {}),
-                                                  o.number("arc_deg", 60, {0, 360}), o.number("duration", 2, Range::positive()),
-                                                  o.integer("frames", 3, 1, 100000));
-        d.viewer.track_source = "orbit";
-    } else {
-        d.viewer.eye = vec3(v.numbers("eye", {d.center.x() + 0.6 * d.radius, d.center.y() + 1.2 * d.radius, d.center.z() + 4 * d.radius}, 3));
-    }
+    d.viewer = render::parse_viewer(root.child("viewer"),
+                                    {.eye = d.center + d.radius * Vec3(0.6, 1.2, 4),
+                                     .orbit_center = d.center,
+                                     .orbit_radius = 4 * d.radius,
+                                     .orbit_height = d.radius});
     const ConfigNode s = root.child("simulate");
     d.simulate.image_size = s.integer("image_size", 256, 16, 4096);
     d.simulate.supersample = s.integer("supersample", 2, 1, 4);
@@ -110,20 +95,6 @@ MultiplanarDisplay parse_display(const ConfigNode& root) {
     return d;
 }
 
-std::vector<render::HeadSample> viewer_frames(const MultiplanarDisplay& d) {
-    if (d.viewer.eye) return {{0.0, *d.viewer.eye}};
-    const auto& track = *d.viewer.track;
-    if (track.samples().size() == 1) return {track.samples().front()};
-    std::vector<render::HeadSample> frames;
-    const double dt = 1.0 / d.viewer.fps;
-    for (int i = 0; i < d.viewer.max_frames; ++i) {
-        const double t = track.start() + i * dt;
-        if (t > track.end() + 1e-9) break;
-        // The frame shown at t is rendered from what the tracker reported by t,
-        // predicted over the latency to when it reaches the eye.
-        frames.push_back({t, track.predict(t, d.viewer.latency_ms / 1000.0)});
-    }
-    return frames;
-}
+std::vector<render::HeadSample> viewer_frames(const MultiplanarDisplay& d) { return d.viewer.frames(); }
 
 }  // namespace compdisp::multiplanar

@@ -10,23 +10,12 @@
 
 #include "core/config.h"
 #include "displays/multiplanar/facets.h"
-#include "render/head_track.h"
+#include "render/viewer.h"
 
 namespace compdisp::multiplanar {
 
 enum class Method { single_pass, multi_pass };
 std::string method_name(Method m);
-
-struct ViewerSettings {
-    // Exactly one source of eye positions.
-    std::optional<Vec3> eye;                   // "eye": [x, y, z]
-    std::optional<render::HeadTrack> track;    // "track": file (CSV or JSON) or "orbit": {...}
-    std::string track_source;                  // the file or "orbit"
-    double fps = 30;             // frames per second rendered along a track, [1, 1000]
-    double latency_ms = 0;       // tracker-to-display latency the eye is predicted over, [0, 1000]
-    int max_frames = 120;        // cap on frames along a track, [1, 100000]
-    std::string source_field;    // JSON path of the viewer, for messages
-};
 
 struct SimulateSettings {
     int image_size = 256;        // the viewer's camera image, longer side, [16, 4096]
@@ -48,7 +37,7 @@ struct MultiplanarDisplay {
     int panel_bits = 8;          // [1, 16]
     double near_z = 0.01, far_z = 100;  // clip planes (world units), 0 < near < far
     Method method = Method::single_pass;
-    ViewerSettings viewer;
+    render::ViewerSettings viewer;
     SimulateSettings simulate;
     EvaluateSettings evaluate;
     const Json* scene = nullptr;  // "scene": an object, or a file name (string); null: built-in

@@ -1,0 +1,64 @@
+#include "render/viewer.h"
+
+#include <fmt/format.h>
+
+namespace compdisp::render {
+
+std::vector<HeadSample> ViewerSettings::frames() const {
+    if (eye) return {{0.0, *eye}};
+    if (track->samples().size() == 1) return {track->samples().front()};
+    std::vector<HeadSample> out;
+    for (int i = 0; i < max_frames; ++i) {
+        const double t = track->start() + i / fps;
+        if (t > track->end() + 1e-9) break;
+        // The frame shown at t is rendered from what the tracker reported by t,
+        // predicted over the latency to when it reaches the eye.
+        out.push_back({t, track->predict(t, latency_ms / 1000.0)});
+    }
+    return out;
+}
+
+void ViewerSettings::use_eye(const Vec3& e, const std::string& field) {
+    track.reset();
+    track_source.clear();
+    eye = e;
+    source_field = field;
+}
+
+void ViewerSettings::use_track(HeadTrack t, const std::string& source, const std::string& field) {
+    eye.reset();
+    track = std::move(t);
+    track_source = source;
+    source_field = field;
+}
+
+ViewerSettings parse_viewer(const ConfigNode& v, const ViewerDefaults& defaults) {
+    ViewerSettings s;
+    s.source_field = v.path();
+    const int sources = int(v.has("eye")) + int(v.has("track")) + int(v.has("orbit"));
+    if (sources > 1)
+        v.fail("eye", "one of \"eye\", \"track\", \"orbit\"", fmt::format("{} of them", sources), "conflicting viewer sources");
+    s.fps = v.number("fps", s.fps, {1, 1000});
+    s.latency_ms = v.number("latency_ms", s.latency_ms, {0, 1000});
+    s.max_frames = v.integer("max_frames", s.max_frames, 1, 100000);
+    if (v.has("track")) {
+        s.track = HeadTrack::load(v.file_path("track"));
+        s.track_source = v.file_path("track").string();
+        s.source_field = v.path_of("track");
+    } else if (v.has("orbit")) {
+        const ConfigNode o = v.child("orbit");
+        const double radius = o.number("radius", defaults.orbit_radius, Range::positive());
+        s.track = HeadTrack::orbit(defaults.orbit_center, radius, o.number("height", defaults.orbit_height, {}),
+                                   o.number("arc_deg", 60, {0, 360}), o.number("duration", 2, Range::positive()),
+                                   o.integer("frames", 3, 1, 100000));
+        s.track_source = "orbit";
+        s.source_field = v.path_of("orbit");
+    } else {
+        const std::vector<double> e = v.numbers("eye", {defaults.eye.x(), defaults.eye.y(), defaults.eye.z()}, 3);
+        s.eye = Vec3(e[0], e[1], e[2]);
+        s.source_field = v.path_of("eye");
+    }
+    return s;
+}
+
+}  // namespace compdisp::render
