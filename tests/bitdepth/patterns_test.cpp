@@ -686,6 +686,8 @@ TEST(ErrorDiffusion, VectorLanesMatchScalarChainsExactly) {
     }
     if (paths.empty()) GTEST_SKIP() << "no AVX-512 on this machine: the lane kernel is not used";
     EXPECT_EQ(paths.size(), 2u) << "both lane variants (one and two comparisons) are exercised";
+    // The common panels take the one-comparison kernel (its prediction verifies, index range included).
+    for (const int bits : {8, 6, 4}) EXPECT_EQ(error_diffusion_path(gamma_levels(bits, 2.2), false), "avx512-lanes") << bits;
     // More levels than the in-register tables hold take the scalar path.
     EXPECT_NE(error_diffusion_path(gamma_levels(10, 2.2), false), "avx512-lanes");
     EXPECT_NE(error_diffusion_path(gamma_levels(8, 2.2), true), "avx512-lanes");  // serpentine
