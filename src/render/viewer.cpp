@@ -1,6 +1,12 @@
 #include "render/viewer.h"
 
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
 #include <fmt/format.h>
+
+#include "core/error.h"
 
 namespace compdisp::render {
 
@@ -32,6 +38,11 @@ void ViewerSettings::use_track(HeadTrack t, const std::string& source, const std
     source_field = field;
 }
 
+void ViewerSettings::apply(const ViewerOverride& o) {
+    if (o.eye) use_eye(*o.eye);
+    else if (o.track) use_track(*o.track, o.track_source);
+}
+
 ViewerSettings parse_viewer(const ConfigNode& v, const ViewerDefaults& defaults) {
     ViewerSettings s;
     s.source_field = v.path();
@@ -59,6 +70,21 @@ ViewerSettings parse_viewer(const ConfigNode& v, const ViewerDefaults& defaults)
         s.source_field = v.path_of("eye");
     }
     return s;
+}
+
+Vec3 parse_eye_text(const std::string& text, const std::string& option) {
+    std::stringstream in(text);
+    std::string part;
+    std::vector<double> v;
+    bool numbers = true;
+    while (numbers && std::getline(in, part, ',')) {
+        char* end = nullptr;
+        const double x = std::strtod(part.c_str(), &end);
+        numbers = !part.empty() && end != part.c_str() && *end == '\0' && std::isfinite(x);
+        v.push_back(x);
+    }
+    if (!numbers || v.size() != 3) throw_user_error("", option, "X,Y,Z (three numbers, world units)", text, "bad eye position");
+    return {v[0], v[1], v[2]};
 }
 
 }  // namespace compdisp::render

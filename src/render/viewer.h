@@ -14,6 +14,14 @@
 
 namespace compdisp::render {
 
+// A viewer given on the command line (--eye, or --track: a file or a recorded
+// UDP stream), replacing the description's.
+struct ViewerOverride {
+    std::optional<Vec3> eye;
+    std::optional<HeadTrack> track;
+    std::string track_source;  // the file or the stream URL
+};
+
 struct ViewerSettings {
     // Exactly one source of eye positions.
     std::optional<Vec3> eye;                 // "eye": [x, y, z]
@@ -32,6 +40,7 @@ struct ViewerSettings {
     // Command-line overrides replace whatever the description gave.
     void use_eye(const Vec3& e, const std::string& field = "--eye");
     void use_track(HeadTrack t, const std::string& source, const std::string& field = "--track");
+    void apply(const ViewerOverride& o);
 };
 
 // Where the eye is when the description says nothing, and the orbit's
@@ -47,5 +56,9 @@ struct ViewerDefaults {
 // "height", "arc_deg", "duration", "frames"}}, plus "fps", "latency_ms",
 // "max_frames"). More than one source is a UserError naming the object.
 ViewerSettings parse_viewer(const ConfigNode& viewer, const ViewerDefaults& defaults);
+
+// An eye given on the command line as "X,Y,Z": three finite numbers, else a
+// UserError naming `option`.
+Vec3 parse_eye_text(const std::string& text, const std::string& option = "--eye");
 
 }  // namespace compdisp::render

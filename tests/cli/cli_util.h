@@ -16,6 +16,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "../core/test_util.h"
+
 namespace compdisp::test_util {
 
 struct CliResult {
@@ -66,5 +68,24 @@ inline void expect_bad_input(const std::string& args, const std::filesystem::pat
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
     EXPECT_FALSE(std::filesystem::exists(out)) << "partial output left behind";
 }
+
+// What the family CLI tests share: the binary run quietly (-q: no progress
+// lines in the output they search) and the report.json it writes.
+namespace family_cli {
+using Result = CliResult;
+using test_util::contains;
+using test_util::expect_bad_input;
+using test_util::first_section_data;
+using test_util::fresh_temp_dir;
+using test_util::read_bytes;
+using test_util::run_cli;
+using test_util::write_bytes;
+using test_util::write_text;
+inline Result run(const std::string& args) { return run_cli("-q " + args); }
+inline nlohmann::json report(const std::filesystem::path& out) {
+    std::ifstream in(out / "report.json");
+    return nlohmann::json::parse(in);
+}
+}  // namespace family_cli
 
 }  // namespace compdisp::test_util

@@ -8,21 +8,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "../core/test_util.h"
 #include "cli_util.h"
 #include "core/image_io.h"
 
 using namespace compdisp;
-using compdisp::test_util::fresh_temp_dir;
-using compdisp::test_util::write_bytes;
 namespace fs = std::filesystem;
 
 namespace {
-using Result = compdisp::test_util::CliResult;
-using compdisp::test_util::contains;
-using compdisp::test_util::run_cli;
-Result run(const std::string& args) { return run_cli("-q " + args); }
-nlohmann::json report(const fs::path& dir) { return nlohmann::json::parse(compdisp::test_util::read_bytes(dir / "report.json")); }
+using namespace compdisp::test_util::family_cli;
 const std::string kExamples = std::string(COMPDISP_SOURCE_DIR) + "/examples/hdr/";
 
 // 160x96 panel, 10 x 6 hex LEDs: small enough for every metric, HDR-FLIP included.

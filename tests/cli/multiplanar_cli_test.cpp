@@ -11,11 +11,7 @@
 #include "tests/cli/cli_util.h"
 
 namespace fs = std::filesystem;
-using compdisp::test_util::contains;
-using compdisp::test_util::run_cli;
-using compdisp::test_util::write_text;
-using compdisp::test_util::expect_bad_input;
-using compdisp::test_util::first_section_data;
+using namespace compdisp::test_util::family_cli;
 
 namespace {
 fs::path temp_dir(const std::string& name) { return compdisp::test_util::fresh_temp_dir("mp", name); }

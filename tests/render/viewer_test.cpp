@@ -104,5 +104,18 @@ TEST(Viewer, BadViewersNameTheFieldAndTheRange) {
     }
 }
 
+TEST(Viewer, EyeTextIsThreeFiniteNumbers) {
+    EXPECT_EQ(parse_eye_text("0.5,-1,2e-1"), Vec3(0.5, -1, 0.2));
+    for (const std::string bad : {"", "1,2", "1,2,3,4", "1,,3", "1,2,x", "1,2,nan", "1,2,3 ", "1;2;3"}) {
+        try {
+            parse_eye_text(bad);
+            FAIL() << "accepted '" << bad << "'";
+        } catch (const UserError& e) {
+            EXPECT_EQ(e.where().field, "--eye") << bad;
+            EXPECT_EQ(e.where().found, bad);
+        }
+    }
+}
+
 }  // namespace
 }  // namespace compdisp::render

@@ -220,8 +220,7 @@ Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& bu
 void run(const Config& display, const std::optional<fs::path>& scene_path, const RunOptions& opts, OutputDir& out,
          Report& report, ProgressCallback progress) {
     CurvedDisplay d = parse_display(display.root());
-    if (opts.eye) d.viewer.use_eye(*opts.eye);
-    else if (opts.track) d.viewer.use_track(HeadTrack::load(*opts.track), opts.track->string());
+    d.viewer.apply(opts.viewer);
     Scene scene;
     if (scene_path && scene_path->string().rfind("builtin:", 0) == 0) scene = default_scene(d, scene_path->string().substr(8));
     else if (scene_path) scene = load_scene(*scene_path);

@@ -12,14 +12,14 @@
 #include "displays/curved/params.h"
 #include "displays/registry.h"
 #include "render/camera.h"
+#include "render/viewer.h"
 #include "render/scene.h"
 #include "report/report.h"
 
 namespace compdisp::curved {
 
 struct RunOptions {
-    std::optional<render::Vec3> eye;              // --eye: overrides the viewer
-    std::optional<std::filesystem::path> track;   // --track: overrides the viewer
+    render::ViewerOverride viewer;  // --eye / --track
 };
 
 // `scene`: a scene JSON, an OBJ, or "builtin:NAME"; none: the display's "scene", else a built-in one sized to the display.

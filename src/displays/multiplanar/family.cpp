@@ -252,9 +252,7 @@ void run(const Config& display, const std::optional<fs::path>& scene_path, const
             throw_user_error("", "--method", "single_pass, multi_pass", *opts.method, "unknown method");
         d.method = *opts.method == "single_pass" ? Method::single_pass : Method::multi_pass;
     }
-    if (opts.eye) d.viewer.use_eye(*opts.eye);
-    else if (opts.track_stream) d.viewer.use_track(*opts.track_stream, opts.track_stream_source);
-    else if (opts.track) d.viewer.use_track(HeadTrack::load(*opts.track), opts.track->string());
+    d.viewer.apply(opts.viewer);
     Scene scene;
     if (scene_path) scene = load_content(scene_path, d.center, d.radius);
     else if (d.scene_node) scene = parse_scene(*d.scene_node);

@@ -10,18 +10,15 @@
 #include "core/progress.h"
 #include "displays/registry.h"
 #include "render/camera.h"
-#include "render/head_track.h"
+#include "render/viewer.h"
 #include "render/scene.h"
 #include "report/report.h"
 
 namespace compdisp::multiplanar {
 
 struct RunOptions {
-    std::optional<render::Vec3> eye;              // --eye: overrides the viewer
-    std::optional<std::filesystem::path> track;   // --track: overrides the viewer
-    std::optional<render::HeadTrack> track_stream;  // --track udp://...: a recorded stream, overrides the viewer
-    std::string track_stream_source;                // its URL, for the report
-    std::optional<std::string> method;            // --method
+    render::ViewerOverride viewer;        // --eye / --track (a file or a recorded UDP stream)
+    std::optional<std::string> method;    // --method
 };
 
 // `scene`: a scene JSON, an OBJ, or "builtin:NAME"; none: the display's "scene", else the built-in "depths".
