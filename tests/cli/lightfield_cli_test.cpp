@@ -72,7 +72,8 @@ TEST(LightfieldCli, EveryDisplayExampleRuns) {
     struct Case { std::string file; int layers, frames; double min_psnr; };
     const std::vector<Case> cases = {{"layered3d.json", 5, 1, 17},      {"layered3d_projected_gradient.json", 4, 1, 17},
                                      {"polarization.json", 3, 1, 17},   {"hr3d.json", 2, 3, 17},
-                                     {"tensor.json", 3, 3, 17},         {"parallax_barrier.json", 2, 1, 10},
+                                     {"tensor.json", 3, 3, 17},         {"tensor_directional.json", 3, 3, 17},
+                                     {"parallax_barrier.json", 2, 1, 10},
                                      {"lenslet.json", 1, 1, 8}};
     for (const auto& c : cases) {
         const auto out = dir / ("o_" + c.file);
@@ -87,6 +88,17 @@ TEST(LightfieldCli, EveryDisplayExampleRuns) {
                 EXPECT_EQ(codes.width(), 40);
             }
         EXPECT_FALSE(fs::exists(out / "signals" / fmt::format("layer{}_frame0.png", c.layers)));
+        // The directional backlight: one tile image per frame, 4 x 4 tiles of 10 x 7 cells.
+        const bool directional = c.file == "tensor_directional.json";
+        for (int m = 0; m < c.frames; ++m) {
+            const auto f = out / "signals" / fmt::format("backlight_frame{}.png", m);
+            ASSERT_EQ(fs::exists(f), directional) << f;
+            if (!directional) continue;
+            const CodeImage codes = read_codes(f);
+            EXPECT_EQ(codes.bits(), 8);
+            EXPECT_EQ(codes.width(), 40);
+            EXPECT_EQ(codes.height(), 28);
+        }
         EXPECT_TRUE(fs::exists(out / "perceived" / "view_01_01.exr"));
         EXPECT_TRUE(fs::exists(out / "perceived" / "novel_beyond_right.png"));
         EXPECT_TRUE(fs::exists(out / "report.html"));
@@ -94,6 +106,8 @@ TEST(LightfieldCli, EveryDisplayExampleRuns) {
         const auto& data = doc["sections"][0]["data"];
         EXPECT_GT(data["metrics"]["psnr"].get<double>(), c.min_psnr) << c.file;
         EXPECT_EQ(data["view_psnr"].size(), 9u);
+        EXPECT_EQ(data["signals"].size(), std::size_t(c.layers * c.frames + (directional ? c.frames : 0))) << c.file;
+        if (directional) EXPECT_EQ(data["signals"].back(), "signals/backlight_frame2.png");
         // The scene beside the light field is the reference of the untrained views.
         EXPECT_EQ(data["novel_views"]["between"]["reference"], "scene rendered in this direction");
     }
@@ -206,4 +220,22 @@ TEST(LightfieldCli, DirectionalBacklightIsRefusedNotIgnored) {
       "backlight": {"type": "directional", "angular_samples": 3}})");
     expect_bad("lightfield " + lf.string() + " --display " + (dir / "dir.json").string(), dir / "o",
                {"dir.json", "/backlight/type", "uniform", "directional"});
+}
+
+TEST(LightfieldCli, DirectionalBacklightCellsLargerThanTheLayers) {
+    const auto dir = fresh_temp_dir();
+    for (const char* n : {"view_00_00.png", "view_00_01.png", "view_01_00.png", "view_01_01.png"})
+        write_view(dir / "lf", n, 12, 10);
+    write_bytes(dir / "dir.json", R"({"type": "lightfield", "method": "tensor", "layers": {"pitch_mm": 0.5},
+      "backlight": {"type": "directional", "angular_samples": 12}})");
+    expect_bad("lightfield " + (dir / "lf").string() + " --display " + (dir / "dir.json").string(), dir / "o",
+               {"dir.json", "/backlight/angular_samples", "2 to 10", "found: 12"});
+    write_bytes(dir / "dir20.json", R"({"type": "lightfield", "method": "tensor", "layers": {"pitch_mm": 0.5},
+      "backlight": {"type": "directional", "angular_samples": 20}})");
+    expect_bad("lightfield " + (dir / "lf").string() + " --display " + (dir / "dir20.json").string(), dir / "o",
+               {"dir20.json", "/backlight/angular_samples", "16"});
+    write_bytes(dir / "hr.json", R"({"type": "lightfield", "method": "hr3d", "layers": {"pitch_mm": 0.5},
+      "backlight": {"type": "directional", "angular_samples": 4}})");
+    expect_bad("lightfield " + (dir / "lf").string() + " --display " + (dir / "hr.json").string(), dir / "o",
+               {"hr.json", "/backlight/type", "tensor display mode"});
 }

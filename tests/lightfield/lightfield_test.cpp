@@ -10,9 +10,12 @@
 #include "core/color.h"
 #include "core/config.h"
 #include "core/error.h"
+#include "displays/lightfield/backlight.h"
 #include "displays/lightfield/geometry.h"
+#include "displays/lightfield/operators.h"
 #include "displays/lightfield/methods.h"
 #include "displays/lightfield/synth.h"
+#include "solvers/ntf.h"
 
 using namespace compdisp;
 using namespace compdisp::lightfield;
@@ -206,24 +209,280 @@ TEST(Methods, DeterministicSignals) {
     EXPECT_EQ(a.psnr_history.size(), 6u);
 }
 
-// Until the directional backlight mode exists it is refused for every method
-// (it used to be accepted for tensor displays and solved as a uniform one).
-TEST(Params, DirectionalBacklightIsRefused) {
-    for (const char* method : {"tensor", "hr3d"}) {
-        const std::string text = std::string(R"({"type": "lightfield", "method": ")") + method +
-                                 R"(", "backlight": {"type": "directional", "angular_samples": 4}})";
-        const Config c = Config::parse(text, "d.json");
-        try {
-            (void)parse_display(c.root());
-            ADD_FAILURE() << method << ": accepted";
-        } catch (const UserError& e) {
-            const std::string what = e.what();
-            EXPECT_NE(what.find("d.json"), std::string::npos) << what;
-            EXPECT_NE(what.find("/backlight/type"), std::string::npos) << what;
-            EXPECT_NE(what.find("found: directional"), std::string::npos) << what;
+// ---- The tensor display's directional backlight (backlight.h) ----
+
+namespace {
+
+std::vector<float> random_values(std::size_t n, unsigned seed, float lo = 0.0f, float hi = 1.0f) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(lo, hi);
+    std::vector<float> x(n);
+    for (auto& v : x) v = u(rng);
+    return x;
+}
+
+// The backlight matrix written out from its definition, ray by ray: the cell
+// the ray's backlight-plane position falls in, the two nearest direction
+// samples per axis with linear weights, clamped at the edges.
+std::vector<double> dense_backlight(const RayGeometry& g, const BacklightLayout& l) {
+    const std::size_t rays = std::size_t(g.view_count()) * g.plane_size();
+    std::vector<double> A(rays * l.size(), 0.0);
+    auto taps = [&](double slope, double fov, int& d0, double& f) {
+        const double T = std::tan(fov * std::numbers::pi / 360.0);
+        const double u = std::clamp((slope + T) / (2 * T) * (l.n - 1), 0.0, double(l.n - 1));
+        d0 = std::min(int(u), l.n - 2);
+        f = u - d0;
+    };
+    for (int v = 0; v < g.view_count(); ++v) {
+        const Rect& r = g.valid(v);
+        int dx, dy;
+        double fx, fy;
+        taps(g.view(v).vx, l.fov_x_deg, dx, fx);
+        taps(g.view(v).vy, l.fov_y_deg, dy, fy);
+        for (int j = r.y; j < r.y + r.height; ++j)
+            for (int i = r.x; i < r.x + r.width; ++i) {
+                const double xb = i + l.depth_mm * g.view(v).vx / g.pitch_mm();
+                const double yb = j + l.depth_mm * g.view(v).vy / g.pitch_mm();
+                const int cx = std::clamp(int(std::floor((xb + 0.5) / l.n)), 0, l.cells_x - 1);
+                const int cy = std::clamp(int(std::floor((yb + 0.5) / l.n)), 0, l.cells_y - 1);
+                const std::size_t ray = std::size_t(v) * g.plane_size() + std::size_t(j) * g.width() + i;
+                for (int a = 0; a < 2; ++a)
+                    for (int b = 0; b < 2; ++b) {
+                        const double w = (a ? fy : 1 - fy) * (b ? fx : 1 - fx);
+                        const std::size_t col = std::size_t((dy + a) * l.cells_y + cy) * l.image_width() +
+                                                std::size_t((dx + b) * l.cells_x + cx);
+                        A[ray * l.size() + col] += w;
+                    }
+            }
+    }
+    return A;
+}
+
+struct BacklightCase {
+    int width, height, views, n;
+    double gap_mm;
+    bool off_grid;  // views between and beyond the direction samples
+};
+
+RayGeometry backlight_rays(const BacklightCase& c) {
+    auto views = RayGeometry::grid_views(c.views, c.views, 10.0, 8.0);
+    if (c.off_grid)
+        for (std::size_t v = 0; v < views.size(); ++v) views[v].vx *= 1.35, views[v].vy += 0.003 * double(v);
+    return RayGeometry(c.width, c.height, 0.5, views, {-3.0, 0.5, 4.0});
+}
+
+const BacklightCase kBacklightCases[] = {{10, 8, 3, 3, 0.0, false}, {13, 9, 4, 2, 6.0, true}, {16, 12, 5, 4, 2.5, true}};
+
+}  // namespace
+
+TEST(Backlight, OperatorMatchesDenseDefinition) {
+    for (const BacklightCase& c : kBacklightCases) {
+        const RayGeometry g = backlight_rays(c);
+        const BacklightLayout l = make_backlight_layout(c.n, c.width, c.height, -3.0 - c.gap_mm, 10.0, 8.0);
+        EXPECT_EQ(l.cells_x, c.width / c.n);
+        EXPECT_EQ(l.size(), std::size_t(c.n * (c.width / c.n) * c.n * (c.height / c.n)));
+        const BacklightGeometry bg(g, l);
+        const BacklightOperator op(bg);
+        const auto A = dense_backlight(g, l);
+        const std::size_t R = op.rows(), C = op.cols();
+        const auto x = random_values(C, 3);
+        const auto y = random_values(R, 4, -1.0f, 1.0f);
+        std::vector<float> ax(R), aty(C);
+        op.apply(x, ax);
+        op.apply_adjoint(y, aty);
+        double max_fwd = 0, max_adj = 0;
+        for (std::size_t r = 0; r < R; ++r) {
+            double s = 0, row_sum = 0;
+            for (std::size_t k = 0; k < C; ++k) s += A[r * C + k] * x[k], row_sum += A[r * C + k];
+            max_fwd = std::max(max_fwd, std::abs(s - ax[r]));
+            // Every valid ray reads a partition of unity of the backlight; the others nothing.
+            EXPECT_TRUE(std::abs(row_sum - 1.0) < 1e-6 || row_sum == 0.0) << r;
+        }
+        for (std::size_t k = 0; k < C; ++k) {
+            double s = 0;
+            for (std::size_t r = 0; r < R; ++r) s += A[r * C + k] * y[r];
+            max_adj = std::max(max_adj, std::abs(s - aty[k]));
+        }
+        EXPECT_LT(max_fwd, 1e-5) << c.width << "x" << c.height << " n " << c.n;
+        EXPECT_LT(max_adj, 1e-4) << c.width << "x" << c.height << " n " << c.n;
+    }
+}
+
+TEST(Backlight, AdjointIsTheTranspose) {
+    for (const BacklightCase& c : kBacklightCases) {
+        const RayGeometry g = backlight_rays(c);
+        const BacklightGeometry bg(g, make_backlight_layout(c.n, c.width, c.height, -3.0 - c.gap_mm, 10.0, 8.0));
+        const BacklightOperator op(bg);
+        for (unsigned seed = 0; seed < 3; ++seed) {
+            const auto x = random_values(op.cols(), 10 + seed);
+            const auto y = random_values(op.rows(), 20 + seed, -1.0f, 1.0f);
+            std::vector<float> ax(op.rows()), aty(op.cols());
+            op.apply(x, ax);
+            op.apply_adjoint(y, aty);
+            double lhs = 0, rhs = 0, scale = 0;
+            for (std::size_t r = 0; r < ax.size(); ++r) lhs += double(ax[r]) * y[r], scale += std::abs(double(ax[r]) * y[r]);
+            for (std::size_t k = 0; k < x.size(); ++k) rhs += double(x[k]) * aty[k];
+            EXPECT_NEAR(lhs, rhs, 1e-5 * scale) << "n " << c.n << " seed " << seed;
         }
     }
-    const Config ok = Config::parse(R"({"type": "lightfield", "method": "tensor", "backlight": {"type": "uniform"}})",
-                                    "u.json");
-    EXPECT_FALSE(parse_display(ok.root()).directional_backlight);
+}
+
+// The backlit tensor model against the reference factor model over explicit
+// operators (P_0..P_{K-1} and the backlight B, stored ray vectors): the same
+// update terms for every factor, and the same iterates of the NTF.
+TEST(Backlight, FactorModelMatchesReferenceNtf) {
+    const BacklightCase c{16, 12, 3, 4, 1.0, true};
+    const RayGeometry g = backlight_rays(c);
+    const BacklightGeometry bg(g, make_backlight_layout(c.n, c.width, c.height, -4.0, 10.0, 8.0));
+    const int M = 2, K = g.layer_count();
+    const auto target = random_values(std::size_t(g.view_count()) * g.plane_size(), 5, 0.05f, 0.95f);
+    const auto weights = valid_ray_weights(g);
+    const BacklitFactorModel model(bg, M, target);
+    std::vector<SingleLayerOperator> layers;
+    for (int k = 0; k < K; ++k) layers.emplace_back(g, k);
+    const BacklightOperator bop(bg);
+    std::vector<const solvers::LinearOperator*> ops;
+    for (const auto& o : layers) ops.push_back(&o);
+    ops.push_back(&bop);
+    const solvers::OperatorFactorModel ref(ops, M, target, weights);
+    ASSERT_EQ(model.factor_count(), K + 1);
+    ASSERT_EQ(model.factor_size(K), bg.size());
+    const solvers::Factors start = solvers::MultiplicativeNtf::random_start(model, 9, 0.2f, 1.0f);
+    for (int k = 0; k <= K; ++k) {
+        std::vector<std::vector<float>> n1(M), d1(M), n2(M, std::vector<float>(model.factor_size(k))), d2 = n2;
+        const auto e1 = model.update_terms(k, start, 0.7f, n1, d1);
+        const auto e2 = ref.update_terms(k, start, 0.7f, n2, d2);
+        EXPECT_NEAR(e1.sum_squares, e2.sum_squares, 1e-5 * e2.sum_squares) << "factor " << k;
+        EXPECT_DOUBLE_EQ(e1.rows, e2.rows);
+        for (int m = 0; m < M; ++m)
+            for (std::size_t i = 0; i < n2[std::size_t(m)].size(); ++i) {
+                ASSERT_NEAR(n1[std::size_t(m)][i], n2[std::size_t(m)][i], 1e-4 * (1 + std::abs(n2[std::size_t(m)][i])));
+                ASSERT_NEAR(d1[std::size_t(m)][i], d2[std::size_t(m)][i], 1e-4 * (1 + std::abs(d2[std::size_t(m)][i])));
+            }
+    }
+    solvers::Factors a = start, b = start;
+    solvers::SolveSettings st;
+    st.max_iterations = 4;
+    solvers::MultiplicativeNtf na(model), nb(ref);
+    na.set_settings(st), nb.set_settings(st);
+    na.set_brightness(0.9f), nb.set_brightness(0.9f);
+    na.solve(a);
+    nb.solve(b);
+    for (std::size_t f = 0; f < a.data.size(); ++f)
+        for (std::size_t i = 0; i < a.data[f].size(); ++i) ASSERT_NEAR(a.data[f][i], b.data[f][i], 2e-4) << f << " " << i;
+    ASSERT_EQ(na.error().size(), nb.error().size());
+    EXPECT_NEAR(na.error().back(), nb.error().back(), 1e-3);
+    EXPECT_GT(na.error().back(), na.error().front());
+}
+
+namespace {
+// small_lf() with every view's linear light scaled by how far right and down it
+// looks: 0.12 at the top-left view up to 1 at the bottom-right one.
+const LightField& view_dependent_lf() {
+    static const LightField lf = [] {
+        const LightField& base = small_lf();
+        std::vector<Image> views;
+        for (int r = 0; r < base.rows(); ++r)
+            for (int c = 0; c < base.cols(); ++c) {
+                Image v = base.view(r, c);
+                const float gain = 0.12f + 0.88f * float(r + c) / float(base.rows() + base.cols() - 2);
+                for (auto& x : v.values()) x = linear_to_srgb(gain * srgb_to_linear(x));
+                views.push_back(std::move(v));
+            }
+        return LightField(base.rows(), base.cols(), std::move(views), base.geometry());
+    }();
+    return lf;
+}
+
+LightFieldDisplay directional(int n, int iterations) {
+    LightFieldDisplay d = display(Method::tensor, 3, 3, iterations);
+    d.directional_backlight = true;
+    d.backlight_angular = n;
+    return d;
+}
+}  // namespace
+
+// Views that differ strongly in brightness by angle: the directional backlight
+// can dim whole directions, the uniform one only through the layers' parallax.
+TEST(Backlight, DirectionalBeatsUniformOnViewDependentLight) {
+    const double uniform = psnr_of(display(Method::tensor, 3, 3, 25), view_dependent_lf());
+    const double directional = psnr_of(directional(4, 25), view_dependent_lf());
+    EXPECT_GT(directional, uniform + 1.0) << "uniform " << uniform << " dB, directional " << directional;
+}
+
+// On the built-in scene (no strong angular brightness change) it starts at the
+// uniform display and stays at least as good.
+TEST(Backlight, StaysAsGoodAsUniformOnTheBuiltInScene) {
+    const double uniform = psnr_of(display(Method::tensor, 3, 3, 25), small_lf());
+    const double directional = psnr_of(directional(4, 25), small_lf());
+    EXPECT_GT(directional, uniform - 0.1) << "uniform " << uniform << " dB, directional " << directional;
+}
+
+// Simulation at arbitrary angles reads the backlight: a clear layer over a
+// backlight whose tiles are constant shows each direction sample's value on
+// the sample, their average between, and the edge sample beyond the field of view.
+TEST(Backlight, SimulatedViewsUseTheQuantizedBacklight) {
+    LightFieldDisplay d = directional(2, 1);
+    d.depths_mm = {0.0};
+    d.fov_x_deg = d.fov_y_deg = 10.0;
+    Solution s;
+    s.layers = 1, s.frames = 1;
+    s.values = {Image(8, 6, 3, 1.0f)};
+    const BacklightLayout l = backlight_layout(d, 8, 6);
+    ASSERT_EQ(l.image_width(), 8);
+    ASSERT_EQ(l.image_height(), 6);
+    Image bl(8, 6, 3);
+    const float tile[2][2] = {{40.0f / 255, 100.0f / 255}, {160.0f / 255, 250.1f / 255}};  // [dy][dx]
+    for (int y = 0; y < 6; ++y)
+        for (int x = 0; x < 8; ++x)
+            for (int c = 0; c < 3; ++c) bl.at(x, y, c) = tile[y / l.cells_y][x / l.cells_x];
+    s.backlight = {bl};
+    quantize_solution(d, s);
+    ASSERT_EQ(s.backlight_codes.size(), 1u);
+    EXPECT_EQ(s.backlight_codes[0].bits(), 8);
+    const double T = std::tan(5.0 * std::numbers::pi / 180.0);
+    const std::vector<ViewDirection> dirs = {{-T, -T}, {T, T}, {0, 0}, {2 * T, -3 * T}, {T, 0}};
+    const Rendered r = simulate(d, s, 8, 6, dirs);
+    const double q11 = 250.0 / 255;  // 250.1/255 quantizes to code 250
+    const double expect[] = {tile[0][0], q11, 0.25 * (tile[0][0] + tile[0][1] + tile[1][0] + q11), tile[0][1],
+                             0.5 * (tile[0][1] + q11)};
+    for (std::size_t v = 0; v < dirs.size(); ++v)
+        EXPECT_NEAR(r.views[v].at(3, 2, 1), expect[v], 1e-5) << "direction " << v;
+}
+
+TEST(Params, DirectionalBacklightIsATensorMode) {
+    const Config ok = Config::parse(R"({"type": "lightfield", "method": "tensor",
+        "backlight": {"type": "directional", "angular_samples": 5, "gap_mm": 1.5}})", "t.json");
+    const LightFieldDisplay d = parse_display(ok.root());
+    EXPECT_TRUE(d.directional_backlight);
+    EXPECT_EQ(d.backlight_angular, 5);
+    EXPECT_DOUBLE_EQ(d.backlight_depth_mm(), d.depths_mm.front() - 1.5);
+    EXPECT_EQ(to_json(d)["backlight"]["angular_samples"], 5);
+    // Other methods keep the clear refusal.
+    const Config hr = Config::parse(
+        R"({"type": "lightfield", "method": "hr3d", "backlight": {"type": "directional"}})", "h.json");
+    try {
+        (void)parse_display(hr.root());
+        ADD_FAILURE() << "hr3d accepted a directional backlight";
+    } catch (const UserError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("h.json"), std::string::npos) << what;
+        EXPECT_NE(what.find("/backlight/type"), std::string::npos) << what;
+        EXPECT_NE(what.find("tensor display mode"), std::string::npos) << what;
+    }
+    // Cells of n x n pixels must fit the layers.
+    LightFieldDisplay big = d;
+    big.backlight_angular = 12;
+    big.pitch_mm = 0.5;
+    Scene sc = small_scene(3);
+    sc.width = 16, sc.height = 10;
+    const LightField lf = render_scene(sc);
+    try {
+        validate(big, lf);
+        ADD_FAILURE() << "12x12 cells on 16x10 layers accepted";
+    } catch (const UserError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("/backlight/angular_samples"), std::string::npos) << what;
+        EXPECT_NE(what.find("2 to 10"), std::string::npos) << what;
+    }
 }

@@ -172,6 +172,15 @@ void write_signals(const Solution& s, const fs::path& dir, const std::string& re
             write_png(dir / name, s.codes[std::size_t(m * s.layers + k)]);
             if (m == 0) figs.push_back({rel + "/" + name, fmt::format("layer {} (rear = 0), frame {}", k, m)});
         }
+    for (std::size_t m = 0; m < s.backlight_codes.size(); ++m) {
+        const std::string name = fmt::format("backlight_frame{}.png", m);
+        write_png(dir / name, s.backlight_codes[m]);
+        if (m == 0)
+            figs.push_back({rel + "/" + name, fmt::format("directional backlight, frame {}: {} x {} tiles (one per direction, "
+                                                          "left to right and top to bottom as the views) of {} x {} cells",
+                                                          m, s.backlight_tiles, s.backlight_tiles, s.backlight_cells_x,
+                                                          s.backlight_cells_y)});
+    }
 }
 
 std::string describe(const LightFieldDisplay& d) {
@@ -181,7 +190,11 @@ std::string describe(const LightFieldDisplay& d) {
                        "{}°x{}°, solver {} ({} iterations), brightness β = {}.",
                        method_name(d.method), d.layer_count(), d.layer_count() == 1 ? "" : "s", depths, d.pitch_mm, d.frames,
                        d.frames == 1 ? "" : "s", d.layer_bits, d.layer_gamma, d.fov_x_deg, d.fov_y_deg, d.solver.name,
-                       d.solver.iterations, d.solver.brightness);
+                       d.solver.iterations, d.solver.brightness) +
+           (d.directional_backlight
+                ? fmt::format(" Directional backlight: {0} x {0} directions per cell of {0} x {0} layer pixels, plane at {1} mm.",
+                              d.backlight_angular, format_number(d.backlight_depth_mm(), 4))
+                : std::string());
 }
 
 Table view_table(const LightField& lf, const std::vector<double>& psnr) {
@@ -383,6 +396,12 @@ void run_display(const LightFieldDisplay& d, const LightField& lf, const std::op
     data["psnr_per_iteration"] = s.psnr_history;
     data["iterations"] = s.iterations;
     data["status"] = s.status;
+    Json signals = Json::array();
+    for (int m = 0; m < int(s.codes.size()) / std::max(1, s.layers); ++m)
+        for (int k = 0; k < s.layers; ++k) signals.push_back(fmt::format("{}/layer{}_frame{}.png", sig_rel, k, m));
+    for (std::size_t m = 0; m < s.backlight_codes.size(); ++m)
+        signals.push_back(fmt::format("{}/backlight_frame{}.png", sig_rel, m));
+    data["signals"] = signals;
     data["solve_seconds"] = s.solve_seconds;
     data["light_field"] = {{"rows", lf.rows()}, {"cols", lf.cols()}, {"width", lf.width()}, {"height", lf.height()}};
     if (d.dof_curve) {

@@ -150,6 +150,31 @@ ChannelResult solve_channel(const LightFieldDisplay& d, const RayGeometry& g, st
     }
     CD_ASSERT(d.method == Method::hr3d || d.method == Method::tensor, "solve_channel: {} has no solver",
               method_name(d.method));
+    if (d.directional_backlight) {
+        const BacklightGeometry bg(g, backlight_layout(d, g.width(), g.height()));
+        const BacklitFactorModel model(bg, d.frames, target);
+        solvers::MultiplicativeNtf ntf(model);
+        ntf.set_bounds(0.0f, 1.0f);
+        ntf.set_brightness(beta);
+        ntf.set_settings(settings);
+        // The layers start where the uniform mode starts (the same seeded
+        // values) and the backlight fully on, i.e. at the uniform display:
+        // the backlight's updates then only move away from it where that helps.
+        const LayerFactorModel uniform(g, d.frames, target);
+        const solvers::Factors layers = solvers::MultiplicativeNtf::random_start(uniform, d.solver.seed, 0.25f, 1.0f);
+        std::vector<std::size_t> sizes(std::size_t(K), plane);
+        sizes.push_back(bg.size());
+        solvers::Factors f(d.frames, K + 1, sizes, 1.0f);
+        for (int m = 0; m < d.frames; ++m)
+            for (int k = 0; k < K; ++k) f.at(m, k) = layers.at(m, k);
+        ntf.solve(f);
+        res.psnr = ntf.error(), res.iterations = ntf.iterations(), res.status = ntf.status();
+        for (int m = 0; m < d.frames; ++m) {
+            for (int k = 0; k < K; ++k) res.layers.push_back(std::move(f.at(m, k)));
+            res.backlight.push_back(std::move(f.at(m, K)));
+        }
+        return res;
+    }
     LayerFactorModel model(g, d.frames, target);
     solvers::MultiplicativeNtf ntf(model);
     ntf.set_bounds(0.0f, 1.0f);
@@ -246,10 +271,27 @@ void lenslet(const LightFieldDisplay& d, const LightField& lf, Solution& s) {
 
 }  // namespace
 
+BacklightLayout backlight_layout(const LightFieldDisplay& d, int width, int height) {
+    return make_backlight_layout(d.backlight_angular, width, height, d.backlight_depth_mm(), d.fov_x_deg, d.fov_y_deg);
+}
+
 void quantize_solution(const LightFieldDisplay& d, Solution& s) {
     s.codes.clear();
     s.quantized.clear();
+    s.backlight_codes.clear();
+    s.backlight_quantized.clear();
     const double inv_gamma = 1.0 / d.layer_gamma;
+    // The backlight is driven like a layer panel: same bit depth and response.
+    for (const Image& v : s.backlight) {
+        Image drive(v.width(), v.height(), v.channels());
+        for (std::size_t i = 0; i < v.value_count(); ++i)
+            drive.data()[i] = float(std::pow(std::clamp(double(v.data()[i]), 0.0, 1.0), inv_gamma));
+        CodeImage codes = quantize(drive, d.layer_bits);
+        Image shown = dequantize(codes);
+        for (auto& x : shown.values()) x = float(std::pow(double(x), d.layer_gamma));
+        s.backlight_codes.push_back(std::move(codes));
+        s.backlight_quantized.push_back(std::move(shown));
+    }
     for (const Image& v : s.values) {
         Image drive(v.width(), v.height(), v.channels());
         const float* src = v.data();
@@ -279,6 +321,11 @@ Solution generate(const LightFieldDisplay& d, const LightField& lf, const Progre
         const int C = lf.channels(), W = lf.width(), H = lf.height();
         const int planes_per_channel = d.frames * d.layer_count();
         s.values.assign(std::size_t(planes_per_channel), Image(W, H, C));
+        if (d.directional_backlight) {
+            const BacklightLayout bl = backlight_layout(d, W, H);
+            s.backlight.assign(std::size_t(d.frames), Image(bl.image_width(), bl.image_height(), C));
+            s.backlight_tiles = bl.n, s.backlight_cells_x = bl.cells_x, s.backlight_cells_y = bl.cells_y;
+        }
         std::vector<std::vector<double>> histories;
         std::vector<std::string> statuses;
         SolveWorkspace workspace;
@@ -289,6 +336,11 @@ Solution generate(const LightFieldDisplay& d, const LightField& lf, const Progre
             for (int p = 0; p < planes_per_channel; ++p) {
                 Image& img = s.values[std::size_t(p)];
                 const auto& src = r.layers[std::size_t(p)];
+                for (std::size_t i = 0; i < src.size(); ++i) img.data()[i * C + c] = src[i];
+            }
+            for (std::size_t m = 0; m < s.backlight.size(); ++m) {
+                Image& img = s.backlight[m];
+                const auto& src = r.backlight[m];
                 for (std::size_t i = 0; i < src.size(); ++i) img.data()[i * C + c] = src[i];
             }
             histories.push_back(r.psnr);
@@ -337,6 +389,9 @@ Rendered simulate(const LightFieldDisplay& d, const Solution& s, int width, int 
         return out;
     }
     const RayGeometry g(width, height, d.pitch_mm, directions, d.depths_mm);
+    std::unique_ptr<BacklightGeometry> bg;
+    if (!s.backlight_quantized.empty())
+        bg = std::make_unique<BacklightGeometry>(g, backlight_layout(d, width, height));
     const int K = s.layers, M = int(s.quantized.size()) / K;
     const bool polar = d.method == Method::polarization;
     for (std::size_t v = 0; v < directions.size(); ++v) out.views.emplace_back(width, height, C);
@@ -350,7 +405,16 @@ Rendered simulate(const LightFieldDisplay& d, const Solution& s, int width, int 
         std::vector<std::vector<const float*>> frames(static_cast<std::size_t>(M));
         for (int m = 0; m < M; ++m)
             for (int k = 0; k < K; ++k) frames[std::size_t(m)].push_back(planes[std::size_t(m) * K + k].data());
-        const auto views = render_views(g, frames, polar ? Combine::sin2_of_sum : Combine::product);
+        // The directional backlight of each frame, sampled along these directions.
+        std::vector<std::vector<float>> bl_planes;
+        for (const Image& q : s.backlight_quantized) {
+            bl_planes.emplace_back(std::size_t(q.width()) * q.height());
+            for (std::size_t i = 0; i < bl_planes.back().size(); ++i) bl_planes.back()[i] = q.data()[i * C + c];
+        }
+        std::vector<const float*> bl_frames;
+        for (const auto& p : bl_planes) bl_frames.push_back(p.data());
+        const auto views = render_views(g, frames, polar ? Combine::sin2_of_sum : Combine::product,
+                                        bl_frames.empty() ? nullptr : bg.get(), bl_frames);
         for (std::size_t v = 0; v < directions.size(); ++v)
             for (std::size_t i = 0; i < g.plane_size(); ++i)
                 out.views[v].data()[i * C + c] = views[v * g.plane_size() + i];

@@ -11,6 +11,7 @@
 #include "core/lightfield.h"
 #include "core/progress.h"
 #include "core/quantize.h"
+#include "displays/lightfield/backlight.h"
 #include "displays/lightfield/geometry.h"
 #include "displays/lightfield/params.h"
 #include "solvers/solver.h"
@@ -26,6 +27,7 @@ std::vector<float> channel_planes(const LightField& lf, int c);
 
 struct ChannelResult {
     std::vector<std::vector<float>> layers;  // [m * K + k]: planes in [0, 1] (transmittance, or angle / (π/2))
+    std::vector<std::vector<float>> backlight;  // [m]: the directional backlight's tile image (tensor), in [0, 1]
     std::vector<double> psnr;                // linear-light PSNR of the initial guess and every iterate
     int iterations = 0;
     solvers::SolveStatus status = solvers::SolveStatus::not_run;
@@ -52,6 +54,12 @@ struct Solution {
     std::vector<Image> values;       // [m * K + k]
     std::vector<CodeImage> codes;    // the same, as drive codes
     std::vector<Image> quantized;    // codes back to values: what the display shows
+    // The directional backlight (tensor displays), one tile image per frame
+    // (backlight.h: n x n tiles of cells), quantized like the layers; empty
+    // for a uniform backlight.
+    std::vector<Image> backlight, backlight_quantized;
+    std::vector<CodeImage> backlight_codes;
+    int backlight_tiles = 0, backlight_cells_x = 0, backlight_cells_y = 0;  // its layout: n x n tiles of cells
     std::vector<double> psnr_history;  // over channels, per iteration
     int iterations = 0;
     std::string status;
@@ -60,6 +68,9 @@ struct Solution {
 };
 
 Solution generate(const LightFieldDisplay& d, const LightField& lf, const ProgressCallback& progress);
+
+// The directional backlight of d on layers of width x height pixels.
+BacklightLayout backlight_layout(const LightFieldDisplay& d, int width, int height);
 
 // Codes = round(value^(1/γ) · max), shown values = (code / max)^γ.
 void quantize_solution(const LightFieldDisplay& d, Solution& s);

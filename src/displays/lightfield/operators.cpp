@@ -7,6 +7,7 @@
 #include <immintrin.h>
 
 #include "core/error.h"
+#include "displays/lightfield/backlight.h"
 #include "core/parallel.h"
 #include "solvers/loops.h"
 
@@ -907,11 +908,14 @@ ResidualNorm LayerFactorModel::error(const solvers::Factors& f, float target_sca
 }
 
 std::vector<float> render_views(const RayGeometry& g, const std::vector<std::vector<const float*>>& layers,
-                                Combine combine) {
+                                Combine combine, const BacklightGeometry* backlight,
+                                const std::vector<const float*>& backlight_frames) {
     const int W = g.width(), H = g.height(), K = g.layer_count();
     const int M = int(layers.size());
     CD_ASSERT(M >= 1, "render needs a frame");
     for (const auto& fr : layers) CD_ASSERT(int(fr.size()) == K, "render: {} layers for {}", fr.size(), K);
+    CD_ASSERT(!backlight || (combine == Combine::product && int(backlight_frames.size()) == M),
+              "render: a directional backlight per frame of an attenuating stack");
     std::vector<float> out(std::size_t(g.view_count()) * g.plane_size(), 0.0f);
     parallel_for(0, std::int64_t(g.view_count()) * H, [&](std::int64_t row) {
         const int v = int(row / H), j = int(row % H);
@@ -927,6 +931,7 @@ std::vector<float> render_views(const RayGeometry& g, const std::vector<std::vec
                 for (int i = r.x; i < r.x + r.width; ++i)
                     acc[i] = combine == Combine::product ? acc[i] * sample[i] : acc[i] + sample[i];
             }
+            if (backlight) backlight->multiply_row(backlight_frames[std::size_t(m)], v, j, r.x, r.x + r.width, acc.data());
             for (int i = r.x; i < r.x + r.width; ++i) {
                 const float s = combine == Combine::product ? acc[i] : std::sin(acc[i]) * std::sin(acc[i]);
                 dst[i] += s / float(M);

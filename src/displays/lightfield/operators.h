@@ -101,7 +101,12 @@ enum class Combine {
 
 // Renders every view of `g` from layer planes layers[m][k] (one channel):
 // view-major planes, 0 outside each view's valid rays.
+// With a directional backlight (`backlight` non-null, one tile image per
+// frame in backlight_frames), each frame's product is also multiplied by the
+// backlight's emission along the ray.
+class BacklightGeometry;
 std::vector<float> render_views(const RayGeometry& g, const std::vector<std::vector<const float*>>& layers,
-                                Combine combine);
+                                Combine combine, const BacklightGeometry* backlight = nullptr,
+                                const std::vector<const float*>& backlight_frames = {});
 
 }  // namespace compdisp::lightfield

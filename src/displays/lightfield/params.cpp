@@ -107,10 +107,8 @@ LightFieldDisplay parse_display(const ConfigNode& root) {
     d.backlight_angular = backlight.integer("angular_samples", d.backlight_angular, 2, 16);
     if (d.directional_backlight && d.method != Method::tensor)
         backlight.fail("type", "uniform (a directional backlight is a tensor display mode)", bl, "not supported by this method");
-    // Refused rather than silently solved as a uniform backlight.
-    if (d.directional_backlight)
-        backlight.fail("type", "uniform (the tensor display's directional backlight mode is not implemented yet)", bl,
-                       "not implemented");
+    // The backlight plane sits `gap_mm` behind the rear layer (0: at its depth).
+    d.backlight_gap_mm = backlight.number("gap_mm", d.backlight_gap_mm, {0.0, 1000.0});
     if (backlight.has("peak_nits")) d.peak_nits = backlight.number("peak_nits", 500.0, {0.1, 100000.0});
 
     if (const Json* fov = root.raw("fov_deg"); fov && fov->is_number()) {
@@ -158,7 +156,10 @@ Json to_json(const LightFieldDisplay& d) {
                {{"name", d.solver.name}, {"iterations", d.solver.iterations}, {"tolerance_db", d.solver.tolerance_db},
                 {"brightness", d.solver.brightness}, {"min_transmittance", d.solver.min_transmittance},
                 {"seed", d.solver.seed}}}};
-    if (d.directional_backlight) j["backlight"]["angular_samples"] = d.backlight_angular;
+    if (d.directional_backlight) {
+        j["backlight"]["angular_samples"] = d.backlight_angular;
+        j["backlight"]["gap_mm"] = d.backlight_gap_mm;
+    }
     if (d.peak_nits) j["backlight"]["peak_nits"] = *d.peak_nits;
     if (d.resolution) j["layers"]["resolution"] = {d.resolution->first, d.resolution->second};
     if (d.method == Method::parallax_barrier || d.method == Method::lenslet) j["baseline"] = {{"views", d.barrier_views}};
@@ -189,6 +190,12 @@ void validate(const LightFieldDisplay& d, const LightField& lf) {
                                      W, H, d.pitch_mm, d.fov_x_deg, d.fov_y_deg),
                          fmt::format("|z| = {:.4g} mm shifts {:.1f} x {:.1f} pixels", zmax, sx, sy),
                          "layers deeper than the field of view can sample");
+    // Cells of n x n layer pixels: at least one cell each way.
+    if (d.directional_backlight && (d.backlight_angular > W || d.backlight_angular > H))
+        throw_user_error(f, "/backlight/angular_samples",
+                         fmt::format("2 to {} (cells of n x n layer pixels, at least one each way on the {}x{} layers)",
+                                     std::min({16, W, H}), W, H),
+                         std::to_string(d.backlight_angular), "backlight cells larger than the layers");
     if (d.method == Method::lenslet && (W < d.barrier_views || H < d.barrier_views))
         throw_user_error(f, "/baseline/views", fmt::format("at most {} pixels per lens", std::min(W, H)),
                          std::to_string(d.barrier_views), "lenses larger than the panel");

@@ -41,7 +41,9 @@ struct LightFieldDisplay {
     std::optional<std::pair<int, int>> resolution;  // layer width, height; default: the light field's views
     int frames = 1;                    // time-multiplexed frames (hr3d, tensor)
     bool directional_backlight = false;  // tensor: a directional backlight mode
-    int backlight_angular = 4;         // its angular samples per axis (lens of n x n backlight pixels)
+    int backlight_angular = 4;         // its angular samples per axis (lens cells of n x n layer pixels), [2, 16]
+    double backlight_gap_mm = 0.0;     // its plane lies this far behind the rear layer, [0, 1000]
+    double backlight_depth_mm() const { return depths_mm.empty() ? -backlight_gap_mm : depths_mm.front() - backlight_gap_mm; }
     int layer_bits = 8;                // drive signal bit depth
     double layer_gamma = 1.0;          // response: transmittance (or rotation / (π/2)) = code^gamma
     double fov_x_deg = 10.0, fov_y_deg = 10.0;  // field of view spanned by the views
