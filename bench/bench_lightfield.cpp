@@ -105,6 +105,20 @@ void BM_Tensor3x3_Reference_Ntf50(benchmark::State& state) {
 }
 BENCHMARK(BM_Tensor3x3_Reference_Ntf50)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
+// The same tensor display over a directional backlight (4 x 4 directions per
+// cell of 4 x 4 pixels), 10 NTF iterations: the backlit model's s_per_iteration
+// against the uniform row above (it runs unfused passes; see docs/lightfield.md).
+void BM_TensorDirectional3x3_Reference_Ntf10(benchmark::State& state) {
+    LightFieldDisplay d = display(Method::tensor, 3, 3, 10);
+    d.directional_backlight = true;
+    d.backlight_angular = 4;
+    // Per channel and each of the 4 factor passes: the target read, 2M ray
+    // planes written, then read back by the factor's adjoint.
+    const double rays = double(kN * kN) * kW * kH;
+    solve_all_channels(state, d, 3 * 4 * (4.0 + 2 * 3 * 4.0 * 2) * rays);
+}
+BENCHMARK(BM_TensorDirectional3x3_Reference_Ntf10)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime()->MeasureProcessCPUTime();
+
 void BM_LayerStack_Forward(benchmark::State& state) {
     const LightFieldDisplay d = display(Method::layered3d, 5, 1, 1);
     const RayGeometry g = make_geometry(d, kW, kH, kN, kN);

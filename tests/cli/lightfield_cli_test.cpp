@@ -107,7 +107,9 @@ TEST(LightfieldCli, EveryDisplayExampleRuns) {
         EXPECT_GT(data["metrics"]["psnr"].get<double>(), c.min_psnr) << c.file;
         EXPECT_EQ(data["view_psnr"].size(), 9u);
         EXPECT_EQ(data["signals"].size(), std::size_t(c.layers * c.frames + (directional ? c.frames : 0))) << c.file;
-        if (directional) EXPECT_EQ(data["signals"].back(), "signals/backlight_frame2.png");
+        if (directional) {
+            EXPECT_EQ(data["signals"].back(), "signals/backlight_frame2.png");
+        }
         // The scene beside the light field is the reference of the untrained views.
         EXPECT_EQ(data["novel_views"]["between"]["reference"], "scene rendered in this direction");
     }

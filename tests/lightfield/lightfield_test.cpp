@@ -394,7 +394,7 @@ const LightField& view_dependent_lf() {
     return lf;
 }
 
-LightFieldDisplay directional(int n, int iterations) {
+LightFieldDisplay directional_display(int n, int iterations) {
     LightFieldDisplay d = display(Method::tensor, 3, 3, iterations);
     d.directional_backlight = true;
     d.backlight_angular = n;
@@ -406,7 +406,7 @@ LightFieldDisplay directional(int n, int iterations) {
 // can dim whole directions, the uniform one only through the layers' parallax.
 TEST(Backlight, DirectionalBeatsUniformOnViewDependentLight) {
     const double uniform = psnr_of(display(Method::tensor, 3, 3, 25), view_dependent_lf());
-    const double directional = psnr_of(directional(4, 25), view_dependent_lf());
+    const double directional = psnr_of(directional_display(4, 25), view_dependent_lf());
     EXPECT_GT(directional, uniform + 1.0) << "uniform " << uniform << " dB, directional " << directional;
 }
 
@@ -414,7 +414,7 @@ TEST(Backlight, DirectionalBeatsUniformOnViewDependentLight) {
 // uniform display and stays at least as good.
 TEST(Backlight, StaysAsGoodAsUniformOnTheBuiltInScene) {
     const double uniform = psnr_of(display(Method::tensor, 3, 3, 25), small_lf());
-    const double directional = psnr_of(directional(4, 25), small_lf());
+    const double directional = psnr_of(directional_display(4, 25), small_lf());
     EXPECT_GT(directional, uniform - 0.1) << "uniform " << uniform << " dB, directional " << directional;
 }
 
@@ -422,7 +422,7 @@ TEST(Backlight, StaysAsGoodAsUniformOnTheBuiltInScene) {
 // backlight whose tiles are constant shows each direction sample's value on
 // the sample, their average between, and the edge sample beyond the field of view.
 TEST(Backlight, SimulatedViewsUseTheQuantizedBacklight) {
-    LightFieldDisplay d = directional(2, 1);
+    LightFieldDisplay d = directional_display(2, 1);
     d.depths_mm = {0.0};
     d.fov_x_deg = d.fov_y_deg = 10.0;
     Solution s;

@@ -72,7 +72,7 @@ inline void backlight_row(const BacklightGeometry& b, const float* bl, int v, in
     const float* r10 = bl + std::size_t(t.dy1 * Cy + cy) * IW + std::size_t(t.dx0) * Cx;
     const float* r11 = bl + std::size_t(t.dy1 * Cy + cy) * IW + std::size_t(t.dx1) * Cx;
     const float a00 = t.wy0 * t.wx0, a01 = t.wy0 * t.wx1, a10 = t.wy1 * t.wx0, a11 = t.wy1 * t.wx1;
-    const int* cx = &b.cell_x(v, 0);
+    const int* cx = b.cells_x(v);
     for (int i = c0; i < c1; ++i) {
         const int c = cx[i];
         const float e = a00 * r00[c] + a01 * r01[c] + a10 * r10[c] + a11 * r11[c];
@@ -107,7 +107,7 @@ void BacklightOperator::apply_adjoint(std::span<const float> y, std::span<float>
     CD_ASSERT(x.size() == cols() && y.size() == rows(), "backlight operator sizes");
     const RayGeometry& g = b_.rays();
     const BacklightLayout& l = b_.layout();
-    const int H = g.height(), W = g.width(), IW = l.image_width(), Cx = l.cells_x, Cy = l.cells_y;
+    const int W = g.width(), IW = l.image_width(), Cx = l.cells_x, Cy = l.cells_y;
     std::fill(x.begin(), x.end(), 0.0f);
     // One row of cells at a time: every ray reading it writes only the image
     // rows dy·Cy + cy, so the threads never share an output value. Per view
@@ -119,7 +119,7 @@ void BacklightOperator::apply_adjoint(std::span<const float> y, std::span<float>
             const Rect& r = g.valid(v);
             std::fill(cell_sum.begin(), cell_sum.end(), 0.0);
             bool any = false;
-            const int* cx = &b_.cell_x(v, 0);
+            const int* cx = b_.cells_x(v);
             for (int j = r.y; j < r.y + r.height; ++j) {
                 if (b_.cell_y(v, j) != cy) continue;
                 any = true;

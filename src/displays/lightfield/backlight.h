@@ -59,6 +59,7 @@ public:
     };
     const Taps& taps(int v) const { return taps_[std::size_t(v)]; }
     int cell_x(int v, int i) const { return cell_x_[std::size_t(v) * std::size_t(g_.width()) + std::size_t(i)]; }
+    const int* cells_x(int v) const { return cell_x_.data() + std::size_t(v) * std::size_t(g_.width()); }
     int cell_y(int v, int j) const { return cell_y_[std::size_t(v) * std::size_t(g_.height()) + std::size_t(j)]; }
 
     // row[i] = the backlight's emission along ray (v, i, j), i in [c0, c1).
