@@ -145,7 +145,7 @@ TEST(LightfieldCli, RunDispatchesAndCompareAll) {
     const auto doc = report(dir / "c");
     const auto& cmp = doc["sections"][0]["data"]["compare"];
     for (const char* k : {"layered3d_2", "layered3d_3", "layered3d_5", "polarization_3", "hr3d_rank3", "hr3d_rank6",
-                          "hr3d_rank9", "tensor_3x3", "parallax_barrier_8", "lenslet_8"})
+                          "hr3d_rank9", "tensor_3x3", "tensor_3x3_directional", "parallax_barrier_8", "lenslet_8"})
         EXPECT_TRUE(cmp.contains(k)) << k;
     EXPECT_NEAR(cmp["parallax_barrier_8"]["metrics"]["brightness_beta"].get<double>(), 0.125, 1e-12);
     EXPECT_TRUE(fs::exists(dir / "c" / "signals" / "compare" / "tensor_3x3" / "layer2_frame2.png"));

@@ -309,7 +309,8 @@ struct CompareEntry {
 
 // The comparison of issue 5: every display type on the same light field and the
 // same stack thickness, pitch, field of view and layer bit depth.
-std::vector<CompareEntry> compare_set(const LightFieldDisplay& base, int sart_iterations, int ntf_iterations) {
+std::vector<CompareEntry> compare_set(const LightFieldDisplay& base, int sart_iterations, int ntf_iterations,
+                                      int width, int height) {
     const double t = base.thickness_mm() > 0 ? base.thickness_mm() : 16.7;
     auto make = [&](Method m, int layers, int frames, std::string label) {
         LightFieldDisplay d = default_display(m, layers, frames);
@@ -321,11 +322,20 @@ std::vector<CompareEntry> compare_set(const LightFieldDisplay& base, int sart_it
         d.source = base.source;
         return CompareEntry{std::move(label), d};
     };
-    return {make(Method::layered3d, 2, 1, "layered3d_2"),     make(Method::layered3d, 3, 1, "layered3d_3"),
+    std::vector<CompareEntry> set = {make(Method::layered3d, 2, 1, "layered3d_2"),     make(Method::layered3d, 3, 1, "layered3d_3"),
             make(Method::layered3d, 5, 1, "layered3d_5"),     make(Method::polarization, 3, 1, "polarization_3"),
             make(Method::hr3d, 2, 3, "hr3d_rank3"),           make(Method::hr3d, 2, 6, "hr3d_rank6"),
             make(Method::hr3d, 2, 9, "hr3d_rank9"),           make(Method::tensor, 3, 3, "tensor_3x3"),
             make(Method::parallax_barrier, 2, 1, "parallax_barrier_8"), make(Method::lenslet, 2, 1, "lenslet_8")};
+    // The tensor display over a directional backlight of 4 x 4 directions
+    // (fewer on layers narrower than 4 pixels), next to the uniform one.
+    if (const int n = std::min({4, width, height}); n >= 2) {
+        CompareEntry e = make(Method::tensor, 3, 3, "tensor_3x3_directional");
+        e.display.directional_backlight = true;
+        e.display.backlight_angular = n;
+        set.insert(set.begin() + 8, std::move(e));
+    }
+    return set;
 }
 
 void compare_all(const LightFieldDisplay& base, const LightField& lf, const fs::path& root, const std::string& prefix,
@@ -334,7 +344,7 @@ void compare_all(const LightFieldDisplay& base, const LightField& lf, const fs::
     t.header = {"display", "layers x frames", "PSNR (dB)", "worst view (dB)", "central FLIP", "relative brightness",
                 "solve (s)"};
     Json& data = section.data()["compare"];
-    const auto entries = compare_set(base, sart_iterations, ntf_iterations);
+    const auto entries = compare_set(base, sart_iterations, ntf_iterations, lf.width(), lf.height());
     std::vector<Figure> figs;
     for (std::size_t i = 0; i < entries.size(); ++i) {
         const auto& e = entries[i];
