@@ -149,6 +149,7 @@ TEST(LightfieldCli, RunDispatchesAndCompareAll) {
         EXPECT_TRUE(cmp.contains(k)) << k;
     EXPECT_NEAR(cmp["parallax_barrier_8"]["metrics"]["brightness_beta"].get<double>(), 0.125, 1e-12);
     EXPECT_TRUE(fs::exists(dir / "c" / "signals" / "compare" / "tensor_3x3" / "layer2_frame2.png"));
+    EXPECT_TRUE(fs::exists(dir / "c" / "signals" / "compare" / "tensor_3x3_directional" / "backlight_frame2.png"));
 }
 
 TEST(LightfieldCli, ViewsOfDifferentSizes) {
