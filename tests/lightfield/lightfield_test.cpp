@@ -407,7 +407,8 @@ LightFieldDisplay directional_display(int n, int iterations) {
 TEST(Backlight, DirectionalBeatsUniformOnViewDependentLight) {
     const double uniform = psnr_of(display(Method::tensor, 3, 3, 25), view_dependent_lf());
     const double directional = psnr_of(directional_display(4, 25), view_dependent_lf());
-    EXPECT_GT(directional, uniform + 1.0) << "uniform " << uniform << " dB, directional " << directional;
+    // Measured: 23.5 dB uniform, 27.4 dB directional (n = 4, 25 iterations).
+    EXPECT_GT(directional, uniform + 2.5) << "uniform " << uniform << " dB, directional " << directional;
 }
 
 // On the built-in scene (no strong angular brightness change) it starts at the
@@ -415,6 +416,7 @@ TEST(Backlight, DirectionalBeatsUniformOnViewDependentLight) {
 TEST(Backlight, StaysAsGoodAsUniformOnTheBuiltInScene) {
     const double uniform = psnr_of(display(Method::tensor, 3, 3, 25), small_lf());
     const double directional = psnr_of(directional_display(4, 25), small_lf());
+    // Measured: 21.6 dB uniform, 22.3 dB directional.
     EXPECT_GT(directional, uniform - 0.1) << "uniform " << uniform << " dB, directional " << directional;
 }
 

@@ -180,7 +180,7 @@ double BacklitFactorModel::rows_pass(const solvers::Factors& f, float scale, int
             for (int m = 0; m < M; ++m) {
                 // Q_m = Π over the factors other than k; L̃ += Q_m · (factor k's sample).
                 float* __restrict qm = q.data() + std::size_t(m) * W;
-                std::fill(qm + c0, qm + c1, inv_m);
+                std::fill(qm + c0, qm + c1, 1.0f);
                 float* __restrict own = sample.data();
                 std::fill(own + c0, own + c1, 1.0f);
                 for (int l = 0; l <= K; ++l) {
@@ -195,6 +195,7 @@ double BacklitFactorModel::rows_pass(const solvers::Factors& f, float scale, int
                 float* __restrict mo = model.data();
                 for (int i = c0; i < c1; ++i) mo[i] += qm[i] * own[i];
             }
+            for (int i = c0; i < c1; ++i) model[std::size_t(i)] *= inv_m;
             const float* __restrict t = target_.data() + off;
             double e = 0;
             for (int i = c0; i < c1; ++i) {
