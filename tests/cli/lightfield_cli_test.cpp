@@ -215,14 +215,35 @@ TEST(LightfieldCli, DisplayAndLightFieldMismatch) {
                {"typo.json", "/layers/bitz", "unknown key"});
 }
 
-TEST(LightfieldCli, DirectionalBacklightIsRefusedNotIgnored) {
+// The directional backlight is solved, not ignored: a pattern per frame that is
+// not the uniform one, and a different result from the uniform display.
+TEST(LightfieldCli, DirectionalBacklightIsSolvedNotIgnored) {
     const auto dir = fresh_temp_dir();
     const auto lf = small_lightfield(dir);
-    write_bytes(dir / "dir.json", R"({"type": "lightfield", "method": "tensor", "frames": 2,
-      "layers": {"count": 3, "thickness_mm": 6, "pitch_mm": 0.5},
-      "backlight": {"type": "directional", "angular_samples": 3}})");
-    expect_bad("lightfield " + lf.string() + " --display " + (dir / "dir.json").string(), dir / "o",
-               {"dir.json", "/backlight/type", "uniform", "directional"});
+    const std::string stack = R"("type": "lightfield", "method": "tensor", "frames": 2, "solver": {"iterations": 20},
+      "layers": {"count": 3, "thickness_mm": 6, "pitch_mm": 0.5})";
+    write_bytes(dir / "dir.json", "{" + stack + R"(, "backlight": {"type": "directional", "angular_samples": 3}})");
+    write_bytes(dir / "uni.json", "{" + stack + "}");
+    const Result r = run("lightfield " + lf.string() + " --display " + (dir / "dir.json").string() + " -o " +
+                         (dir / "d").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const Result u = run("lightfield " + lf.string() + " --display " + (dir / "uni.json").string() + " -o " +
+                         (dir / "u").string());
+    ASSERT_EQ(u.code, 0) << u.out;
+    for (int m = 0; m < 2; ++m) {
+        const CodeImage codes = read_codes(dir / "d" / "signals" / fmt::format("backlight_frame{}.png", m));
+        EXPECT_EQ(codes.width(), 39);  // 3 tiles of 13 cells over 40 pixels
+        EXPECT_EQ(codes.height(), 30);
+        int lo = 1 << 16, hi = -1;
+        for (int y = 0; y < codes.height(); ++y)
+            for (int x = 0; x < codes.width(); ++x) lo = std::min(lo, int(codes.at(x, y, 1))), hi = std::max(hi, int(codes.at(x, y, 1)));
+        EXPECT_GT(hi - lo, 20) << "frame " << m;
+    }
+    EXPECT_FALSE(fs::exists(dir / "u" / "signals" / "backlight_frame0.png"));
+    const double pd = report(dir / "d")["sections"][0]["data"]["metrics"]["psnr"].get<double>();
+    const double pu = report(dir / "u")["sections"][0]["data"]["metrics"]["psnr"].get<double>();
+    EXPECT_NE(pd, pu);
+    EXPECT_GT(pd, pu - 0.5);
 }
 
 TEST(LightfieldCli, DirectionalBacklightCellsLargerThanTheLayers) {

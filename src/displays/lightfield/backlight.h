@@ -96,7 +96,8 @@ private:
 // factor sampled on the fly), keeps them as two ray planes per frame and
 // applies the adjoint of factor k (a layer's gather, or the backlight's sum
 // over the rays of each (cell, direction)). The uniform mode keeps the fused
-// LayerFactorModel; this one costs about three times its pass per factor.
+// LayerFactorModel; this unfused one writes and re-reads 2M ray planes per
+// factor pass (about 7.5x the uniform time per iteration, docs/lightfield.md).
 class BacklitFactorModel : public solvers::FactorModel {
 public:
     BacklitFactorModel(const BacklightGeometry& b, int frames, std::span<const float> target);
