@@ -72,7 +72,8 @@ TEST(LightfieldCli, EveryDisplayExampleRuns) {
     struct Case { std::string file; int layers, frames; double min_psnr; };
     const std::vector<Case> cases = {{"layered3d.json", 5, 1, 17},      {"layered3d_projected_gradient.json", 4, 1, 17},
                                      {"polarization.json", 3, 1, 17},   {"hr3d.json", 2, 3, 17},
-                                     {"tensor.json", 3, 3, 17},         {"parallax_barrier.json", 2, 1, 10},
+                                     {"tensor.json", 3, 3, 17},         {"tensor_directional.json", 3, 3, 17},
+                                     {"parallax_barrier.json", 2, 1, 10},
                                      {"lenslet.json", 1, 1, 8}};
     for (const auto& c : cases) {
         const auto out = dir / ("o_" + c.file);
@@ -87,6 +88,17 @@ TEST(LightfieldCli, EveryDisplayExampleRuns) {
                 EXPECT_EQ(codes.width(), 40);
             }
         EXPECT_FALSE(fs::exists(out / "signals" / fmt::format("layer{}_frame0.png", c.layers)));
+        // The directional backlight: one tile image per frame, 4 x 4 tiles of 10 x 7 cells.
+        const bool directional = c.file == "tensor_directional.json";
+        for (int m = 0; m < c.frames; ++m) {
+            const auto f = out / "signals" / fmt::format("backlight_frame{}.png", m);
+            ASSERT_EQ(fs::exists(f), directional) << f;
+            if (!directional) continue;
+            const CodeImage codes = read_codes(f);
+            EXPECT_EQ(codes.bits(), 8);
+            EXPECT_EQ(codes.width(), 40);
+            EXPECT_EQ(codes.height(), 28);
+        }
         EXPECT_TRUE(fs::exists(out / "perceived" / "view_01_01.exr"));
         EXPECT_TRUE(fs::exists(out / "perceived" / "novel_beyond_right.png"));
         EXPECT_TRUE(fs::exists(out / "report.html"));
@@ -94,6 +106,10 @@ TEST(LightfieldCli, EveryDisplayExampleRuns) {
         const auto& data = doc["sections"][0]["data"];
         EXPECT_GT(data["metrics"]["psnr"].get<double>(), c.min_psnr) << c.file;
         EXPECT_EQ(data["view_psnr"].size(), 9u);
+        EXPECT_EQ(data["signals"].size(), std::size_t(c.layers * c.frames + (directional ? c.frames : 0))) << c.file;
+        if (directional) {
+            EXPECT_EQ(data["signals"].back(), "signals/backlight_frame2.png");
+        }
         // The scene beside the light field is the reference of the untrained views.
         EXPECT_EQ(data["novel_views"]["between"]["reference"], "scene rendered in this direction");
     }
@@ -129,10 +145,11 @@ TEST(LightfieldCli, RunDispatchesAndCompareAll) {
     const auto doc = report(dir / "c");
     const auto& cmp = doc["sections"][0]["data"]["compare"];
     for (const char* k : {"layered3d_2", "layered3d_3", "layered3d_5", "polarization_3", "hr3d_rank3", "hr3d_rank6",
-                          "hr3d_rank9", "tensor_3x3", "parallax_barrier_8", "lenslet_8"})
+                          "hr3d_rank9", "tensor_3x3", "tensor_3x3_directional", "parallax_barrier_8", "lenslet_8"})
         EXPECT_TRUE(cmp.contains(k)) << k;
     EXPECT_NEAR(cmp["parallax_barrier_8"]["metrics"]["brightness_beta"].get<double>(), 0.125, 1e-12);
     EXPECT_TRUE(fs::exists(dir / "c" / "signals" / "compare" / "tensor_3x3" / "layer2_frame2.png"));
+    EXPECT_TRUE(fs::exists(dir / "c" / "signals" / "compare" / "tensor_3x3_directional" / "backlight_frame2.png"));
 }
 
 TEST(LightfieldCli, ViewsOfDifferentSizes) {
@@ -198,12 +215,51 @@ TEST(LightfieldCli, DisplayAndLightFieldMismatch) {
                {"typo.json", "/layers/bitz", "unknown key"});
 }
 
-TEST(LightfieldCli, DirectionalBacklightIsRefusedNotIgnored) {
+// The directional backlight is solved, not ignored: a pattern per frame that is
+// not the uniform one, and a different result from the uniform display.
+TEST(LightfieldCli, DirectionalBacklightIsSolvedNotIgnored) {
     const auto dir = fresh_temp_dir();
     const auto lf = small_lightfield(dir);
-    write_bytes(dir / "dir.json", R"({"type": "lightfield", "method": "tensor", "frames": 2,
-      "layers": {"count": 3, "thickness_mm": 6, "pitch_mm": 0.5},
-      "backlight": {"type": "directional", "angular_samples": 3}})");
-    expect_bad("lightfield " + lf.string() + " --display " + (dir / "dir.json").string(), dir / "o",
-               {"dir.json", "/backlight/type", "uniform", "directional"});
+    const std::string stack = R"("type": "lightfield", "method": "tensor", "frames": 2, "solver": {"iterations": 20},
+      "layers": {"count": 3, "thickness_mm": 6, "pitch_mm": 0.5})";
+    write_bytes(dir / "dir.json", "{" + stack + R"(, "backlight": {"type": "directional", "angular_samples": 3}})");
+    write_bytes(dir / "uni.json", "{" + stack + "}");
+    const Result r = run("lightfield " + lf.string() + " --display " + (dir / "dir.json").string() + " -o " +
+                         (dir / "d").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const Result u = run("lightfield " + lf.string() + " --display " + (dir / "uni.json").string() + " -o " +
+                         (dir / "u").string());
+    ASSERT_EQ(u.code, 0) << u.out;
+    for (int m = 0; m < 2; ++m) {
+        const CodeImage codes = read_codes(dir / "d" / "signals" / fmt::format("backlight_frame{}.png", m));
+        EXPECT_EQ(codes.width(), 39);  // 3 tiles of 13 cells over 40 pixels
+        EXPECT_EQ(codes.height(), 30);
+        int lo = 1 << 16, hi = -1;
+        for (int y = 0; y < codes.height(); ++y)
+            for (int x = 0; x < codes.width(); ++x) lo = std::min(lo, int(codes.at(x, y, 1))), hi = std::max(hi, int(codes.at(x, y, 1)));
+        EXPECT_GT(hi - lo, 20) << "frame " << m;
+    }
+    EXPECT_FALSE(fs::exists(dir / "u" / "signals" / "backlight_frame0.png"));
+    const double pd = report(dir / "d")["sections"][0]["data"]["metrics"]["psnr"].get<double>();
+    const double pu = report(dir / "u")["sections"][0]["data"]["metrics"]["psnr"].get<double>();
+    EXPECT_NE(pd, pu);
+    EXPECT_GT(pd, pu - 0.5);
+}
+
+TEST(LightfieldCli, DirectionalBacklightCellsLargerThanTheLayers) {
+    const auto dir = fresh_temp_dir();
+    for (const char* n : {"view_00_00.png", "view_00_01.png", "view_01_00.png", "view_01_01.png"})
+        write_view(dir / "lf", n, 12, 10);
+    write_bytes(dir / "dir.json", R"({"type": "lightfield", "method": "tensor", "layers": {"pitch_mm": 0.5},
+      "backlight": {"type": "directional", "angular_samples": 12}})");
+    expect_bad("lightfield " + (dir / "lf").string() + " --display " + (dir / "dir.json").string(), dir / "o",
+               {"dir.json", "/backlight/angular_samples", "2 to 10", "found: 12"});
+    write_bytes(dir / "dir20.json", R"({"type": "lightfield", "method": "tensor", "layers": {"pitch_mm": 0.5},
+      "backlight": {"type": "directional", "angular_samples": 20}})");
+    expect_bad("lightfield " + (dir / "lf").string() + " --display " + (dir / "dir20.json").string(), dir / "o",
+               {"dir20.json", "/backlight/angular_samples", "16"});
+    write_bytes(dir / "hr.json", R"({"type": "lightfield", "method": "hr3d", "layers": {"pitch_mm": 0.5},
+      "backlight": {"type": "directional", "angular_samples": 4}})");
+    expect_bad("lightfield " + (dir / "lf").string() + " --display " + (dir / "hr.json").string(), dir / "o",
+               {"hr.json", "/backlight/type", "tensor display mode"});
 }

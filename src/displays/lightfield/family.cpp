@@ -172,6 +172,15 @@ void write_signals(const Solution& s, const fs::path& dir, const std::string& re
             write_png(dir / name, s.codes[std::size_t(m * s.layers + k)]);
             if (m == 0) figs.push_back({rel + "/" + name, fmt::format("layer {} (rear = 0), frame {}", k, m)});
         }
+    for (std::size_t m = 0; m < s.backlight_codes.size(); ++m) {
+        const std::string name = fmt::format("backlight_frame{}.png", m);
+        write_png(dir / name, s.backlight_codes[m]);
+        if (m == 0)
+            figs.push_back({rel + "/" + name, fmt::format("directional backlight, frame {}: {} x {} tiles (one per direction, "
+                                                          "left to right and top to bottom as the views) of {} x {} cells",
+                                                          m, s.backlight_tiles, s.backlight_tiles, s.backlight_cells_x,
+                                                          s.backlight_cells_y)});
+    }
 }
 
 std::string describe(const LightFieldDisplay& d) {
@@ -181,7 +190,11 @@ std::string describe(const LightFieldDisplay& d) {
                        "{}°x{}°, solver {} ({} iterations), brightness β = {}.",
                        method_name(d.method), d.layer_count(), d.layer_count() == 1 ? "" : "s", depths, d.pitch_mm, d.frames,
                        d.frames == 1 ? "" : "s", d.layer_bits, d.layer_gamma, d.fov_x_deg, d.fov_y_deg, d.solver.name,
-                       d.solver.iterations, d.solver.brightness);
+                       d.solver.iterations, d.solver.brightness) +
+           (d.directional_backlight
+                ? fmt::format(" Directional backlight: {0} x {0} directions per cell of {0} x {0} layer pixels, plane at {1} mm.",
+                              d.backlight_angular, format_number(d.backlight_depth_mm(), 4))
+                : std::string());
 }
 
 Table view_table(const LightField& lf, const std::vector<double>& psnr) {
@@ -296,7 +309,8 @@ struct CompareEntry {
 
 // The comparison of issue 5: every display type on the same light field and the
 // same stack thickness, pitch, field of view and layer bit depth.
-std::vector<CompareEntry> compare_set(const LightFieldDisplay& base, int sart_iterations, int ntf_iterations) {
+std::vector<CompareEntry> compare_set(const LightFieldDisplay& base, int sart_iterations, int ntf_iterations,
+                                      int width, int height) {
     const double t = base.thickness_mm() > 0 ? base.thickness_mm() : 16.7;
     auto make = [&](Method m, int layers, int frames, std::string label) {
         LightFieldDisplay d = default_display(m, layers, frames);
@@ -308,11 +322,20 @@ std::vector<CompareEntry> compare_set(const LightFieldDisplay& base, int sart_it
         d.source = base.source;
         return CompareEntry{std::move(label), d};
     };
-    return {make(Method::layered3d, 2, 1, "layered3d_2"),     make(Method::layered3d, 3, 1, "layered3d_3"),
+    std::vector<CompareEntry> set = {make(Method::layered3d, 2, 1, "layered3d_2"),     make(Method::layered3d, 3, 1, "layered3d_3"),
             make(Method::layered3d, 5, 1, "layered3d_5"),     make(Method::polarization, 3, 1, "polarization_3"),
             make(Method::hr3d, 2, 3, "hr3d_rank3"),           make(Method::hr3d, 2, 6, "hr3d_rank6"),
             make(Method::hr3d, 2, 9, "hr3d_rank9"),           make(Method::tensor, 3, 3, "tensor_3x3"),
             make(Method::parallax_barrier, 2, 1, "parallax_barrier_8"), make(Method::lenslet, 2, 1, "lenslet_8")};
+    // The tensor display over a directional backlight of 4 x 4 directions
+    // (fewer on layers narrower than 4 pixels), next to the uniform one.
+    if (const int n = std::min({4, width, height}); n >= 2) {
+        CompareEntry e = make(Method::tensor, 3, 3, "tensor_3x3_directional");
+        e.display.directional_backlight = true;
+        e.display.backlight_angular = n;
+        set.insert(set.begin() + 8, std::move(e));
+    }
+    return set;
 }
 
 void compare_all(const LightFieldDisplay& base, const LightField& lf, const fs::path& root, const std::string& prefix,
@@ -321,7 +344,7 @@ void compare_all(const LightFieldDisplay& base, const LightField& lf, const fs::
     t.header = {"display", "layers x frames", "PSNR (dB)", "worst view (dB)", "central FLIP", "relative brightness",
                 "solve (s)"};
     Json& data = section.data()["compare"];
-    const auto entries = compare_set(base, sart_iterations, ntf_iterations);
+    const auto entries = compare_set(base, sart_iterations, ntf_iterations, lf.width(), lf.height());
     std::vector<Figure> figs;
     for (std::size_t i = 0; i < entries.size(); ++i) {
         const auto& e = entries[i];
@@ -383,6 +406,12 @@ void run_display(const LightFieldDisplay& d, const LightField& lf, const std::op
     data["psnr_per_iteration"] = s.psnr_history;
     data["iterations"] = s.iterations;
     data["status"] = s.status;
+    Json signals = Json::array();
+    for (int m = 0; m < int(s.codes.size()) / std::max(1, s.layers); ++m)
+        for (int k = 0; k < s.layers; ++k) signals.push_back(fmt::format("{}/layer{}_frame{}.png", sig_rel, k, m));
+    for (std::size_t m = 0; m < s.backlight_codes.size(); ++m)
+        signals.push_back(fmt::format("{}/backlight_frame{}.png", sig_rel, m));
+    data["signals"] = signals;
     data["solve_seconds"] = s.solve_seconds;
     data["light_field"] = {{"rows", lf.rows()}, {"cols", lf.cols()}, {"width", lf.width()}, {"height", lf.height()}};
     if (d.dof_curve) {
