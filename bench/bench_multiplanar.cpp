@@ -9,6 +9,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
 #include <map>
 #include <memory>
@@ -136,7 +137,13 @@ void BM_MultiPass(benchmark::State& state) { generate(state, Mode::multi); }
 void facet_grid(benchmark::internal::Benchmark* b) {
     for (long tris : {10000L, 100000L, 1000000L})
         for (long facets : {1L, 6L, 12L, 120L, 1024L}) b->Args({facets, tris});
-    b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.5);
+    b->Unit(benchmark::kMillisecond)->UseRealTime();
+    // A fixed iteration count (for counting instructions per frame with `perf
+    // stat` at two counts) instead of a minimum time.
+    if (const char* n = std::getenv("COMPDISP_BENCH_ITERATIONS"))
+        b->Iterations(std::max(1L, std::atol(n)));
+    else
+        b->MinTime(0.5);
 }
 
 }  // namespace

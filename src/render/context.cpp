@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 #include <link.h>
+#include <malloc.h>
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -48,6 +49,17 @@ void GlContext::query_info(std::string platform) {
     glGetIntegerv(GL_MAX_CLIP_DISTANCES, &info_.max_clip_distances);
     for (const char* sw : {"llvmpipe", "softpipe", "swrast", "SwiftShader"})
         if (info_.renderer.find(sw) != std::string::npos) info_.software = true;
+    if (info_.software) {
+        // A software rasterizer allocates each frame's binned commands and
+        // vertices from the heap (tens of MB per frame at 100k triangles) and
+        // frees them at the end of the frame. glibc's default trims the heap top
+        // back to the system once more than 128 KiB is free, so every frame
+        // faulted its memory in again: 3x the CPU time per frame until glibc's
+        // adaptive thresholds happened to rise (measured with bench_multiplanar,
+        // docs/performance.md). Keep freed memory in the process instead.
+        mallopt(M_MMAP_THRESHOLD, 32 << 20);
+        mallopt(M_TRIM_THRESHOLD, 512 << 20);
+    }
 }
 
 namespace {

@@ -208,6 +208,44 @@ TEST_P(FacetGeneration, SinglePassMatchesMultiPassAndRayCaster) {
 
 INSTANTIATE_TEST_SUITE_P(Presets, FacetGeneration, ::testing::Values("cube", "dodecahedron", "sphere120"));
 
+// The single pass selects each facet's tile by viewport arrays (more lit
+// facets than viewports: several blocks of draws) or, on drivers without a
+// viewport index from the vertex stage, maps into the tile itself and cuts with
+// clip distances; both give the pixels of one pass per facet.
+TEST(SinglePass, ViewportArraysAndClipDistancesGiveTheSamePixels) {
+    auto& gl = test_util::gl_context();
+    const Scene s = builtin_scene("depths", 0.12);
+    const WorldScene w = flatten(s, 0.3);
+    const auto facets = make_preset("sphere120", 0.2, Vec3::Zero(), 24, "t", "p");
+    const Vec3 eye(0.25, 0.3, 0.8);
+    const auto lit = visible_facets(facets, eye, "t", "eye");
+    int lit_count = 0;
+    for (bool b : lit) lit_count += b;
+    ASSERT_GT(lit_count, 16);  // more than one block of viewports
+    FacetRenderer renderer(gl, facets, w, 0.01, 10.0);
+    if (!renderer.viewport_arrays_available()) GTEST_SKIP() << "no GL_ARB_shader_viewport_layer_array";
+    renderer.render_multi_pass(eye, lit);
+    const auto multi = renderer.read_facets(lit);
+    for (const auto depth : {DepthCorrection::fragment, DepthCorrection::vertex}) {
+        renderer.set_viewport_arrays(true);
+        renderer.render_single_pass(eye, lit, depth);
+        const auto viewports = renderer.read_facets(lit);
+        renderer.set_viewport_arrays(false);
+        renderer.render_single_pass(eye, lit, depth);
+        const auto clip = renderer.read_facets(lit);
+        std::size_t n = 0;
+        double agree_multi = 0, agree_clip = 0;
+        for (std::size_t f = 0; f < facets.size(); ++f) {
+            if (!lit[f]) continue;
+            agree_multi += fraction_within(multi[f], viewports[f], 1) * double(multi[f].pixel_count());
+            agree_clip += fraction_within(clip[f], viewports[f], 1) * double(multi[f].pixel_count());
+            n += multi[f].pixel_count();
+        }
+        EXPECT_GE(agree_multi / double(n), 0.999);
+        EXPECT_GE(agree_clip / double(n), 0.999);
+    }
+}
+
 // The seam measure can fail: facet images rendered through pixel grids moved by
 // a known sub-pixel amount give a seam error near that amount, and the ground
 // truth against itself gives zero.

@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <numbers>
+#include <string_view>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -374,53 +375,62 @@ namespace {
 const char* kFacetBlock = R"(
 struct FacetData {
     mat4 homography;  // upper 3x3: virtual image plane (x, y, w) -> facet clip (x, y, w)
-    vec4 tile;        // quilt tile: scale x, scale y, offset x, offset y (NDC)
-    vec4 planes[5];   // world-space frustum planes: 4 sides, near
-    vec4 axis;        // view axis a_f (xyz) and -a_f.eye (w): z_f = dot(a_f, x) + w
-    vec4 depth;       // 1/near, 1/far
+    vec4 tile;        // quilt tile: scale x, scale y, offset x, offset y (NDC; without viewport arrays)
+    vec4 planes[4];   // world-space side planes of the facet's frustum (without viewport arrays)
 };
 layout(std430, binding = 1) readonly buffer Facets { FacetData facets[]; };
 )";
 
 // The single pass without a geometry stage: the bins are one multi-draw per
-// material and quilt, a sub-draw per facet whose baseInstance names the facet
-// (indexed, so the post-transform vertex cache still works); each vertex is
-// pre-warped by its facet's homography and clipped to its tile.
-std::string single_vertex(bool depth_in_vertex) {
-    return std::string(R"(#version 450 core
-)") + (depth_in_vertex ? "#define DEPTH_IN_VERTEX 1\n" : "") + R"(
+// material and block of facets, a sub-draw per facet whose instance attribute
+// names the facet and its viewport (indexed, so the post-transform vertex
+// cache still works); each vertex is pre-warped by its facet's homography.
+// With viewport arrays (GL_ARB_shader_viewport_layer_array) the vertex stage
+// selects the facet's tile as viewport and scissor, and the GL clips against
+// the facet's frustum exactly as one pass per facet does; without them it maps
+// into the tile itself and clip distances cut at the frustum's side planes.
+std::string single_vertex(bool depth_in_vertex, bool viewport_index) {
+    return std::string("#version 450 core\n") +
+           (viewport_index ? "#extension GL_ARB_shader_viewport_layer_array : require\n#define VIEWPORT_INDEX 1\n"
+                           : "") +
+           (depth_in_vertex ? "#define DEPTH_IN_VERTEX 1\n" : "") + R"(
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec2 a_uv;
-layout(location = 3) in uint a_facet;  // per instance: the draw's baseInstance is its facet
+layout(location = 3) in uvec2 a_facet;  // per instance: facet, viewport index
 uniform mat4 u_virtual_view_projection;  // the virtual camera at the eye
-out vec3 v_world;
+uniform vec2 u_clip_z;  // the facets' clip z = u_clip_z.x * w + u_clip_z.y (near, far are shared)
 out vec3 v_normal;
 out vec2 v_uv;
-flat out int v_facet;
-out float gl_ClipDistance[5];
+#ifndef DEPTH_IN_VERTEX
+out float v_facet_depth;
+#endif
+#ifndef VIEWPORT_INDEX
+out float gl_ClipDistance[4];
+#endif
 )" + std::string(kFacetBlock) + R"(
 void main() {
-    int f = int(a_facet);
-    vec3 world = a_position;
-    // The virtual camera's image plane (x, y, w), then the homography to the facet.
-    vec4 c = u_virtual_view_projection * vec4(world, 1.0);
+    uint f = a_facet.x;
+    // The virtual camera's image plane (x, y, w), then the homography to the
+    // facet's: p.z is the facet's clip w, its depth d·a_f along its axis.
+    vec4 c = u_virtual_view_projection * vec4(a_position, 1.0);
     vec3 p = mat3(facets[f].homography) * c.xyw;
-    vec4 tile = facets[f].tile;
-#ifdef DEPTH_IN_VERTEX
-    // The facet's clip z is linear in its depth d·a_f = w: exact per vertex.
-    float n = 1.0 / facets[f].depth.x, fa = 1.0 / facets[f].depth.y;
-    float z = (fa + n) / (fa - n) * p.z - 2.0 * fa * n / (fa - n);
+    // The facet's clip z is linear in its w: exact per vertex; it clips at the
+    // near and far planes (and, with DEPTH_IN_VERTEX, is the depth).
+    float z = u_clip_z.x * p.z + u_clip_z.y;
+#ifdef VIEWPORT_INDEX
+    gl_Position = vec4(p.xy, z, p.z);
+    gl_ViewportIndex = int(a_facet.y);
 #else
-    // z = 0: the depth comes from the fragment stage.
-    float z = 0.0;
-#endif
+    vec4 tile = facets[f].tile;
     gl_Position = vec4(p.x * tile.x + tile.z * p.z, p.y * tile.y + tile.w * p.z, z, p.z);
-    for (int k = 0; k < 5; ++k) gl_ClipDistance[k] = dot(facets[f].planes[k].xyz, world) + facets[f].planes[k].w;
-    v_world = world;
+    for (int k = 0; k < 4; ++k) gl_ClipDistance[k] = dot(facets[f].planes[k].xyz, a_position) + facets[f].planes[k].w;
+#endif
+#ifndef DEPTH_IN_VERTEX
+    v_facet_depth = p.z;
+#endif
     v_normal = a_normal;
     v_uv = a_uv;
-    v_facet = f;
 }
 )";
 }
@@ -428,18 +438,21 @@ void main() {
 std::string single_fragment(bool depth_in_vertex) {
     return std::string(R"(#version 450 core
 )") + (depth_in_vertex ? "#define DEPTH_IN_VERTEX 1\n" : "") + R"(
-in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
-flat in int v_facet;
+#ifndef DEPTH_IN_VERTEX
+in float v_facet_depth;
+uniform vec2 u_inverse_near_far;
+#endif
 layout(location = 0) out vec4 o_color;
-)" + std::string(kFacetBlock) + shading_glsl() + R"(
+)" + shading_glsl() + R"(
 void main() {
 #ifndef DEPTH_IN_VERTEX
-    // Depth correction: the facet's own eye-space depth along its axis.
-    float z = dot(facets[v_facet].axis.xyz, v_world) + facets[v_facet].axis.w;
-    vec4 d = facets[v_facet].depth;
-    gl_FragDepth = (d.x - 1.0 / z) / (d.x - d.y);
+    // Depth correction: the facet's own eye-space depth z_f = d·a_f along its
+    // axis at this fragment (affine in the world position, so its perspective-
+    // correct interpolation is exact), as the window depth of a per-facet projection.
+    float z = v_facet_depth;
+    gl_FragDepth = (u_inverse_near_far.x - 1.0 / z) / (u_inverse_near_far.x - u_inverse_near_far.y);
 #endif
     o_color = vec4(shade_surface(v_normal, v_uv), 1.0);
 }
@@ -449,11 +462,9 @@ void main() {
 struct FacetGpu {
     float homography[16];
     float tile[4];
-    float planes[5][4];
-    float axis[4];
-    float depth[4];
+    float planes[4][4];
 };
-static_assert(sizeof(FacetGpu) == 192);
+static_assert(sizeof(FacetGpu) == 144);
 
 void set_matrix(GLint location, const Mat4& m) {
     const Eigen::Matrix4f f = m.cast<float>();
@@ -484,20 +495,33 @@ FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const Wor
     renderer_ = std::make_unique<SceneRenderer>(scene);
     multi_program_ = ShaderProgram("multiplanar multi-pass", {{ShaderStage::vertex, scene_vertex_glsl()},
                                                               {ShaderStage::fragment, scene_fragment_glsl()}});
-    single_program_ = ShaderProgram("multiplanar single pass", {{ShaderStage::vertex, single_vertex(false)},
-                                                                {ShaderStage::fragment, single_fragment(false)}});
-    single_vertex_depth_program_ = ShaderProgram("multiplanar single pass (vertex depth)",
-                                                 {{ShaderStage::vertex, single_vertex(true)},
-                                                  {ShaderStage::fragment, single_fragment(true)}});
-    // The bins' vertex array: the scene's vertices, the binned indices, and
-    // the facet id per instance (instance i reads facet_ids[baseInstance + i]).
-    glCreateBuffers(1, &indirect_);
-    glCreateBuffers(1, &facet_ids_);
+    // Viewport arrays with the viewport chosen per vertex: the facet's tile is
+    // its viewport and scissor (as in one pass per facet), no clip distances.
     {
-        std::vector<std::uint32_t> ids(facets_.size());
-        for (std::size_t f = 0; f < ids.size(); ++f) ids[f] = std::uint32_t(f);
-        glNamedBufferData(facet_ids_, GLsizeiptr(ids.size() * sizeof(std::uint32_t)), ids.data(), GL_STATIC_DRAW);
+        GLint n = 0;
+        glGetIntegerv(GL_NUM_EXTENSIONS, &n);
+        bool layer_array = false;
+        for (GLint i = 0; i < n; ++i) {
+            const auto* e = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, GLuint(i)));
+            if (e && std::string_view(e) == "GL_ARB_shader_viewport_layer_array") layer_array = true;
+        }
+        viewports_per_block_ = layer_array ? std::min(gl_.info().max_viewports, 16) : 0;
+        if (viewports_per_block_ < 2) viewports_per_block_ = 0;
     }
+    for (int viewport = 0; viewport < 2; ++viewport) {
+        if (viewport && viewports_per_block_ == 0) continue;
+        for (int vertex_depth = 0; vertex_depth < 2; ++vertex_depth)
+            single_programs_[viewport][vertex_depth] = ShaderProgram(
+                fmt::format("multiplanar single pass ({} depth, {})", vertex_depth ? "vertex" : "fragment",
+                            viewport ? "viewport arrays" : "clip distances"),
+                {{ShaderStage::vertex, single_vertex(vertex_depth != 0, viewport != 0)},
+                 {ShaderStage::fragment, single_fragment(vertex_depth != 0)}});
+    }
+    // The bins' vertex array: the scene's vertices, the binned indices, and
+    // per instance (facet, viewport) from instance_data_ (a draw's baseInstance
+    // is its index there).
+    glCreateBuffers(1, &indirect_);
+    glCreateBuffers(1, &instance_data_);
     glCreateVertexArrays(1, &bin_vao_);
     glVertexArrayVertexBuffer(bin_vao_, 0, renderer_->vertex_buffer(), 0, 8 * sizeof(float));
     for (GLuint a = 0; a < 3; ++a) {
@@ -505,10 +529,10 @@ FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const Wor
         glVertexArrayAttribFormat(bin_vao_, a, a == 2 ? 2 : 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
         glVertexArrayAttribBinding(bin_vao_, a, 0);
     }
-    glVertexArrayVertexBuffer(bin_vao_, 1, facet_ids_, 0, sizeof(std::uint32_t));
+    glVertexArrayVertexBuffer(bin_vao_, 1, instance_data_, 0, 2 * sizeof(std::uint32_t));
     glVertexArrayBindingDivisor(bin_vao_, 1, 1);
     glEnableVertexArrayAttrib(bin_vao_, 3);
-    glVertexArrayAttribIFormat(bin_vao_, 3, 1, GL_UNSIGNED_INT, 0);
+    glVertexArrayAttribIFormat(bin_vao_, 3, 2, GL_UNSIGNED_INT, 0);
     glVertexArrayAttribBinding(bin_vao_, 3, 1);
     glCreateBuffers(1, &bin_pairs_);
     glCreateBuffers(1, &facet_data_);
@@ -521,7 +545,7 @@ FacetRenderer::~FacetRenderer() {
     glDeleteBuffers(1, &facet_data_);
     glDeleteVertexArrays(1, &bin_vao_);
     glDeleteBuffers(1, &indirect_);
-    glDeleteBuffers(1, &facet_ids_);
+    glDeleteBuffers(1, &instance_data_);
 }
 
 void FacetRenderer::update_scene(const WorldScene& scene) {
@@ -570,7 +594,8 @@ FrameTiming FacetRenderer::render_multi_pass(const Vec3& eye, const std::vector<
 }
 
 FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector<bool>& lit, DepthCorrection depth) {
-    const ShaderProgram& program = depth == DepthCorrection::fragment ? single_program_ : single_vertex_depth_program_;
+    const bool viewport_program = viewports_per_block_ > 0 && use_viewport_arrays_;
+    const ShaderProgram& program = single_programs_[viewport_program][depth == DepthCorrection::vertex];
     const auto t0 = std::chrono::steady_clock::now();
     FrameTiming timing;
     bin_triangle_chunks(*scene_, facets_, lit, eye, near_, kBinGrain, chunk_scratch_, cull_small_triangles_);
@@ -594,7 +619,7 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
     }();
     const Mat3 virtual_inverse = xyw_rows(virtual_rotation).inverse();
 
-    // Per-facet data (for lit facets) and the bins ordered by (quilt, material group).
+    // Per-facet data (for lit facets).
     std::vector<FacetGpu> data(facets_.size());
     for (std::size_t f = 0; f < facets_.size(); ++f) {
         if (!lit[f]) continue;
@@ -613,23 +638,43 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
         data[f].tile[2] = float((2.0 * r.x + r.width) / qw - 1);
         data[f].tile[3] = float((2.0 * r.y + r.height) / qh - 1);
         const auto planes = frustum_planes(facets_[f], eye, near_);
-        for (int k = 0; k < 5; ++k)
+        for (int k = 0; k < 4; ++k)
             for (int c = 0; c < 4; ++c) data[f].planes[k][c] = float(planes[k][c]);
-        const Vec3 axis = -facets_[f].normal();
-        data[f].axis[0] = float(axis.x());
-        data[f].axis[1] = float(axis.y());
-        data[f].axis[2] = float(axis.z());
-        data[f].axis[3] = float(-axis.dot(eye));
-        data[f].depth[0] = float(1.0 / near_);
-        data[f].depth[1] = float(1.0 / far_);
     }
-    const std::size_t groups = scene_->groups.size(), nq = quilts_.size(), nf = facets_.size();
-    // Counting sort of the pairs by (quilt, material group, facet), in parallel
+    // Blocks of lit facets drawn together: with viewport arrays up to
+    // viewports_per_block_ facets of one quilt (their tiles the viewports),
+    // else all lit facets of a quilt.
+    const bool viewport_arrays = viewports_per_block_ > 0 && use_viewport_arrays_;
+    const std::size_t nf = facets_.size(), groups = scene_->groups.size();
+    const std::size_t slots = viewport_arrays ? std::size_t(viewports_per_block_) : nf;
+    struct Block {
+        int quilt;
+        std::vector<std::uint32_t> facets;  // by slot
+    };
+    std::vector<Block> blocks;
+    std::vector<std::uint32_t> key_of_facet(nf, 0);  // block * slots + slot
+    for (int q = 0; q < int(quilts_.size()); ++q)
+        for (std::size_t f = 0; f < nf; ++f) {
+            if (!lit[f] || layout_.tiles[f].quilt != q) continue;
+            const bool full = viewport_arrays && !blocks.empty() && blocks.back().facets.size() == slots;
+            if (blocks.empty() || blocks.back().quilt != q || full) {
+                blocks.push_back({q, {}});
+                if (!viewport_arrays) blocks.back().facets.assign(nf, ~0u);
+            }
+            const std::size_t slot = viewport_arrays ? blocks.back().facets.size() : f;
+            if (viewport_arrays)
+                blocks.back().facets.push_back(std::uint32_t(f));
+            else
+                blocks.back().facets[f] = std::uint32_t(f);
+            key_of_facet[f] = std::uint32_t((blocks.size() - 1) * slots + slot);
+        }
+    // Counting sort of the pairs by (block, material group, slot), in parallel
     // over the binning's chunks: counts per chunk and key, offsets, then every
     // chunk scatters its triangles' indices straight into the mapped buffer.
-    const std::size_t keys = nq * groups * nf;
+    const std::size_t keys = blocks.size() * groups * slots;
     auto key = [&](std::size_t g, std::size_t f) {
-        return (std::size_t(layout_.tiles[f].quilt) * groups + g) * nf + f;
+        const std::size_t k = key_of_facet[f], block = k / slots, slot = k % slots;
+        return (block * groups + g) * slots + slot;
     };
     const auto t_sort = std::chrono::steady_clock::now();
     std::vector<std::uint32_t> offsets(chunks.size() * keys, 0);
@@ -694,26 +739,33 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
             }
         });
     }
-    // One indirect sub-draw per non-empty (quilt, group, facet).
+    // One indirect sub-draw per non-empty (block, group, slot); its
+    // baseInstance indexes the (facet, viewport) pairs.
     struct DrawCommand {
         GLuint count, instance_count, first_index;
         GLint base_vertex;
         GLuint base_instance;
     };
     std::vector<DrawCommand> commands;
-    std::vector<std::pair<std::size_t, std::size_t>> command_ranges(nq * groups);  // first command, count
-    for (std::size_t q = 0; q < nq; ++q)
+    std::vector<std::uint32_t> instances;  // facet, viewport per command
+    std::vector<std::pair<std::size_t, std::size_t>> command_ranges(blocks.size() * groups);  // first, count
+    for (std::size_t b = 0; b < blocks.size(); ++b)
         for (std::size_t g = 0; g < groups; ++g) {
-            command_ranges[q * groups + g].first = commands.size();
-            for (std::size_t f = 0; f < nf; ++f) {
-                const std::size_t k = (q * groups + g) * nf + f;
+            command_ranges[b * groups + g].first = commands.size();
+            for (std::size_t slot = 0; slot < slots; ++slot) {
+                const std::size_t k = (b * groups + g) * slots + slot;
                 const std::size_t n = key_first[k + 1] - key_first[k];
-                if (n > 0) commands.push_back({GLuint(n * 3), 1, GLuint(key_first[k] * 3), 0, GLuint(f)});
+                if (n == 0) continue;
+                commands.push_back({GLuint(n * 3), 1, GLuint(key_first[k] * 3), 0, GLuint(commands.size())});
+                instances.push_back(blocks[b].facets[slot]);
+                instances.push_back(std::uint32_t(slot));
             }
-            command_ranges[q * groups + g].second = commands.size() - command_ranges[q * groups + g].first;
+            command_ranges[b * groups + g].second = commands.size() - command_ranges[b * groups + g].first;
         }
     glNamedBufferData(indirect_, GLsizeiptr(std::max<std::size_t>(commands.size(), 1) * sizeof(DrawCommand)),
                       commands.empty() ? nullptr : commands.data(), GL_DYNAMIC_DRAW);
+    glNamedBufferData(instance_data_, GLsizeiptr(std::max<std::size_t>(instances.size(), 2) * sizeof(std::uint32_t)),
+                      instances.empty() ? nullptr : instances.data(), GL_DYNAMIC_DRAW);
     glNamedBufferData(facet_data_, GLsizeiptr(data.size() * sizeof(FacetGpu)), data.data(), GL_DYNAMIC_DRAW);
     timing.sort_ms = std::chrono::duration<double, std::milli>(t_upload - t_sort).count();
     timing.upload_ms = ms_since(t_upload);
@@ -734,28 +786,59 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
     glDisable(GL_SCISSOR_TEST);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
-    for (int k = 0; k < 5; ++k) glEnable(GLenum(GL_CLIP_DISTANCE0 + k));
+    if (viewport_arrays)
+        glEnable(GL_SCISSOR_TEST);  // every viewport's scissor: its tile
+    else
+        for (int k = 0; k < 4; ++k) glEnable(GLenum(GL_CLIP_DISTANCE0 + k));
     program.use();
     renderer_->set_light_uniforms(program);
     set_matrix(program.uniform("u_virtual_view_projection"), virtual_projection * virtual_view);
+    // Clip z of a perspective projection with these near/far planes, as a
+    // function of clip w (= the depth along the facet's axis).
+    glUniform2f(program.uniform("u_clip_z"), float((far_ + near_) / (far_ - near_)),
+                float(-2.0 * far_ * near_ / (far_ - near_)));
+    glUniform2f(program.uniform("u_inverse_near_far"), float(1.0 / near_), float(1.0 / far_));
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, facet_data_);
     glVertexArrayElementBuffer(bin_vao_, bin_pairs_);
     glBindVertexArray(bin_vao_);
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, indirect_);
-    for (std::size_t q = 0; q < nq; ++q) {
-        quilts_[q].bind();
+    int bound_quilt = -1;
+    std::vector<float> viewports;
+    std::vector<GLint> scissors;
+    for (std::size_t b = 0; b < blocks.size(); ++b) {
+        if (blocks[b].quilt != bound_quilt) {
+            bound_quilt = blocks[b].quilt;
+            quilts_[std::size_t(bound_quilt)].bind();
+            ++timing.passes;
+        }
+        if (viewport_arrays) {
+            viewports.clear();
+            scissors.clear();
+            for (auto f : blocks[b].facets) {
+                const Rect& r = layout_.tiles[f].rect;
+                viewports.insert(viewports.end(), {float(r.x), float(r.y), float(r.width), float(r.height)});
+                scissors.insert(scissors.end(), {r.x, r.y, r.width, r.height});
+            }
+            const auto n = GLsizei(blocks[b].facets.size());
+            glViewportArrayv(0, n, viewports.data());
+            glScissorArrayv(0, n, scissors.data());
+        }
         for (std::size_t g = 0; g < groups; ++g) {
-            const auto [first, count] = command_ranges[q * groups + g];
+            const auto [first, count] = command_ranges[b * groups + g];
             if (count == 0) continue;
             renderer_->bind_material(program, g);
             glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
                                         reinterpret_cast<const void*>(first * sizeof(DrawCommand)), GLsizei(count), 0);
         }
-        ++timing.passes;
     }
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
     glBindVertexArray(0);
-    for (int k = 0; k < 5; ++k) glDisable(GLenum(GL_CLIP_DISTANCE0 + k));
+    if (viewport_arrays) {
+        glDisable(GL_SCISSOR_TEST);
+        if (bound_quilt >= 0) quilts_[std::size_t(bound_quilt)].bind();  // one full viewport again
+    } else {
+        for (int k = 0; k < 4; ++k) glDisable(GLenum(GL_CLIP_DISTANCE0 + k));
+    }
     timer.end();
     glFinish();
     timing.gpu_ms = timer.milliseconds();

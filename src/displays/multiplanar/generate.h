@@ -105,6 +105,11 @@ public:
     // Small-primitive culling in the single pass's binning (on by default; the
     // benchmark turns it off to show what it saves).
     void set_cull_small_triangles(bool on) { cull_small_triangles_ = on; }
+    // The single pass selects each facet's tile by viewport arrays where the
+    // driver lets the vertex stage choose the viewport (default), else it maps
+    // into the tile itself and clips with clip distances; tests compare the two.
+    void set_viewport_arrays(bool on) { use_viewport_arrays_ = on; }
+    bool viewport_arrays_available() const { return viewports_per_block_ > 0; }
     // The quilt textures (for simulation: facets drawn as textured polygons).
     GLuint quilt_texture(int quilt) const { return quilts_[quilt].color_texture(); }
 
@@ -117,8 +122,11 @@ private:
     QuiltLayout layout_;
     std::vector<render::Framebuffer> quilts_;
     std::unique_ptr<render::SceneRenderer> renderer_;
-    render::ShaderProgram multi_program_, single_program_, single_vertex_depth_program_;
-    GLuint bin_pairs_ = 0, facet_data_ = 0, bin_vao_ = 0, indirect_ = 0, facet_ids_ = 0;
+    render::ShaderProgram multi_program_;
+    render::ShaderProgram single_programs_[2][2];  // [viewport arrays][vertex depth]
+    int viewports_per_block_ = 0;                  // 0: no viewport index from the vertex stage on this driver
+    bool use_viewport_arrays_ = true;
+    GLuint bin_pairs_ = 0, facet_data_ = 0, bin_vao_ = 0, indirect_ = 0, instance_data_ = 0;
     std::size_t bin_capacity_ = 0;
     bool cull_small_triangles_ = true;
     std::uint32_t* bin_mapped_ = nullptr;  // bin_pairs_, persistently mapped
