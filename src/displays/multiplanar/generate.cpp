@@ -480,6 +480,10 @@ Mat3 xyw_rows(const Mat4& projection_rotation) {
     return a;
 }
 
+// Facets drawn between submissions (glFlush), in both methods: the single
+// pass's block of viewports.
+constexpr std::size_t kFacetsPerFlush = 16;
+
 double ms_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -505,7 +509,7 @@ FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const Wor
             const auto* e = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, GLuint(i)));
             if (e && std::string_view(e) == "GL_ARB_shader_viewport_layer_array") layer_array = true;
         }
-        viewports_per_block_ = layer_array ? std::min(gl_.info().max_viewports, 16) : 0;
+        viewports_per_block_ = layer_array ? std::min(gl_.info().max_viewports, int(kFacetsPerFlush)) : 0;
         if (viewports_per_block_ < 2) viewports_per_block_ = 0;
     }
     for (int viewport = 0; viewport < 2; ++viewport) {
@@ -581,7 +585,9 @@ FrameTiming FacetRenderer::render_multi_pass(const Vec3& eye, const std::vector<
         glClear(GL_COLOR_BUFFER_BIT);
         set_matrix(vp, off_axis_projection(facets_[f].rect, eye, near_, far_).view_projection());
         renderer_->draw(multi_program_);
-        ++timing.passes;
+        // Submit every kFacetsPerFlush passes, as the single pass does per block
+        // of facets, so that rasterization overlaps the next passes' vertex work.
+        if (++timing.passes % kFacetsPerFlush == 0) glFlush();
         timing.triangles_drawn += scene_->triangle_count();
     }
     glDisable(GL_SCISSOR_TEST);
@@ -830,6 +836,10 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
             glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
                                         reinterpret_cast<const void*>(first * sizeof(DrawCommand)), GLsizei(count), 0);
         }
+        // Submit each block (as the per-facet passes do every kFacetsPerFlush
+        // facets): a software rasterizer then rasterizes it on its threads while
+        // this thread sets up the next one; a GPU driver batches either way.
+        glFlush();
     }
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
     glBindVertexArray(0);
