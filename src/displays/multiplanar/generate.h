@@ -4,13 +4,14 @@
 //      on the CPU in parallel (frustum culling per facet through a cube map of
 //      directions around the eye, and small-primitive culling: a triangle that
 //      covers no pixel centre of a facet is not drawn there), one draw per
-//      material and quilt (a multi-draw with one indexed sub-draw per facet's
-//      bin, its baseInstance naming the facet) whose vertex stage pre-warps each
-//      vertex by the facet's
-//      homography from a virtual camera's image plane into its tile of a quilt
-//      image, clip distances keeping it inside the tile, and a depth-correcting
-//      fragment stage (the homography leaves the virtual camera's depth, so the
-//      fragment writes the facet's own depth z_f = d·a_f from the view ray d).
+//      material and block of up to 16 facets (a multi-draw with one indexed
+//      sub-draw per facet's bin, its baseInstance naming the facet and its
+//      viewport) whose vertex stage pre-warps each vertex by the facet's
+//      homography from a virtual camera's image plane into the facet's, its
+//      tile of a quilt image the viewport and scissor (viewport arrays; clip
+//      distances where the driver has no viewport index in the vertex stage),
+//      and a depth-correcting fragment stage (the fragment writes the facet's
+//      own depth z_f = d·a_f along its view ray).
 // Both write the same quilt layout, so their pixels compare directly.
 #pragma once
 
