@@ -4,13 +4,14 @@
 //      on the CPU in parallel (frustum culling per facet through a cube map of
 //      directions around the eye, and small-primitive culling: a triangle that
 //      covers no pixel centre of a facet is not drawn there), one draw per
-//      material and quilt (a multi-draw with one indexed sub-draw per facet's
-//      bin, its baseInstance naming the facet) whose vertex stage pre-warps each
-//      vertex by the facet's
-//      homography from a virtual camera's image plane into its tile of a quilt
-//      image, clip distances keeping it inside the tile, and a depth-correcting
-//      fragment stage (the homography leaves the virtual camera's depth, so the
-//      fragment writes the facet's own depth z_f = d·a_f from the view ray d).
+//      material and block of up to 16 facets (a multi-draw with one indexed
+//      sub-draw per facet's bin, its baseInstance naming the facet and its
+//      viewport) whose vertex stage pre-warps each vertex by the facet's
+//      homography from a virtual camera's image plane into the facet's, its
+//      tile of a quilt image the viewport and scissor (viewport arrays; clip
+//      distances where the driver has no viewport index in the vertex stage),
+//      and a depth-correcting fragment stage (the fragment writes the facet's
+//      own depth z_f = d·a_f along its view ray).
 // Both write the same quilt layout, so their pixels compare directly.
 #pragma once
 
@@ -105,6 +106,11 @@ public:
     // Small-primitive culling in the single pass's binning (on by default; the
     // benchmark turns it off to show what it saves).
     void set_cull_small_triangles(bool on) { cull_small_triangles_ = on; }
+    // The single pass selects each facet's tile by viewport arrays where the
+    // driver lets the vertex stage choose the viewport (default), else it maps
+    // into the tile itself and clips with clip distances; tests compare the two.
+    void set_viewport_arrays(bool on) { use_viewport_arrays_ = on; }
+    bool viewport_arrays_available() const { return viewports_per_block_ > 0; }
     // The quilt textures (for simulation: facets drawn as textured polygons).
     GLuint quilt_texture(int quilt) const { return quilts_[quilt].color_texture(); }
 
@@ -117,8 +123,11 @@ private:
     QuiltLayout layout_;
     std::vector<render::Framebuffer> quilts_;
     std::unique_ptr<render::SceneRenderer> renderer_;
-    render::ShaderProgram multi_program_, single_program_, single_vertex_depth_program_;
-    GLuint bin_pairs_ = 0, facet_data_ = 0, bin_vao_ = 0, indirect_ = 0, facet_ids_ = 0;
+    render::ShaderProgram multi_program_;
+    render::ShaderProgram single_programs_[2][2];  // [viewport arrays][vertex depth]
+    int viewports_per_block_ = 0;                  // 0: no viewport index from the vertex stage on this driver
+    bool use_viewport_arrays_ = true;
+    GLuint bin_pairs_ = 0, facet_data_ = 0, bin_vao_ = 0, indirect_ = 0, instance_data_ = 0;
     std::size_t bin_capacity_ = 0;
     bool cull_small_triangles_ = true;
     std::uint32_t* bin_mapped_ = nullptr;  // bin_pairs_, persistently mapped
