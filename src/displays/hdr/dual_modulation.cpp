@@ -193,17 +193,25 @@ void drive_row(const float* __restrict row, int W, int ch, int led_channels, int
 // The one pass over the frame for the solvers. Per band of cell rows the drive
 // luminance is summed and maximized per pixel column (vector work, no serial
 // dependency), and reduced to cells once at the end of the band.
-CellStats cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak, bool histograms) {
+// The statistics live in one instance per thread, reused from frame to frame: a
+// fresh 1.6 MB of histograms per frame cost more in page faults (the kernel
+// zeroing fresh pages) than filling them.
+CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak, bool histograms) {
     const int gw = model.grid_width(), gh = model.grid_height(), cell = model.cell();
     const int W = target.width(), H = target.height(), ch = target.channels();
-    CellStats s;
-    for (int c = 0; c < led_channels; ++c) {
-        s.mean.emplace_back(gw, gh);
-        s.max.emplace_back(gw, gh);
-    }
+    static thread_local CellStats mine;
+    CellStats& s = mine;  // the calling thread's: the workers below fill it
+    s.mean.resize(std::size_t(led_channels));
+    s.max.resize(std::size_t(led_channels));
+    for (int c = 0; c < led_channels; ++c)
+        for (Grid* g : {&s.mean[std::size_t(c)], &s.max[std::size_t(c)]}) {
+            g->w = gw;
+            g->h = gh;
+            g->v.assign(std::size_t(gw) * std::size_t(gh), 0.0f);
+        }
     s.gw = gw;
     s.gh = gh;
-    if (histograms) s.hist_sum.assign(std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves, 0.0f);
+    s.hist_sum.assign(histograms ? std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves : 0, 0.0f);
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     const std::size_t Wz = std::size_t(W);
@@ -455,7 +463,7 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
         apply_power_cap(display_.power, out);
         return out;
     }
-    CellStats stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
+    CellStats& stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
     if (m.method == Method::zerman2016) stats.prepare_pu();
     for (int c = 0; c < lc; ++c) {
         float* d = out.drive.data() + std::size_t(c) * std::size_t(n);
@@ -561,6 +569,12 @@ struct RowBacklight {
     int stride;
     RowBacklight(int gw, int channels) : rows(std::size_t(gw + 1) * std::size_t(channels)), stride(gw + 1) {}
     float* row(int c) { return rows.data() + std::size_t(c) * std::size_t(stride); }
+};
+// The same on borrowed memory.
+struct RowBacklightView {
+    float* rows;
+    int stride;
+    float* row(int c) { return rows + std::size_t(c) * std::size_t(stride); }
 };
 }  // namespace
 
@@ -774,10 +788,18 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     const int chunks = (H + chunk_rows - 1) / chunk_rows;
     std::vector<CompensationStats> partial(static_cast<std::size_t>(chunks));
     parallel_for(0, chunks, [&](std::int64_t k) {
-        RowBacklight rb(sim.grid_width(), lc);
-        std::vector<float> brow(static_cast<std::size_t>(W)), ibuf(static_cast<std::size_t>(W)),
-            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)),
-            bxbuf(ch > 1 ? static_cast<std::size_t>(W) * static_cast<std::size_t>(ch) : 0);
+        // Row buffers per thread, kept from chunk to chunk and frame to frame (a
+        // chunk's fresh zeroed buffers were 33 MB of memset per 4K RGB frame).
+        static thread_local std::vector<float> scratch;
+        const std::size_t wz = static_cast<std::size_t>(W), values = wz * static_cast<std::size_t>(ch);
+        const std::size_t rb_size = std::size_t(sim.grid_width() + 1) * std::size_t(lc);
+        const std::size_t need = rb_size + 2 * wz + 2 * values;
+        if (scratch.size() < need) scratch.resize(need);
+        RowBacklightView rb{scratch.data(), sim.grid_width() + 1};
+        float* brow_data = scratch.data() + rb_size;
+        float* ibuf = brow_data + wz;
+        float* ubuf = ibuf + wz;
+        float* bxbuf = ubuf + values;
         CompensationStats s;
         const int y0 = int(k) * chunk_rows, y1 = std::min(H, y0 + chunk_rows);
         for (int y = y0; y < y1; ++y) {
@@ -790,9 +812,9 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                 const float* br = rb.row(0);
                 for (int x = 0; x < W; ++x) {
                     const int i0 = cols.i0[std::size_t(x)];
-                    brow[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
+                    brow_data[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
-                const RowJob job{in, brow.data(), W, leak, peak, reflected, &encoder_, codes, out, ubuf.data(), ibuf.data(), bxbuf.data()};
+                const RowJob job{in, brow_data, W, leak, peak, reflected, &encoder_, codes, out, ubuf, ibuf, bxbuf};
                 if (ch == 1) compensate_row<1>(job, s);
                 else compensate_row<3>(job, s);
                 continue;
