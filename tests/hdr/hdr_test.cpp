@@ -268,6 +268,51 @@ TEST(HdrCompensate, CodesAreTheEncoderOfTheCompensation) {
     }
 }
 
+// The vectorized backlight row (8 pixels on at most two grid intervals: cells of
+// 8 pixels or more) and the vectorized histogram (cells a multiple of 8 pixels
+// wide) against the scalar forward model and encoder, bit for bit, on a panel
+// whose width is not a multiple of 8 (a scalar tail) for grey and RGB targets.
+TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
+    for (int grid_px : {8, 12}) {
+        const std::string json = fmt::format(R"J({{"type": "hdr", "lcd": {{"width": 203, "height": 48, "bits": 10, "leakage": 0.005}},
+            "backlight": {{"peak_nits": 2000, "bits": 8, "layout": {{"grid": "rect", "columns": 4, "rows": 1}},
+                          "psf": {{"type": "gaussian", "sigma_px": 30}}}}, "simulation": {{"grid_px": {}}}}})J",
+                                             grid_px);
+        const HdrDisplay d = display_from(json);
+        const DualModulation dm(d);
+        const LcdEncoder enc(d.lcd);
+        const Image rgb = hdr_sunlit_scene(203, 48);
+        Image grey(203, 48, 1);
+        grey.set_nits_per_unit(1.0f);
+        for (std::size_t i = 0; i < grey.pixel_count(); ++i) grey.data()[i] = rgb.data()[3 * i + 1];
+        for (const Image* target : {static_cast<const Image*>(&grey), &rgb})
+            for (Method m : {Method::seetzen2004, Method::zerman2016, Method::global_dimming}) {
+                MethodParams p;
+                p.method = m;
+                LedFrame leds = dm.solve(*target, p);
+                dm.finalize(leds);
+                const FrameResult r = dm.compensate(*target, leds);
+                const Image again = dm.simulate(leds, r.lcd);
+                EXPECT_TRUE(std::equal(again.values().begin(), again.values().end(), r.perceived.values().begin()))
+                    << method_name(m) << " grid " << grid_px << " channels " << target->channels();
+                const Image B = dm.backlight_image(r.backlight_grid);
+                const float leak = float(d.lcd.leakage), peak = float(d.backlight.peak_nits);
+                int mismatches = 0;
+                for (int y = 0; y < 48; ++y)
+                    for (int x = 0; x < 203; ++x) {
+                        const float b = B.at(x, y, 0);
+                        const float ib = b > 0.0f ? 1.0f / b : 1e30f;
+                        for (int c = 0; c < target->channels(); ++c) {
+                            const float T = std::min(std::max(target->at(x, y, c), 0.0f), peak) * ib;
+                            const float u = (std::min(std::max(T, leak), 1.0f) - leak) * (1.0f / (1.0f - leak));
+                            mismatches += r.lcd.at(x, y, c) != enc.encode(u);
+                        }
+                    }
+                EXPECT_EQ(mismatches, 0) << method_name(m) << " grid " << grid_px;
+            }
+    }
+}
+
 // The table PU21 used by the solver and the halo metric, against the formula.
 TEST(HdrPu21Fast, WithinOneHundredthOfPu21) {
     double worst = 0;

@@ -178,16 +178,76 @@ inline int octave_of(float v) {
     return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
 }
 
-// One row's LED drive luminance of LED channel lc, clamped to [0, peak]: a
-// channel of RGB LEDs, max(R, G, B) for white LEDs under an RGB LCD.
-void drive_row(const float* __restrict row, int W, int ch, int led_channels, int lc, float peak, float* __restrict out) {
+// One row's LED drive luminance of LED channel lc, clamped to [0, peak] (a
+// channel of RGB LEDs, max(R, G, B) for white LEDs under an RGB LCD), added to
+// the column sums and maxima, in one pass. Inlined into a portable and an AVX2
+// caller (the baseline ISA is x86-64-v2: the AVX2 copy does twice the pixels per
+// instruction).
+[[gnu::always_inline]] inline void drive_row(const float* __restrict row, int W, int ch, int led_channels, int lc, float peak,
+                                             float* __restrict out, float* __restrict cs, float* __restrict cm) {
     if (ch == 1) {
-        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(row[x], 0.0f), peak);
+        for (int x = 0; x < W; ++x) {
+            const float d = vmin(vmax(row[x], 0.0f), peak);
+            out[x] = d;
+            cs[x] += d;
+            cm[x] = vmax(cm[x], d);
+        }
     } else if (led_channels == 3) {
-        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(row[3 * x + lc], 0.0f), peak);
+        for (int x = 0; x < W; ++x) {
+            const float d = vmin(vmax(row[3 * x + lc], 0.0f), peak);
+            out[x] = d;
+            cs[x] += d;
+            cm[x] = vmax(cm[x], d);
+        }
     } else {
-        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(vmax(row[3 * x], vmax(row[3 * x + 1], row[3 * x + 2])), 0.0f), peak);
+        for (int x = 0; x < W; ++x) {
+            const float d = vmin(vmax(vmax(row[3 * x], vmax(row[3 * x + 1], row[3 * x + 2])), 0.0f), peak);
+            out[x] = d;
+            cs[x] += d;
+            cm[x] = vmax(cm[x], d);
+        }
     }
+}
+void drive_row_baseline(const float* row, int W, int ch, int led_channels, int lc, float peak, float* out, float* cs, float* cm) {
+    drive_row(row, W, ch, led_channels, lc, peak, out, cs, cm);
+}
+[[gnu::target("avx2")]] void drive_row_avx2(const float* row, int W, int ch, int led_channels, int lc, float peak, float* out, float* cs,
+                                            float* cm) {
+    drive_row(row, W, ch, led_channels, lc, peak, out, cs, cm);
+}
+bool use_avx2();
+
+// The histogram's common case, 8 values (4 samples, the even ones) at a time: do
+// the samples of n values (n a multiple of 8) share one octave? If so, their sum.
+// Vector lanes 0, 2, 4, 6 accumulate samples k with k mod 4 = 0, 1, 2, 3, the
+// same partial sums in the same order as the scalar loop: the same bits.
+[[gnu::target("avx2")]] bool uniform_cell_avx2(const float* dv, int n, int& octave, float& sum) {
+    __m256i emin = _mm256_set1_epi32(255), emax = _mm256_setzero_si256();
+    __m256 acc = _mm256_setzero_ps();
+    for (int x = 0; x < n; x += 8) {
+        const __m256 v = _mm256_loadu_ps(dv + x);
+        // The even lanes' exponents, each copied into its odd neighbour.
+        const __m256i e = _mm256_srli_epi32(_mm256_castps_si256(_mm256_moveldup_ps(v)), 23);
+        emin = _mm256_min_epi32(emin, e);
+        emax = _mm256_max_epi32(emax, e);
+        acc = _mm256_add_ps(acc, v);
+    }
+    alignas(32) std::int32_t lo[8], hi[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(lo), emin);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(hi), emax);
+    int elo = lo[0], ehi = hi[0];
+    for (int k = 1; k < 8; ++k) {
+        elo = std::min(elo, lo[k]);
+        ehi = std::max(ehi, hi[k]);
+    }
+    // octave_of clamps the exponent, and clamping keeps the order.
+    const int olo = std::clamp(elo - 127 + kOctaveBias, 0, kOctaves - 1), ohi = std::clamp(ehi - 127 + kOctaveBias, 0, kOctaves - 1);
+    if (olo != ohi) return false;
+    alignas(32) float p[8];
+    _mm256_store_ps(p, acc);
+    octave = olo;
+    sum = (p[0] + p[2]) + (p[4] + p[6]);
+    return true;
 }
 
 // The one pass over the frame for the solvers. Per band of cell rows the drive
@@ -215,6 +275,7 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     const std::size_t Wz = std::size_t(W);
+    const bool avx2 = use_avx2();
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
         std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
@@ -222,14 +283,10 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
         for (int y = y0; y < y1; ++y) {
             const float* row = target.row(y);
             for (int lc = 0; lc < led_channels; ++lc) {
-                drive_row(row, W, ch, led_channels, lc, peak, drive.data());
-                float* __restrict cs = colsum.data() + std::size_t(lc) * Wz;
-                float* __restrict cm = colmax.data() + std::size_t(lc) * Wz;
+                float* cs = colsum.data() + std::size_t(lc) * Wz;
+                float* cm = colmax.data() + std::size_t(lc) * Wz;
+                (avx2 ? drive_row_avx2 : drive_row_baseline)(row, W, ch, led_channels, lc, peak, drive.data(), cs, cm);
                 const float* __restrict dv = drive.data();
-                for (int x = 0; x < W; ++x) {
-                    cs[x] += dv[x];
-                    cm[x] = vmax(cm[x], dv[x]);
-                }
                 if (!histograms || (y & 1) != 0) continue;
                 // The histogram from every other pixel of every other row: a quarter
                 // of the scatter work, hundreds of samples per cell all the same.
@@ -241,6 +298,16 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
                     // Mostly a cell row's samples share one octave: then one sum (four
                     // independent partial sums) and one update; otherwise runs of one
                     // octave are summed in registers and added once each.
+                    if (avx2 && (x1 - x0) % 8 == 0) {
+                        int octave;
+                        float sum;
+                        if (uniform_cell_avx2(dv + x0, x1 - x0, octave, sum)) {
+                            hs[octave] += sum;
+                            hc[octave] += std::uint32_t((x1 - x0) / 2);
+                            if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0) / 2);
+                            continue;
+                        }
+                    }
                     int lo = octave_of(dv[x0]), hi = lo;
                     float part[4] = {0, 0, 0, 0};
                     std::uint32_t count = 0;
@@ -752,6 +819,27 @@ bool use_avx2() {
     static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
     return yes;
 }
+// The bilinear backlight of a panel row from its vertically interpolated grid row
+// br (grid_width >= 2, so br[i0 + 2] is readable: i0 <= grid_width - 2 and the row
+// has one spare value), 8 pixels at a time where they fall on at most two grid
+// intervals (always, for cells of 8 pixels or more): the two intervals' end values
+// are broadcast and blended per pixel, with the scalar loop's arithmetic (same
+// bits). Returns the pixels done.
+[[gnu::target("avx2")]] int backlight_row_avx2(const float* br, const std::int32_t* i0, const float* fx, int W, float* out) {
+    int x = 0;
+    for (; x + 8 <= W; x += 8) {
+        const int a = i0[x];
+        if (i0[x + 7] - a > 1) break;
+        const __m256i idx = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(i0 + x));
+        const __m256 second = _mm256_castsi256_ps(_mm256_cmpgt_epi32(idx, _mm256_set1_epi32(a)));
+        const __m256 b0 = _mm256_set1_ps(br[a]), b1 = _mm256_set1_ps(br[a + 1]), b2 = _mm256_set1_ps(br[a + 2]);
+        const __m256 left = _mm256_blendv_ps(b0, b1, second), right = _mm256_blendv_ps(b1, b2, second);
+        const __m256 v = _mm256_add_ps(left, _mm256_mul_ps(_mm256_sub_ps(right, left), _mm256_loadu_ps(fx + x)));
+        _mm256_storeu_ps(out + x, _mm256_max_ps(v, _mm256_setzero_ps()));
+    }
+    return x;
+}
+
 template <int CH>
 void compensate_row(const RowJob& j, CompensationStats& s) {
     if (use_avx2()) row_avx2<CH>(j, s);
@@ -784,6 +872,7 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     const float* tt = encoder_.transmittance().data();
     constexpr float kTol = 1e-3f;  // relative slack before a pixel counts as clipped
     const int lc = leds.channels;
+    const bool avx2 = use_avx2();
     const int chunk_rows = 8;
     const int chunks = (H + chunk_rows - 1) / chunk_rows;
     std::vector<CompensationStats> partial(static_cast<std::size_t>(chunks));
@@ -810,7 +899,8 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
             std::uint16_t* codes = r.lcd.data() + std::size_t(y) * std::size_t(W) * std::size_t(ch);
             if (lc == 1) {
                 const float* br = rb.row(0);
-                for (int x = 0; x < W; ++x) {
+                int x = avx2 && sim.grid_width() >= 2 ? backlight_row_avx2(br, cols.i0.data(), cols.fx.data(), W, brow_data) : 0;
+                for (; x < W; ++x) {
                     const int i0 = cols.i0[std::size_t(x)];
                     brow_data[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
