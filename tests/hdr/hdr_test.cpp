@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -311,6 +312,38 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
                 EXPECT_EQ(mismatches, 0) << method_name(m) << " grid " << grid_px;
             }
     }
+}
+
+// The solve pass's vectorized histogram shortcut against its scalar loop: the
+// same answer, octave and sum bits, on cells of 8 to 64 values whose samples
+// share one octave, straddle two, sit at the clamped ends, or are zero.
+TEST(HdrSolvePass, HistogramShortcutMatchesScalarBitForBit) {
+    if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2";
+    int uniform = 0, mixed = 0;
+    std::vector<float> dv(64);
+    for (std::uint32_t trial = 0; trial < 4000; ++trial) {
+        const int n = 8 * (1 + int(trial % 8));
+        const float base = std::ldexp(1.0f, int(trial % 40) - 14);  // octaves below, inside and above the histogram
+        for (int i = 0; i < n; ++i) {
+            const float r = rnd(trial * 64u + std::uint32_t(i));
+            // Mostly inside one octave [base, 2 base); some trials spill one value per cell into the next octave.
+            dv[std::size_t(i)] = trial % 5 == 0 ? 0.0f : base * (1.0f + 0.999f * r) * (trial % 3 == 0 && i == n / 2 ? 2.0f : 1.0f);
+        }
+        int o1 = -1, o2 = -1;
+        float s1 = -1, s2 = -1;
+        const bool a = detail::uniform_cell_avx2(dv.data(), n, o1, s1), b = detail::uniform_cell_scalar(dv.data(), n, o2, s2);
+        ASSERT_EQ(a, b) << trial;
+        if (a) {
+            ++uniform;
+            EXPECT_EQ(o1, o2) << trial;
+            EXPECT_EQ(std::bit_cast<std::uint32_t>(s1), std::bit_cast<std::uint32_t>(s2)) << trial;
+        } else {
+            ++mixed;
+        }
+    }
+    // Both kinds of cell occur (the test exercises both answers).
+    EXPECT_GT(uniform, 1000);
+    EXPECT_GT(mixed, 100);
 }
 
 // The table PU21 used by the solver and the halo metric, against the formula.

@@ -73,6 +73,67 @@ LcdEncoder::LcdEncoder(const LcdPanel& lcd) : max_code_((1 << lcd.bits) - 1) {
     }
 }
 
+namespace detail {
+
+constexpr int kOctaves = 24;      // bin b: [2^(b - 9), 2^(b - 8)) cd/m², open at both ends
+constexpr int kOctaveBias = 9;
+
+// The histogram's common case, 8 values (4 samples, the even ones) at a time: do
+// the samples of n values (n a multiple of 8) share one octave? If so, their sum.
+// Vector lanes 0, 2, 4, 6 accumulate samples k with k mod 4 = 0, 1, 2, 3, the
+// same partial sums in the same order as the scalar loop: the same bits.
+[[gnu::target("avx2")]] bool uniform_cell_avx2(const float* dv, int n, int& octave, float& sum) {
+    __m256i emin = _mm256_set1_epi32(255), emax = _mm256_setzero_si256();
+    __m256 acc = _mm256_setzero_ps();
+    for (int x = 0; x < n; x += 8) {
+        const __m256 v = _mm256_loadu_ps(dv + x);
+        // The even lanes' exponents, each copied into its odd neighbour.
+        const __m256i e = _mm256_srli_epi32(_mm256_castps_si256(_mm256_moveldup_ps(v)), 23);
+        emin = _mm256_min_epi32(emin, e);
+        emax = _mm256_max_epi32(emax, e);
+        acc = _mm256_add_ps(acc, v);
+    }
+    alignas(32) std::int32_t lo[8], hi[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(lo), emin);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(hi), emax);
+    int elo = lo[0], ehi = hi[0];
+    for (int k = 1; k < 8; ++k) {
+        elo = std::min(elo, lo[k]);
+        ehi = std::max(ehi, hi[k]);
+    }
+    // octave_of clamps the exponent, and clamping keeps the order.
+    const int olo = std::clamp(elo - 127 + kOctaveBias, 0, kOctaves - 1), ohi = std::clamp(ehi - 127 + kOctaveBias, 0, kOctaves - 1);
+    if (olo != ohi) return false;
+    alignas(32) float p[8];
+    _mm256_store_ps(p, acc);
+    octave = olo;
+    sum = (p[0] + p[2]) + (p[4] + p[6]);
+    return true;
+}
+
+bool uniform_cell_scalar(const float* dv, int n, int& octave, float& sum) {
+    // The scalar loop of cell_stats on its own: four partial sums, sample k into k mod 4.
+    auto octave_of = [](float v) {
+        const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
+        return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
+    };
+    int lo = octave_of(dv[0]), hi = lo;
+    float part[4] = {0, 0, 0, 0};
+    std::uint32_t count = 0;
+    for (int x = 0; x < n; x += 2, ++count) {
+        const int b = octave_of(dv[x]);
+        lo = b < lo ? b : lo;
+        hi = b > hi ? b : hi;
+        part[count & 3] += dv[x];
+    }
+    if (lo != hi) return false;
+    octave = lo;
+    sum = (part[0] + part[1]) + (part[2] + part[3]);
+    return true;
+}
+
+}  // namespace detail
+
 // --- small grid operations for the solvers ---
 
 namespace {
@@ -93,8 +154,9 @@ struct Grid {
 // power of two of cd/m²), so that the mean over the cell of a pixelwise
 // min(D, Y / leak) can be evaluated later for any D without another pass over
 // the frame (Zerman's bound is per pixel).
-constexpr int kOctaves = 24;      // bin b: [2^(b - 9), 2^(b - 8)) cd/m², open at both ends
-constexpr int kOctaveBias = 9;
+using detail::kOctaves;
+using detail::kOctaveBias;
+using detail::uniform_cell_avx2;
 struct CellStats {
     std::vector<Grid> mean, max;  // one per LED channel
     std::vector<float> hist_sum;  // [((channel * gh + gy) * gw + gx) * kOctaves + b]
@@ -216,39 +278,6 @@ void drive_row_baseline(const float* row, int W, int ch, int led_channels, int l
     drive_row(row, W, ch, led_channels, lc, peak, out, cs, cm);
 }
 bool use_avx2();
-
-// The histogram's common case, 8 values (4 samples, the even ones) at a time: do
-// the samples of n values (n a multiple of 8) share one octave? If so, their sum.
-// Vector lanes 0, 2, 4, 6 accumulate samples k with k mod 4 = 0, 1, 2, 3, the
-// same partial sums in the same order as the scalar loop: the same bits.
-[[gnu::target("avx2")]] bool uniform_cell_avx2(const float* dv, int n, int& octave, float& sum) {
-    __m256i emin = _mm256_set1_epi32(255), emax = _mm256_setzero_si256();
-    __m256 acc = _mm256_setzero_ps();
-    for (int x = 0; x < n; x += 8) {
-        const __m256 v = _mm256_loadu_ps(dv + x);
-        // The even lanes' exponents, each copied into its odd neighbour.
-        const __m256i e = _mm256_srli_epi32(_mm256_castps_si256(_mm256_moveldup_ps(v)), 23);
-        emin = _mm256_min_epi32(emin, e);
-        emax = _mm256_max_epi32(emax, e);
-        acc = _mm256_add_ps(acc, v);
-    }
-    alignas(32) std::int32_t lo[8], hi[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(lo), emin);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(hi), emax);
-    int elo = lo[0], ehi = hi[0];
-    for (int k = 1; k < 8; ++k) {
-        elo = std::min(elo, lo[k]);
-        ehi = std::max(ehi, hi[k]);
-    }
-    // octave_of clamps the exponent, and clamping keeps the order.
-    const int olo = std::clamp(elo - 127 + kOctaveBias, 0, kOctaves - 1), ohi = std::clamp(ehi - 127 + kOctaveBias, 0, kOctaves - 1);
-    if (olo != ohi) return false;
-    alignas(32) float p[8];
-    _mm256_store_ps(p, acc);
-    octave = olo;
-    sum = (p[0] + p[2]) + (p[4] + p[6]);
-    return true;
-}
 
 // The one pass over the frame for the solvers. Per band of cell rows the drive
 // luminance is summed and maximized per pixel column (vector work, no serial

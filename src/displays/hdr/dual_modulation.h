@@ -181,6 +181,15 @@ private:
 // time constant where it goes down (docs/hdr.md, "Video").
 void temporal_filter(const TemporalFilter& f, const std::vector<float>& previous, std::vector<float>& drive);
 
+namespace detail {
+// The solve pass's histogram shortcut, exposed for its test: do the samples (the
+// even values) of dv[0, n) share one octave, and if so, their sum? The AVX2 form
+// (n a multiple of 8; call only where the CPU has AVX2) gives the scalar form's
+// answer and sum, bit for bit.
+bool uniform_cell_avx2(const float* dv, int n, int& octave, float& sum);
+bool uniform_cell_scalar(const float* dv, int n, int& octave, float& sum);
+}  // namespace detail
+
 // Fast PU21 (banding_glare) of cd/m² through a table indexed by the float's bits, no logarithm (|error| < 0.01 PU).
 float pu21_fast(float nits);
 
