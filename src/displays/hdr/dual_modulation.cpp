@@ -73,6 +73,67 @@ LcdEncoder::LcdEncoder(const LcdPanel& lcd) : max_code_((1 << lcd.bits) - 1) {
     }
 }
 
+namespace detail {
+
+constexpr int kOctaves = 24;      // bin b: [2^(b - 9), 2^(b - 8)) cd/m², open at both ends
+constexpr int kOctaveBias = 9;
+
+// The histogram's common case, 8 values (4 samples, the even ones) at a time: do
+// the samples of n values (n a multiple of 8) share one octave? If so, their sum.
+// Vector lanes 0, 2, 4, 6 accumulate samples k with k mod 4 = 0, 1, 2, 3, the
+// same partial sums in the same order as the scalar loop: the same bits.
+[[gnu::target("avx2")]] bool uniform_cell_avx2(const float* dv, int n, int& octave, float& sum) {
+    __m256i emin = _mm256_set1_epi32(255), emax = _mm256_setzero_si256();
+    __m256 acc = _mm256_setzero_ps();
+    for (int x = 0; x < n; x += 8) {
+        const __m256 v = _mm256_loadu_ps(dv + x);
+        // The even lanes' exponents, each copied into its odd neighbour.
+        const __m256i e = _mm256_srli_epi32(_mm256_castps_si256(_mm256_moveldup_ps(v)), 23);
+        emin = _mm256_min_epi32(emin, e);
+        emax = _mm256_max_epi32(emax, e);
+        acc = _mm256_add_ps(acc, v);
+    }
+    alignas(32) std::int32_t lo[8], hi[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(lo), emin);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(hi), emax);
+    int elo = lo[0], ehi = hi[0];
+    for (int k = 1; k < 8; ++k) {
+        elo = std::min(elo, lo[k]);
+        ehi = std::max(ehi, hi[k]);
+    }
+    // octave_of clamps the exponent, and clamping keeps the order.
+    const int olo = std::clamp(elo - 127 + kOctaveBias, 0, kOctaves - 1), ohi = std::clamp(ehi - 127 + kOctaveBias, 0, kOctaves - 1);
+    if (olo != ohi) return false;
+    alignas(32) float p[8];
+    _mm256_store_ps(p, acc);
+    octave = olo;
+    sum = (p[0] + p[2]) + (p[4] + p[6]);
+    return true;
+}
+
+bool uniform_cell_scalar(const float* dv, int n, int& octave, float& sum) {
+    // The scalar loop of cell_stats on its own: four partial sums, sample k into k mod 4.
+    auto octave_of = [](float v) {
+        const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
+        return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
+    };
+    int lo = octave_of(dv[0]), hi = lo;
+    float part[4] = {0, 0, 0, 0};
+    std::uint32_t count = 0;
+    for (int x = 0; x < n; x += 2, ++count) {
+        const int b = octave_of(dv[x]);
+        lo = b < lo ? b : lo;
+        hi = b > hi ? b : hi;
+        part[count & 3] += dv[x];
+    }
+    if (lo != hi) return false;
+    octave = lo;
+    sum = (part[0] + part[1]) + (part[2] + part[3]);
+    return true;
+}
+
+}  // namespace detail
+
 // --- small grid operations for the solvers ---
 
 namespace {
@@ -93,8 +154,9 @@ struct Grid {
 // power of two of cd/m²), so that the mean over the cell of a pixelwise
 // min(D, Y / leak) can be evaluated later for any D without another pass over
 // the frame (Zerman's bound is per pixel).
-constexpr int kOctaves = 24;      // bin b: [2^(b - 9), 2^(b - 8)) cd/m², open at both ends
-constexpr int kOctaveBias = 9;
+using detail::kOctaves;
+using detail::kOctaveBias;
+using detail::uniform_cell_avx2;
 struct CellStats {
     std::vector<Grid> mean, max;  // one per LED channel
     std::vector<float> hist_sum;  // [((channel * gh + gy) * gw + gx) * kOctaves + b]
@@ -178,35 +240,71 @@ inline int octave_of(float v) {
     return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
 }
 
-// One row's LED drive luminance of LED channel lc, clamped to [0, peak]: a
-// channel of RGB LEDs, max(R, G, B) for white LEDs under an RGB LCD.
-void drive_row(const float* __restrict row, int W, int ch, int led_channels, int lc, float peak, float* __restrict out) {
+// One row's LED drive luminance of LED channel lc, clamped to [0, peak] (a
+// channel of RGB LEDs, max(R, G, B) for white LEDs under an RGB LCD), added to
+// the column sums and maxima, in one pass. Inlined into a portable and an AVX2
+// caller (the baseline ISA is x86-64-v2: the AVX2 copy does twice the pixels per
+// instruction).
+[[gnu::always_inline]] inline void drive_row(const float* __restrict row, int W, int ch, int led_channels, int lc, float peak,
+                                             float* __restrict out, float* __restrict cs, float* __restrict cm) {
     if (ch == 1) {
-        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(row[x], 0.0f), peak);
+        for (int x = 0; x < W; ++x) {
+            const float d = vmin(vmax(row[x], 0.0f), peak);
+            out[x] = d;
+            cs[x] += d;
+            cm[x] = vmax(cm[x], d);
+        }
     } else if (led_channels == 3) {
-        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(row[3 * x + lc], 0.0f), peak);
+        for (int x = 0; x < W; ++x) {
+            const float d = vmin(vmax(row[3 * x + lc], 0.0f), peak);
+            out[x] = d;
+            cs[x] += d;
+            cm[x] = vmax(cm[x], d);
+        }
     } else {
-        for (int x = 0; x < W; ++x) out[x] = vmin(vmax(vmax(row[3 * x], vmax(row[3 * x + 1], row[3 * x + 2])), 0.0f), peak);
+        for (int x = 0; x < W; ++x) {
+            const float d = vmin(vmax(vmax(row[3 * x], vmax(row[3 * x + 1], row[3 * x + 2])), 0.0f), peak);
+            out[x] = d;
+            cs[x] += d;
+            cm[x] = vmax(cm[x], d);
+        }
     }
 }
+void drive_row_baseline(const float* row, int W, int ch, int led_channels, int lc, float peak, float* out, float* cs, float* cm) {
+    drive_row(row, W, ch, led_channels, lc, peak, out, cs, cm);
+}
+[[gnu::target("avx2")]] void drive_row_avx2(const float* row, int W, int ch, int led_channels, int lc, float peak, float* out, float* cs,
+                                            float* cm) {
+    drive_row(row, W, ch, led_channels, lc, peak, out, cs, cm);
+}
+bool use_avx2();
 
 // The one pass over the frame for the solvers. Per band of cell rows the drive
 // luminance is summed and maximized per pixel column (vector work, no serial
 // dependency), and reduced to cells once at the end of the band.
-CellStats cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak, bool histograms) {
+// The statistics live in one instance per thread, reused from frame to frame: a
+// fresh 1.6 MB of histograms per frame cost more in page faults (the kernel
+// zeroing fresh pages) than filling them.
+CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_channels, float peak, bool histograms) {
     const int gw = model.grid_width(), gh = model.grid_height(), cell = model.cell();
     const int W = target.width(), H = target.height(), ch = target.channels();
-    CellStats s;
-    for (int c = 0; c < led_channels; ++c) {
-        s.mean.emplace_back(gw, gh);
-        s.max.emplace_back(gw, gh);
-    }
+    static thread_local CellStats mine;
+    CellStats& s = mine;  // the calling thread's: the workers below fill it
+    s.mean.resize(std::size_t(led_channels));
+    s.max.resize(std::size_t(led_channels));
+    for (int c = 0; c < led_channels; ++c)
+        for (Grid* g : {&s.mean[std::size_t(c)], &s.max[std::size_t(c)]}) {
+            g->w = gw;
+            g->h = gh;
+            g->v.assign(std::size_t(gw) * std::size_t(gh), 0.0f);
+        }
     s.gw = gw;
     s.gh = gh;
-    if (histograms) s.hist_sum.assign(std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves, 0.0f);
+    s.hist_sum.assign(histograms ? std::size_t(led_channels) * std::size_t(gw) * std::size_t(gh) * kOctaves : 0, 0.0f);
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     const std::size_t Wz = std::size_t(W);
+    const bool avx2 = use_avx2();
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
         std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
@@ -214,14 +312,10 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
         for (int y = y0; y < y1; ++y) {
             const float* row = target.row(y);
             for (int lc = 0; lc < led_channels; ++lc) {
-                drive_row(row, W, ch, led_channels, lc, peak, drive.data());
-                float* __restrict cs = colsum.data() + std::size_t(lc) * Wz;
-                float* __restrict cm = colmax.data() + std::size_t(lc) * Wz;
+                float* cs = colsum.data() + std::size_t(lc) * Wz;
+                float* cm = colmax.data() + std::size_t(lc) * Wz;
+                (avx2 ? drive_row_avx2 : drive_row_baseline)(row, W, ch, led_channels, lc, peak, drive.data(), cs, cm);
                 const float* __restrict dv = drive.data();
-                for (int x = 0; x < W; ++x) {
-                    cs[x] += dv[x];
-                    cm[x] = vmax(cm[x], dv[x]);
-                }
                 if (!histograms || (y & 1) != 0) continue;
                 // The histogram from every other pixel of every other row: a quarter
                 // of the scatter work, hundreds of samples per cell all the same.
@@ -233,6 +327,16 @@ CellStats cell_stats(const Image& target, const BacklightModel& model, int led_c
                     // Mostly a cell row's samples share one octave: then one sum (four
                     // independent partial sums) and one update; otherwise runs of one
                     // octave are summed in registers and added once each.
+                    if (avx2 && (x1 - x0) % 8 == 0) {
+                        int octave;
+                        float sum;
+                        if (uniform_cell_avx2(dv + x0, x1 - x0, octave, sum)) {
+                            hs[octave] += sum;
+                            hc[octave] += std::uint32_t((x1 - x0) / 2);
+                            if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0) / 2);
+                            continue;
+                        }
+                    }
                     int lo = octave_of(dv[x0]), hi = lo;
                     float part[4] = {0, 0, 0, 0};
                     std::uint32_t count = 0;
@@ -455,7 +559,7 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
         apply_power_cap(display_.power, out);
         return out;
     }
-    CellStats stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
+    CellStats& stats = cell_stats(target, *solver_, lc, peak, m.method == Method::zerman2016);
     if (m.method == Method::zerman2016) stats.prepare_pu();
     for (int c = 0; c < lc; ++c) {
         float* d = out.drive.data() + std::size_t(c) * std::size_t(n);
@@ -561,6 +665,12 @@ struct RowBacklight {
     int stride;
     RowBacklight(int gw, int channels) : rows(std::size_t(gw + 1) * std::size_t(channels)), stride(gw + 1) {}
     float* row(int c) { return rows.data() + std::size_t(c) * std::size_t(stride); }
+};
+// The same on borrowed memory.
+struct RowBacklightView {
+    float* rows;
+    int stride;
+    float* row(int c) { return rows + std::size_t(c) * std::size_t(stride); }
 };
 }  // namespace
 
@@ -738,6 +848,27 @@ bool use_avx2() {
     static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
     return yes;
 }
+// The bilinear backlight of a panel row from its vertically interpolated grid row
+// br (grid_width >= 2, so br[i0 + 2] is readable: i0 <= grid_width - 2 and the row
+// has one spare value), 8 pixels at a time where they fall on at most two grid
+// intervals (always, for cells of 8 pixels or more): the two intervals' end values
+// are broadcast and blended per pixel, with the scalar loop's arithmetic (same
+// bits). Returns the pixels done.
+[[gnu::target("avx2")]] int backlight_row_avx2(const float* br, const std::int32_t* i0, const float* fx, int W, float* out) {
+    int x = 0;
+    for (; x + 8 <= W; x += 8) {
+        const int a = i0[x];
+        if (i0[x + 7] - a > 1) break;
+        const __m256i idx = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(i0 + x));
+        const __m256 second = _mm256_castsi256_ps(_mm256_cmpgt_epi32(idx, _mm256_set1_epi32(a)));
+        const __m256 b0 = _mm256_set1_ps(br[a]), b1 = _mm256_set1_ps(br[a + 1]), b2 = _mm256_set1_ps(br[a + 2]);
+        const __m256 left = _mm256_blendv_ps(b0, b1, second), right = _mm256_blendv_ps(b1, b2, second);
+        const __m256 v = _mm256_add_ps(left, _mm256_mul_ps(_mm256_sub_ps(right, left), _mm256_loadu_ps(fx + x)));
+        _mm256_storeu_ps(out + x, _mm256_max_ps(v, _mm256_setzero_ps()));
+    }
+    return x;
+}
+
 template <int CH>
 void compensate_row(const RowJob& j, CompensationStats& s) {
     if (use_avx2()) row_avx2<CH>(j, s);
@@ -770,14 +901,23 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     const float* tt = encoder_.transmittance().data();
     constexpr float kTol = 1e-3f;  // relative slack before a pixel counts as clipped
     const int lc = leds.channels;
+    const bool avx2 = use_avx2();
     const int chunk_rows = 8;
     const int chunks = (H + chunk_rows - 1) / chunk_rows;
     std::vector<CompensationStats> partial(static_cast<std::size_t>(chunks));
     parallel_for(0, chunks, [&](std::int64_t k) {
-        RowBacklight rb(sim.grid_width(), lc);
-        std::vector<float> brow(static_cast<std::size_t>(W)), ibuf(static_cast<std::size_t>(W)),
-            ubuf(static_cast<std::size_t>(W) * static_cast<std::size_t>(ch)),
-            bxbuf(ch > 1 ? static_cast<std::size_t>(W) * static_cast<std::size_t>(ch) : 0);
+        // Row buffers per thread, kept from chunk to chunk and frame to frame (a
+        // chunk's fresh zeroed buffers were 33 MB of memset per 4K RGB frame).
+        static thread_local std::vector<float> scratch;
+        const std::size_t wz = static_cast<std::size_t>(W), values = wz * static_cast<std::size_t>(ch);
+        const std::size_t rb_size = std::size_t(sim.grid_width() + 1) * std::size_t(lc);
+        const std::size_t need = rb_size + 2 * wz + 2 * values;
+        if (scratch.size() < need) scratch.resize(need);
+        RowBacklightView rb{scratch.data(), sim.grid_width() + 1};
+        float* brow_data = scratch.data() + rb_size;
+        float* ibuf = brow_data + wz;
+        float* ubuf = ibuf + wz;
+        float* bxbuf = ubuf + values;
         CompensationStats s;
         const int y0 = int(k) * chunk_rows, y1 = std::min(H, y0 + chunk_rows);
         for (int y = y0; y < y1; ++y) {
@@ -788,11 +928,12 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
             std::uint16_t* codes = r.lcd.data() + std::size_t(y) * std::size_t(W) * std::size_t(ch);
             if (lc == 1) {
                 const float* br = rb.row(0);
-                for (int x = 0; x < W; ++x) {
+                int x = avx2 && sim.grid_width() >= 2 ? backlight_row_avx2(br, cols.i0.data(), cols.fx.data(), W, brow_data) : 0;
+                for (; x < W; ++x) {
                     const int i0 = cols.i0[std::size_t(x)];
-                    brow[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
+                    brow_data[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
-                const RowJob job{in, brow.data(), W, leak, peak, reflected, &encoder_, codes, out, ubuf.data(), ibuf.data(), bxbuf.data()};
+                const RowJob job{in, brow_data, W, leak, peak, reflected, &encoder_, codes, out, ubuf, ibuf, bxbuf};
                 if (ch == 1) compensate_row<1>(job, s);
                 else compensate_row<3>(job, s);
                 continue;
