@@ -1161,9 +1161,11 @@ void stripe(const EdImage& im, const FastQuantizer& fq, int y0, int rows, const 
             // table operand, so a table kept in a register costs a register copy (an
             // FP-pipe slot) per permute, a load does not. The empty asm hides that the
             // pointer is the same each step, so the compiler cannot hoist the loads.
-            // Measured: ~9% less time per step (FS, one thread).
+            // Measured: ~9% less time per step (FS, one thread). Kernels with many taps
+            // (Jarvis-Judice-Ninke, Stucki: ten onto the rows below) are load-bound
+            // instead and keep the compiler's choice (5% slower with the loads).
             const FastQuantizer* tq = &fq;
-            asm("" : "+r"(tq));
+            if constexpr (taps.size() <= 4) asm("" : "+r"(tq));
             const __m512 c = _mm512_min_ps(_mm512_max_ps(v, vmin), vmax);
             // c is a positive normal float: its exponent and mantissa straight from the bits.
             const __m512i cbits = _mm512_castps_si512(c);
