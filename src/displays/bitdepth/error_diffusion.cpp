@@ -12,8 +12,8 @@
 // is shortened by finding the nearest level of the value without the carried
 // error ahead of time (software-pipelined) and then moving by at most one code.
 // Measured on the project's 2-vCPU machine (3840x2160 RGB, 8-bit gamma-2.2 panel,
-// Floyd-Steinberg, idle): raster 17.5 ms with the AVX-512 lane kernel below
-// (28.9 ms on one thread), 27 ms with the scalar chains; serpentine ~60 ms;
+// Floyd-Steinberg, idle): raster 15.6-16 ms with the AVX-512 lane kernel below
+// (27.4 ms on one thread), 27 ms with the scalar chains; serpentine ~60 ms;
 // see bench/bench_patterns.cpp. The nearest level is exact (no approximation):
 // cells over the float's bit pattern bracket the midpoints.
 #include "displays/bitdepth/error_diffusion.h"
