@@ -25,9 +25,10 @@ struct CliResult {
     std::string out;
 };
 
-inline CliResult run_cli(const std::string& args) {
+// `env`: assignments for the shell to put before the command ("" for none).
+inline CliResult run_cli(const std::string& args, const std::string& env = "") {
     CliResult r;
-    std::FILE* p = popen((std::string(COMPDISP_BIN) + " " + args + " 2>&1").c_str(), "r");
+    std::FILE* p = popen((env + std::string(COMPDISP_BIN) + " " + args + " 2>&1").c_str(), "r");
     if (!p) return r;
     char buf[4096];
     std::size_t n;
@@ -35,6 +36,17 @@ inline CliResult run_cli(const std::string& args) {
     const int status = pclose(p);
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
+}
+
+// Commands that render through software GL run without the sanitizers'
+// exit-time leak check: LeakSanitizer stops every thread with ptrace at exit,
+// and with llvmpipe's rasterizer threads alive its tracer sometimes crashes
+// ("Tracer caught signal 11", the dodecahedron example in MultiplanarCli,
+// about 2 runs in 3 under ASan since the single pass flushes every 16 facets).
+// That is a failure of the checker, not a leak; the GL code is still
+// leak-checked in-process by render_tests, multiplanar_tests and curved_tests.
+inline CliResult run_cli_gl(const std::string& args) {
+    return run_cli(args, "ASAN_OPTIONS=\"${ASAN_OPTIONS}:detect_leaks=0\" ");
 }
 
 inline bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
@@ -79,6 +91,7 @@ using test_util::first_section_data;
 using test_util::fresh_temp_dir;
 using test_util::read_bytes;
 using test_util::run_cli;
+using test_util::run_cli_gl;
 using test_util::write_bytes;
 using test_util::write_text;
 inline Result run(const std::string& args) { return run_cli("-q " + args); }

@@ -22,7 +22,7 @@ const std::string kSphere = R"({"type": "curved", "surface": {"shape": "sphere",
 TEST(CurvedCli, SphereWritesTheBaseTextureAndMeetsTheCriteria) {
     const fs::path dir = temp_dir("sphere");
     const fs::path display = write_text(dir, "sphere.json", kSphere);
-    const auto r = run_cli("-q curved builtin:depths --display " + display.string() + " -o " + (dir / "out").string());
+    const auto r = run_cli_gl("-q curved builtin:depths --display " + display.string() + " -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_TRUE(fs::exists(dir / "out/signals/base_texture.png"));
     EXPECT_TRUE(fs::exists(dir / "out/perceived/viewer.exr"));
@@ -40,11 +40,11 @@ TEST(CurvedCli, TrackGivesOneBaseTexturePerFrameAndRunDispatches) {
     const fs::path dir = temp_dir("track");
     const fs::path display = write_text(dir, "sphere.json", kSphere);
     const fs::path track = write_text(dir, "track.csv", "t,x,y,z\n0,0.1,0.15,0.7\n0.1,0.12,0.15,0.7\n");
-    auto r = run_cli("-q curved --display " + display.string() + " --track " + track.string() + " -o " + (dir / "out").string());
+    auto r = run_cli_gl("-q curved --display " + display.string() + " --track " + track.string() + " -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_TRUE(fs::exists(dir / "out/signals/frame00000/base_texture.png"));
     EXPECT_TRUE(fs::exists(dir / "out/signals/frame00001/base_texture.png"));
-    r = run_cli("-q run " + display.string() + " -o " + (dir / "out2").string());
+    r = run_cli_gl("-q run " + display.string() + " -o " + (dir / "out2").string());
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_EQ(first_section_data(dir / "out2")["surface"].get<std::string>(), "sphere");
     fs::remove_all(dir);
@@ -66,7 +66,7 @@ TEST(CurvedCli, EveryExampleRuns) {
         if (j["viewer"].contains("track")) j["viewer"]["track"] = (entry.path().parent_path() / j["viewer"]["track"].get<std::string>()).string();
         const fs::path small = write_text(dir, entry.path().filename().string(), j.dump());
         const fs::path out = dir / ("out_" + entry.path().stem().string());
-        const auto r = run_cli("-q run " + small.string() + " -o " + out.string());
+        const auto r = run_cli_gl("-q run " + small.string() + " -o " + out.string());
         EXPECT_EQ(r.code, 0) << entry.path() << ": " << r.out;
         EXPECT_TRUE(fs::exists(out / "report.html")) << entry.path();
         ++n;

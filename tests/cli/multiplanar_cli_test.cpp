@@ -22,7 +22,7 @@ const std::string kCube = R"({"type": "multiplanar", "preset": "cube", "size": 0
 TEST(MultiplanarCli, CubeWritesFacetsQuiltAndMeetsTheCriteria) {
     const fs::path dir = temp_dir("cube");
     const fs::path display = write_text(dir, "cube.json", kCube);
-    const auto r = run_cli("-q multiplanar builtin:depths --display " + display.string() + " -o " + (dir / "out").string());
+    const auto r = run_cli_gl("-q multiplanar builtin:depths --display " + display.string() + " -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     for (int f = 0; f < 5; ++f) EXPECT_TRUE(fs::exists(dir / "out/signals" / ("facet0" + std::to_string(f) + ".png")));
     EXPECT_TRUE(fs::exists(dir / "out/signals/quilt0.png"));
@@ -45,12 +45,12 @@ TEST(MultiplanarCli, EyeOverrideAndTrackGiveFramesAndMultiPassSignals) {
     const fs::path dir = temp_dir("track");
     const fs::path display = write_text(dir, "cube.json", kCube);
     const fs::path track = write_text(dir, "track.csv", "t,x,y,z\n0,0.1,0.2,0.9\n0.1,0.12,0.2,0.9\n");
-    auto r = run_cli("-q multiplanar --display " + display.string() + " --track " + track.string() +
+    auto r = run_cli_gl("-q multiplanar --display " + display.string() + " --track " + track.string() +
                      " --method multi_pass -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_TRUE(fs::exists(dir / "out/signals/frame0000/facet00.png"));
     EXPECT_TRUE(fs::exists(dir / "out/signals/frame0001/facet04.png"));
-    r = run_cli("-q multiplanar --display " + display.string() + " --eye -0.4,0.3,0.7 -o " + (dir / "out2").string());
+    r = run_cli_gl("-q multiplanar --display " + display.string() + " --eye -0.4,0.3,0.7 -o " + (dir / "out2").string());
     ASSERT_EQ(r.code, 0) << r.out;
     const auto data = first_section_data(dir / "out2");
     EXPECT_DOUBLE_EQ(data["frames"][0]["eye"][0].get<double>(), -0.4);
@@ -75,7 +75,7 @@ TEST(MultiplanarCli, EveryExampleRuns) {
         if (j["viewer"].contains("track")) j["viewer"]["track"] = (entry.path().parent_path() / j["viewer"]["track"].get<std::string>()).string();
         const fs::path small = write_text(dir, entry.path().filename().string(), j.dump());
         const fs::path out = dir / ("out_" + entry.path().stem().string());
-        const auto r = run_cli("-q run " + small.string() + " -o " + out.string());
+        const auto r = run_cli_gl("-q run " + small.string() + " -o " + out.string());
         EXPECT_EQ(r.code, 0) << entry.path() << ": " << r.out;
         EXPECT_TRUE(fs::exists(out / "report.html")) << entry.path();
     }

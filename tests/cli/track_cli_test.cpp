@@ -20,6 +20,7 @@
 namespace fs = std::filesystem;
 using compdisp::test_util::contains;
 using compdisp::test_util::run_cli;
+using compdisp::test_util::run_cli_gl;
 using compdisp::test_util::write_text;
 using compdisp::test_util::expect_bad_input;
 
@@ -58,7 +59,7 @@ TEST(TrackCli, MultiplanarRendersAlongAUdpStreamFromTrackSend) {
     // The sender loops the track (2 s in all), so the receiver sees it whenever it comes up.
     compdisp::test_util::CliResult sent;
     std::thread sender([&] { sent = run_cli("-q track-send " + track.string() + " --port " + std::to_string(port) + " --loops 6"); });
-    const auto r = run_cli("-q multiplanar builtin:depths --display " + display.string() + " --track udp://127.0.0.1:" +
+    const auto r = run_cli_gl("-q multiplanar builtin:depths --display " + display.string() + " --track udp://127.0.0.1:" +
                            std::to_string(port) + " --track-samples 6 --track-timeout 20 -o " + (dir / "out").string());
     sender.join();
     ASSERT_EQ(r.code, 0) << r.out;
