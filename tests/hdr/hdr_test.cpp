@@ -239,6 +239,26 @@ TEST(HdrLcd, RowEncoderMatchesEncodeAtEveryBoundary) {
     EXPECT_TRUE(LcdEncoder(deep).has_fine());
 }
 
+// Values whose LCD code in `r` differs from encode(clamp(Y / B, leak, 1)),
+// B the upsampled backlight: the fused pass against the scalar definition.
+int codes_unlike_the_encoder(const HdrDisplay& d, const DualModulation& dm, const Image& target, const FrameResult& r) {
+    const Image B = dm.backlight_image(r.backlight_grid);
+    const LcdEncoder enc(d.lcd);
+    const float leak = float(d.lcd.leakage), peak = float(d.backlight.peak_nits);
+    int mismatches = 0;
+    for (int y = 0; y < target.height(); ++y)
+        for (int x = 0; x < target.width(); ++x) {
+            const float b = B.at(x, y, 0);
+            const float ib = b > 0.0f ? 1.0f / b : 1e30f;
+            for (int c = 0; c < target.channels(); ++c) {
+                const float T = std::min(std::max(target.at(x, y, c), 0.0f), peak) * ib;
+                const float u = (std::min(std::max(T, leak), 1.0f) - leak) * (1.0f / (1.0f - leak));
+                mismatches += r.lcd.at(x, y, c) != enc.encode(u);
+            }
+        }
+    return mismatches;
+}
+
 // The fused pass's LCD codes (vectorized where the CPU allows) are encode() of
 // clamp(Y / B, leak, 1) with B the upsampled backlight, value by value.
 TEST(HdrCompensate, CodesAreTheEncoderOfTheCompensation) {
@@ -251,21 +271,7 @@ TEST(HdrCompensate, CodesAreTheEncoderOfTheCompensation) {
         LedFrame leds = dm.solve(target, p);
         dm.finalize(leds);
         const FrameResult r = dm.compensate(target, leds);
-        const Image B = dm.backlight_image(r.backlight_grid);
-        const LcdEncoder enc(d.lcd);
-        const float leak = float(d.lcd.leakage), peak = float(d.backlight.peak_nits);
-        int mismatches = 0;
-        for (int y = 0; y < 64; ++y)
-            for (int x = 0; x < 96; ++x) {
-                const float b = B.at(x, y, 0);
-                const float ib = b > 0.0f ? 1.0f / b : 1e30f;
-                for (int c = 0; c < 3; ++c) {
-                    const float T = std::min(std::max(target.at(x, y, c), 0.0f), peak) * ib;
-                    const float u = (std::min(std::max(T, leak), 1.0f) - leak) * (1.0f / (1.0f - leak));
-                    mismatches += r.lcd.at(x, y, c) != enc.encode(u);
-                }
-            }
-        EXPECT_EQ(mismatches, 0) << method_name(m);
+        EXPECT_EQ(codes_unlike_the_encoder(d, dm, target, r), 0) << method_name(m);
     }
 }
 
@@ -281,7 +287,6 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
                                              grid_px);
         const HdrDisplay d = display_from(json);
         const DualModulation dm(d);
-        const LcdEncoder enc(d.lcd);
         const Image rgb = hdr_sunlit_scene(203, 48);
         Image grey(203, 48, 1);
         grey.set_nits_per_unit(1.0f);
@@ -296,20 +301,7 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
                 const Image again = dm.simulate(leds, r.lcd);
                 EXPECT_TRUE(std::equal(again.values().begin(), again.values().end(), r.perceived.values().begin()))
                     << method_name(m) << " grid " << grid_px << " channels " << target->channels();
-                const Image B = dm.backlight_image(r.backlight_grid);
-                const float leak = float(d.lcd.leakage), peak = float(d.backlight.peak_nits);
-                int mismatches = 0;
-                for (int y = 0; y < 48; ++y)
-                    for (int x = 0; x < 203; ++x) {
-                        const float b = B.at(x, y, 0);
-                        const float ib = b > 0.0f ? 1.0f / b : 1e30f;
-                        for (int c = 0; c < target->channels(); ++c) {
-                            const float T = std::min(std::max(target->at(x, y, c), 0.0f), peak) * ib;
-                            const float u = (std::min(std::max(T, leak), 1.0f) - leak) * (1.0f / (1.0f - leak));
-                            mismatches += r.lcd.at(x, y, c) != enc.encode(u);
-                        }
-                    }
-                EXPECT_EQ(mismatches, 0) << method_name(m) << " grid " << grid_px;
+                EXPECT_EQ(codes_unlike_the_encoder(d, dm, *target, r), 0) << method_name(m) << " grid " << grid_px;
             }
     }
 }
