@@ -1,4 +1,4 @@
-#include "apps/compdisp/viewer_options.h"
+#include "apps/compdisp/view_dependent_command.h"
 
 #include <cstdio>
 #include <vector>
@@ -40,6 +40,34 @@ render::ViewerOverride viewer_override(const ViewerArgs& a) {
     }
     o.track_source = a.track;
     return o;
+}
+
+CLI::App* add_view_dependent_command(CLI::App& app, const std::string& name, const std::string& description,
+                                     const std::string& type, const std::string& default_scene, ViewDependentArgs& a) {
+    auto* cmd = app.add_subcommand(name, description);
+    cmd->add_option("scene", a.scene, "Scene: JSON description, OBJ mesh, or builtin:depths / builtin:checker_room (default: " +
+                                          default_scene + ")");
+    cmd->add_option("-d,--display", a.display, "Display description (JSON, \"type\": \"" + type + "\")")->required();
+    cmd->add_option("-o,--output", a.output, "Output directory")->required();
+    add_viewer_options(*cmd, a.viewer);
+    cmd->add_flag("-f,--force", a.force, "Replace a non-empty output directory");
+    return cmd;
+}
+
+void run_view_dependent_command(const ViewDependentArgs& a, const std::string& command, const std::string& type,
+                                const GlobalOptions& global, const ViewDependentRun& run) {
+    const Config config = Config::load(a.display);
+    const std::string found = config.root().require_string("type");
+    if (found != type) config.root().fail("type", "\"" + type + "\"", "\"" + found + "\"", "not a " + command + " display");
+    const render::ViewerOverride viewer = viewer_override(a.viewer);
+    OutputDir out(a.output, a.force);
+    Report report(command + ": " + a.display);
+    report.meta()["command"] = command;
+    report.meta()["display_file"] = a.display;
+    ProgressReporter progress(global.progress_style());
+    run(config, a.scene.empty() ? std::nullopt : std::optional<std::filesystem::path>(a.scene), viewer, out, report,
+        progress.callback());
+    finish_output(&config, report, out, progress, global);
 }
 
 }  // namespace compdisp::cli
