@@ -103,8 +103,7 @@ TEST(BitdepthCli, BadInputIsOneErrorAndNoOutput) {
     fs::create_directories(dir / "mixed");
     write_content(dir / "mixed", "a.png", 32, 4);
     write_content(dir / "mixed", "b.png", 16, 4);
-    struct Case { std::string args, expect; };
-    const std::vector<Case> cases = {
+    const std::vector<BadInputCase> cases = {
         {"bitdepth --panel-bits 10", "/content/bits: the content must have more bits than the panel; allowed: an integer in [11, 16]"},
         {"bitdepth --display " + (dir / "window.json").string(), "window.json: /method/window: value out of range; allowed: an integer in [1, 8]; found: 12"},
         {"bitdepth --display " + (dir / "phases.json").string(), "/method/phases: value out of range; allowed: an integer in [1, 8]; found: 9"},
@@ -114,11 +113,5 @@ TEST(BitdepthCli, BadInputIsOneErrorAndNoOutput) {
         {"bitdepth --method magic", "--method: unknown method; allowed: rounding, temporal"},
         {"bitdepth " + (dir / "mixed").string(), "b.png: size: image size or channel count differs"},
     };
-    for (const auto& c : cases) {
-        const auto out = dir / "out";
-        const Result r = run(c.args + " -o " + out.string());
-        EXPECT_EQ(r.code, 2) << c.args << "\n" << r.out;
-        EXPECT_TRUE(contains(r.out, c.expect)) << "expected: " << c.expect << "\ngot: " << r.out;
-        EXPECT_FALSE(fs::exists(out)) << c.args;
-    }
+    expect_bad_inputs(cases, dir / "out");
 }

@@ -99,6 +99,20 @@ inline nlohmann::json report(const std::filesystem::path& out) {
     std::ifstream in(out / "report.json");
     return nlohmann::json::parse(in);
 }
+
+// Bad-input cases of one command each: `args` (the output option is added)
+// must exit with 2, print `expect`, and leave no output directory `out`.
+struct BadInputCase {
+    std::string args, expect;
+};
+inline void expect_bad_inputs(const std::vector<BadInputCase>& cases, const std::filesystem::path& out) {
+    for (const auto& c : cases) {
+        const Result r = run(c.args + " -o " + out.string());
+        EXPECT_EQ(r.code, 2) << c.args << "\n" << r.out;
+        EXPECT_TRUE(contains(r.out, c.expect)) << "expected: " << c.expect << "\ngot: " << r.out;
+        EXPECT_FALSE(std::filesystem::exists(out)) << c.args;
+    }
+}
 }  // namespace family_cli
 
 }  // namespace compdisp::test_util

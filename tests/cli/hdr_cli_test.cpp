@@ -189,8 +189,7 @@ TEST(HdrCli, BadInputIsOneErrorAndNoOutput) {
     write_bytes(dir / "cm_apply.json", small_display("", R"(, "content_mapping": {"apply": "sometimes"})"));
     write_bytes(dir / "cm_black.json", small_display("", R"(, "content_mapping": {"apply": "always", "black_nits": 5000})"));
     const std::string d = " --display " + (dir / "d.json").string();
-    struct Case { std::string args, expect; };
-    const std::vector<Case> cases = {
+    const std::vector<BadInputCase> cases = {
         {"hdr " + (dir / "negative.exr").string() + d, "negative.exr: pixel (7, 3): negative luminance in the content; allowed: finite luminance >= 0 cd/m²; found: -0.5"},
         {"hdr " + (dir / "nan.exr").string() + d, "nan.exr"},
         {"hdr " + (dir / "nan.exr").string() + d, "NaN"},
@@ -206,11 +205,5 @@ TEST(HdrCli, BadInputIsOneErrorAndNoOutput) {
         {"hdr --display " + (dir / "cm_apply.json").string(), "/content_mapping/apply"},
         {"hdr --display " + (dir / "cm_black.json").string(), "cm_black.json: /content_mapping/black_nits: content mapping range is empty"},
     };
-    for (const auto& c : cases) {
-        const auto out = dir / "out";
-        const Result r = run(c.args + " -o " + out.string());
-        EXPECT_EQ(r.code, 2) << c.args << "\n" << r.out;
-        EXPECT_TRUE(contains(r.out, c.expect)) << "expected: " << c.expect << "\ngot: " << r.out;
-        EXPECT_FALSE(fs::exists(out)) << c.args;
-    }
+    expect_bad_inputs(cases, dir / "out");
 }

@@ -119,9 +119,8 @@ TEST(TonemapCli, BadInputIsOneErrorAndNoOutput) {
     write_bytes(dir / "typo.json", R"({"type": "tonemap", "operator": {"name": "hable", "contrast_enhancement": 2}})");
     CodeImage png(8, 8, 3, 8);
     write_png(dir / "ldr.png", png);
-    struct Case { std::string args, expect; };
     const std::string g = good.string() + " ";
-    const std::vector<Case> cases = {
+    const std::vector<BadInputCase> cases = {
         {"tonemap " + negative.string(), "negative.exr: pixel (5, 7) channel 2: negative luminance; allowed: finite values >= 0"},
         {"tonemap " + nan.string(), "nan.exr"},
         {"tonemap " + inf.string(), "inf.exr"},
@@ -139,11 +138,5 @@ TEST(TonemapCli, BadInputIsOneErrorAndNoOutput) {
         {"run " + (dir / "black.json").string() + " " + good.string(), "/display/black_nits: the black level must be below the peak"},
         {"run " + (dir / "op.json").string(), "/operator/name: unknown tone-mapping operator"},
     };
-    for (const auto& c : cases) {
-        const auto out = dir / "out";
-        const Result r = run(c.args + " -o " + out.string());
-        EXPECT_EQ(r.code, 2) << c.args << "\n" << r.out;
-        EXPECT_TRUE(contains(r.out, c.expect)) << "expected: " << c.expect << "\ngot: " << r.out;
-        EXPECT_FALSE(fs::exists(out)) << c.args;
-    }
+    expect_bad_inputs(cases, dir / "out");
 }
