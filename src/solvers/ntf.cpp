@@ -105,8 +105,7 @@ std::vector<float> OperatorFactorModel::reconstruct(const Factors& f) const {
     return l;
 }
 
-ResidualNorm OperatorFactorModel::error(const Factors& f, float target_scale) const {
-    const auto l = reconstruct(f);
+ResidualNorm OperatorFactorModel::residual(const std::vector<float>& l, float target_scale) const {
     ResidualNorm n;
     for (std::size_t r = 0; r < l.size(); ++r) {
         const double d = double(target_scale) * target_[r] - l[r];
@@ -114,6 +113,10 @@ ResidualNorm OperatorFactorModel::error(const Factors& f, float target_scale) co
         n.rows += weights_[r];
     }
     return n;
+}
+
+ResidualNorm OperatorFactorModel::error(const Factors& f, float target_scale) const {
+    return residual(reconstruct(f), target_scale);
 }
 
 ResidualNorm OperatorFactorModel::update_terms(int k, const Factors& f, float target_scale,
@@ -134,13 +137,7 @@ ResidualNorm OperatorFactorModel::update_terms(int k, const Factors& f, float ta
         ops_[k]->apply_adjoint(yn, numerator[m]);
         ops_[k]->apply_adjoint(yd, denominator[m]);
     }
-    ResidualNorm n;
-    for (std::size_t r = 0; r < l.size(); ++r) {
-        const double d = double(target_scale) * target_[r] - l[r];
-        n.sum_squares += weights_[r] * d * d;
-        n.rows += weights_[r];
-    }
-    return n;
+    return residual(l, target_scale);
 }
 
 }  // namespace compdisp::solvers

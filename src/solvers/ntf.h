@@ -83,6 +83,8 @@ public:
 
 private:
     std::vector<std::vector<float>> samples(const Factors& f) const;  // P_k f_k^m, [m*K + k]
+    // The weighted squared error of a reconstruction against the scaled target.
+    ResidualNorm residual(const std::vector<float>& l, float target_scale) const;
     std::vector<const LinearOperator*> ops_;
     int frames_;
     std::vector<float> target_, weights_;
