@@ -19,6 +19,21 @@ HeadTrack::HeadTrack(std::vector<HeadSample> samples) : samples_(std::move(sampl
 }
 
 namespace {
+// A tracker's quaternion (w, x, y, z): finite and of unit length within 1e-3
+// (the UDP packets' rule), normalized; else a UserError at `where`.
+Eigen::Quaterniond unit_quaternion(double w, double x, double y, double z, const std::string& file,
+                                   const std::string& where) {
+    const Eigen::Quaterniond q(w, x, y, z);
+    if (!q.coeffs().allFinite() || std::abs(q.norm() - 1.0) > 1e-3)
+        throw_user_error(file, where, "a unit quaternion w, x, y, z (norm 1 within 1e-3)",
+                         fmt::format("[{}, {}, {}, {}]", w, x, y, z), "bad head-track orientation");
+    return q.normalized();
+}
+
+bool all_numbers(const nlohmann::json& a, std::size_t n) {
+    return a.is_array() && a.size() == n && std::all_of(a.begin(), a.end(), [](auto& x) { return x.is_number(); });
+}
+
 HeadTrack checked(std::vector<HeadSample> s, const std::string& file, const std::vector<std::string>& where) {
     if (s.empty()) throw_user_error(file, "samples", "at least one sample (t, x, y, z)", "none", "empty head track");
     for (std::size_t i = 0; i < s.size(); ++i) {
@@ -60,17 +75,23 @@ HeadTrack HeadTrack::load(const std::filesystem::path& path) {
             const auto& e = (*arr)[i];
             const std::string at = fmt::format("{}/{}", base, i);
             HeadSample s;
-            if (e.is_array() && e.size() == 4 && std::all_of(e.begin(), e.end(), [](auto& x) { return x.is_number(); })) {
+            const auto q = [&](const nlohmann::json& a, std::size_t first, const std::string& field) {
+                return unit_quaternion(a[first].get<double>(), a[first + 1].get<double>(), a[first + 2].get<double>(),
+                                       a[first + 3].get<double>(), file, field);
+            };
+            if (all_numbers(e, 4) || all_numbers(e, 8)) {
                 s.t = e[0].get<double>();
                 s.eye = Vec3(e[1].get<double>(), e[2].get<double>(), e[3].get<double>());
+                if (e.size() == 8) s.orientation = q(e, 4, at);
             } else if (e.is_object() && e.contains("t") && e["t"].is_number() && e.contains("eye") &&
-                       e["eye"].is_array() && e["eye"].size() == 3 &&
-                       std::all_of(e["eye"].begin(), e["eye"].end(), [](auto& x) { return x.is_number(); })) {
+                       all_numbers(e["eye"], 3) && (!e.contains("orientation") || all_numbers(e["orientation"], 4))) {
                 s.t = e["t"].get<double>();
                 s.eye = Vec3(e["eye"][0].get<double>(), e["eye"][1].get<double>(), e["eye"][2].get<double>());
+                if (e.contains("orientation")) s.orientation = q(e["orientation"], 0, at + "/orientation");
             } else {
-                throw_user_error(file, at, "[t, x, y, z] or {\"t\": s, \"eye\": [x, y, z]}", e.dump().substr(0, 60),
-                                 "bad head-track sample");
+                throw_user_error(file, at,
+                                 "[t, x, y, z (, qw, qx, qy, qz)] or {\"t\": s, \"eye\": [x, y, z], \"orientation\": [w, x, y, z]}",
+                                 e.dump().substr(0, 60), "bad head-track sample");
             }
             samples.push_back(s);
             where.push_back(at);
@@ -85,7 +106,7 @@ HeadTrack HeadTrack::load(const std::filesystem::path& path) {
             if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
             std::replace(line.begin(), line.end(), ',', ' ');
             std::istringstream fields(line);
-            double v[4];
+            double v[8];
             int n = 0;
             std::string tok;
             bool numeric = true;
@@ -93,15 +114,18 @@ HeadTrack HeadTrack::load(const std::filesystem::path& path) {
                 char* endp = nullptr;
                 const double x = std::strtod(tok.c_str(), &endp);
                 if (endp == tok.c_str() || *endp != '\0') numeric = false;
-                if (n < 4) v[n] = x;
+                if (n < 8) v[n] = x;
                 ++n;
             }
             if (!numeric && samples.empty() && where.empty()) continue;  // a header line
-            if (!numeric || n != 4)
-                throw_user_error(file, fmt::format("line {}", row), "4 numbers: t, x, y, z", line.substr(0, 60),
-                                 "bad head-track row");
-            samples.push_back({v[0], Vec3(v[1], v[2], v[3])});
-            where.push_back(fmt::format("line {}", row));
+            const std::string at = fmt::format("line {}", row);
+            if (!numeric || (n != 4 && n != 8))
+                throw_user_error(file, at, "4 numbers t, x, y, z, or 8 with the orientation qw, qx, qy, qz",
+                                 line.substr(0, 60), "bad head-track row");
+            HeadSample s(v[0], Vec3(v[1], v[2], v[3]));
+            if (n == 8) s.orientation = unit_quaternion(v[4], v[5], v[6], v[7], file, at);
+            samples.push_back(s);
+            where.push_back(at);
         }
     }
     return checked(std::move(samples), file, where);
@@ -114,9 +138,25 @@ HeadTrack HeadTrack::orbit(const Vec3& center, double radius, double height, dou
     for (int i = 0; i < frames; ++i) {
         const double f = frames == 1 ? 0.0 : double(i) / (frames - 1);
         const double a = (f - 0.5) * arc_degrees * std::numbers::pi / 180;
-        s.push_back({f * duration, center + Vec3(radius * std::sin(a), height, radius * std::cos(a))});
+        s.push_back({f * duration, center + Vec3(radius * std::sin(a), height, radius * std::cos(a)),
+                     Eigen::Quaterniond(Eigen::AngleAxisd(a, Vec3::UnitY()))});
     }
     if (frames == 1) return HeadTrack(s);
+    return HeadTrack(std::move(s));
+}
+
+HeadTrack HeadTrack::with_eye_offset(const Vec3& offset, const std::string& source, const std::string& field) const {
+    std::vector<HeadSample> s = samples_;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        if (!s[i].orientation)
+            throw_user_error(source, field, "a head track with an orientation in every sample",
+                             fmt::format("sample {} (t = {} s) without one", i, s[i].t),
+                             "an eye offset needs the tracker's orientation");
+        // Interpolating and predicting the offset eyes (not the poses) is the
+        // chord of the turn between two samples: for a 10 cm offset and 10°
+        // between samples it is 0.4 mm off the arc.
+        s[i].eye += *s[i].orientation * offset;
+    }
     return HeadTrack(std::move(s));
 }
 

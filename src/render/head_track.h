@@ -4,16 +4,26 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "render/camera.h"
 
 namespace compdisp::render {
 
 struct HeadSample {
+    HeadSample() = default;
+    HeadSample(double time, const Vec3& position, std::optional<Eigen::Quaterniond> pose = std::nullopt)
+        : t(time), eye(position), orientation(pose) {}
+
     double t = 0;  // seconds
-    Vec3 eye{0, 0, 0};
+    Vec3 eye{0, 0, 0};  // the tracked position (the eye, unless an eye offset places the eye relative to it)
+    // The tracker's orientation (head to display coordinates; in the head's
+    // frame +x is right, +y up, −z forward), when it reports one.
+    std::optional<Eigen::Quaterniond> orientation;
 };
 
 class HeadTrack {
@@ -21,15 +31,24 @@ public:
     HeadTrack() = default;
     explicit HeadTrack(std::vector<HeadSample> samples);  // sorted by strictly increasing t
 
-    // CSV: a row per sample "t,x,y,z" (a header line is allowed; '#' starts a
-    // comment). JSON: {"samples": [{"t": 0, "eye": [x, y, z]}, ...]} or
-    // [[t, x, y, z], ...]. Throws UserError naming the file, the row or JSON
-    // path, and the rule (4 numbers, finite, increasing time).
+    // CSV: a row per sample "t,x,y,z" or "t,x,y,z,qw,qx,qy,qz" (a header line
+    // is allowed; '#' starts a comment). JSON: {"samples": [{"t": 0, "eye":
+    // [x, y, z], "orientation": [w, x, y, z]}, ...]} (orientation optional) or
+    // [[t, x, y, z (, qw, qx, qy, qz)], ...]. Throws UserError naming the file,
+    // the row or JSON path, and the rule (4 or 8 numbers, finite, a unit
+    // quaternion within 1e-3, increasing time).
     static HeadTrack load(const std::filesystem::path& path);
     // A scripted orbit around `center` in the horizontal plane at `height`
-    // above it: `frames` samples over `duration` seconds, starting at angle 0 (+z).
+    // above it: `frames` samples over `duration` seconds, sweeping `arc_degrees`
+    // centred on +z; the head faces the centre's axis (its −z forward, +y up).
     static HeadTrack orbit(const Vec3& center, double radius, double height, double arc_degrees, double duration,
                            int frames);
+
+    // The eye of each sample at `offset` (metres) in the tracker's frame:
+    // eye + orientation · offset. For trackers that report a point on the head
+    // (a marker, the headset) rather than the eye. Throws UserError naming
+    // `source` and `field` when a sample has no orientation.
+    HeadTrack with_eye_offset(const Vec3& offset, const std::string& source, const std::string& field) const;
 
     const std::vector<HeadSample>& samples() const { return samples_; }
     bool empty() const { return samples_.empty(); }

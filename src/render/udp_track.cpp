@@ -193,7 +193,9 @@ void UdpHeadReceiver::loop() {
                 const std::uint32_t gap = packet->sequence - packets_.back().sequence - 1u;
                 if (gap < 1000000u) counts_.lost += gap;
             }
-            samples_.push_back({t, packet->eye});
+            HeadSample sample(t, packet->eye);
+            if (const auto& q = packet->orientation) sample.orientation = Eigen::Quaterniond((*q)[0], (*q)[1], (*q)[2], (*q)[3]);
+            samples_.push_back(sample);
             packets_.push_back(*packet);
             ++counts_.accepted;
             const double offset = arrival - t;
@@ -303,6 +305,7 @@ std::size_t replay_track(UdpHeadSender& sender, const HeadTrack& track, double s
             p.sequence = first_sequence + std::uint32_t(sent);
             p.timestamp_us = std::llround(t * 1e6);
             p.eye = s[i].eye;
+            if (const auto& q = s[i].orientation) p.orientation = std::array<double, 4>{q->w(), q->x(), q->y(), q->z()};
             sender.send(p);
             ++sent;
         }

@@ -11,17 +11,27 @@
 namespace compdisp::render {
 
 std::vector<HeadSample> ViewerSettings::frames() const {
-    if (eye) return {{0.0, *eye}};
-    if (track->samples().size() == 1) return {track->samples().front()};
+    if (eye) return {HeadSample(0.0, *eye)};
+    const HeadTrack eyes = eye_offset.isZero() ? *track : track->with_eye_offset(eye_offset, track_source, eye_offset_field);
+    if (eyes.samples().size() == 1) return {eyes.samples().front()};
     std::vector<HeadSample> out;
     for (int i = 0; i < max_frames; ++i) {
-        const double t = track->start() + i / fps;
-        if (t > track->end() + 1e-9) break;
+        const double t = eyes.start() + i / fps;
+        if (t > eyes.end() + 1e-9) break;
         // The frame shown at t is rendered from what the tracker reported by t,
         // predicted over the latency to when it reaches the eye.
-        out.push_back({t, track->predict(t, latency_ms / 1000.0)});
+        out.emplace_back(t, eyes.predict(t, latency_ms / 1000.0));
     }
     return out;
+}
+
+void ViewerSettings::check_eye_offset() const {
+    if (eye_offset.isZero()) return;
+    if (!track)
+        throw_user_error("", eye_offset_field, "[0, 0, 0] with a fixed eye (an offset needs a tracked orientation)",
+                         fmt::format("[{}, {}, {}]", eye_offset.x(), eye_offset.y(), eye_offset.z()),
+                         "an eye offset needs a head track with orientations");
+    (void)track->with_eye_offset(eye_offset, track_source, eye_offset_field);
 }
 
 void ViewerSettings::use_eye(const Vec3& e, const std::string& field) {
@@ -41,6 +51,7 @@ void ViewerSettings::use_track(HeadTrack t, const std::string& source, const std
 void ViewerSettings::apply(const ViewerOverride& o) {
     if (o.eye) use_eye(*o.eye);
     else if (o.track) use_track(*o.track, o.track_source);
+    check_eye_offset();
 }
 
 ViewerSettings parse_viewer(const ConfigNode& v, const ViewerDefaults& defaults) {
@@ -52,6 +63,9 @@ ViewerSettings parse_viewer(const ConfigNode& v, const ViewerDefaults& defaults)
     s.fps = v.number("fps", s.fps, {1, 1000});
     s.latency_ms = v.number("latency_ms", s.latency_ms, {0, 1000});
     s.max_frames = v.integer("max_frames", s.max_frames, 1, 100000);
+    const std::vector<double> offset = v.numbers("eye_offset", {0, 0, 0}, 3, {-1, 1});
+    s.eye_offset = Vec3(offset[0], offset[1], offset[2]);
+    s.eye_offset_field = v.path_of("eye_offset");
     if (v.has("track")) {
         s.track = HeadTrack::load(v.file_path("track"));
         s.track_source = v.file_path("track").string();
@@ -69,6 +83,7 @@ ViewerSettings parse_viewer(const ConfigNode& v, const ViewerDefaults& defaults)
         s.eye = Vec3(e[0], e[1], e[2]);
         s.source_field = v.path_of("eye");
     }
+    s.check_eye_offset();
     return s;
 }
 

@@ -30,17 +30,24 @@ struct ViewerSettings {
     double fps = 30;                         // frames per second rendered along a track, [1, 1000]
     double latency_ms = 0;                   // tracker-to-display latency the eye is predicted over, [0, 1000]
     int max_frames = 120;                    // cap on frames along a track, [1, 100000]
+    Vec3 eye_offset{0, 0, 0};                // the eye in the tracker's frame, m; non-zero needs orientations
+    std::string eye_offset_field;            // its JSON path, named in messages
     std::string source_field;                // JSON path (or --eye / --track) named in messages
 
     // The eye of every frame to render: the fixed eye; a track's only sample;
     // or the track from its start at 1/fps steps up to its end (at most
     // max_frames), each predicted from what the tracker had reported by then.
+    // With an eye offset the track's samples are first moved to the eye.
     std::vector<HeadSample> frames() const;
 
     // Command-line overrides replace whatever the description gave.
     void use_eye(const Vec3& e, const std::string& field = "--eye");
     void use_track(HeadTrack t, const std::string& source, const std::string& field = "--track");
     void apply(const ViewerOverride& o);
+
+    // A UserError unless the eye offset is zero or the track has an
+    // orientation in every sample.
+    void check_eye_offset() const;
 };
 
 // Where the eye is when the description says nothing, and the orbit's
@@ -54,7 +61,8 @@ struct ViewerDefaults {
 
 // Reads `viewer` ({"eye": [...]} | {"track": FILE} | {"orbit": {"radius",
 // "height", "arc_deg", "duration", "frames"}}, plus "fps", "latency_ms",
-// "max_frames"). More than one source is a UserError naming the object.
+// "max_frames", "eye_offset"). More than one source is a UserError naming the
+// object; so is an eye offset without a track that has orientations.
 ViewerSettings parse_viewer(const ConfigNode& viewer, const ViewerDefaults& defaults);
 
 // An eye given on the command line as "X,Y,Z": three finite numbers, else a

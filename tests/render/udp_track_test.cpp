@@ -16,7 +16,11 @@ using namespace compdisp::render;
 namespace {
 HeadTrack linear_track(int n, double dt, const Vec3& start, const Vec3& velocity) {
     std::vector<HeadSample> s;
-    for (int i = 0; i < n; ++i) s.push_back({1.5 + i * dt, start + velocity * (i * dt)});
+    for (int i = 0; i < n; ++i) {
+        s.emplace_back(1.5 + i * dt, start + velocity * (i * dt));
+        // Some samples turn the head (a tracker may report the pose only now and then).
+        if (i % 4 == 0) s.back().orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.01 * i, Vec3(0.6, 0.8, 0)));
+    }
     return HeadTrack(std::move(s));
 }
 }  // namespace
@@ -116,6 +120,11 @@ TEST(UdpStream, LoopbackRoundTripFromASenderThread) {
     for (std::size_t i = 0; i < 40; ++i) {
         EXPECT_NEAR(got.samples()[i].t, sent.samples()[i].t, 0.5e-6);  // microsecond timestamps
         EXPECT_EQ(got.samples()[i].eye, sent.samples()[i].eye);        // doubles travel exactly
+        // Every 4th sample carries the tracker's orientation, exactly.
+        ASSERT_EQ(bool(got.samples()[i].orientation), i % 4 == 0) << i;
+        if (i % 4 == 0) {
+            EXPECT_EQ(got.samples()[i].orientation->coeffs(), sent.samples()[i].orientation->coeffs()) << i;
+        }
     }
     const ReceiverCounts c = rx.counts();
     EXPECT_EQ(c.accepted, 40u);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "../core/test_util.h"
 #include "core/config.h"
 #include "core/error.h"
 #include "render/viewer.h"
@@ -12,6 +13,15 @@ namespace compdisp::render {
 namespace {
 
 const ViewerDefaults kDefaults{.eye = Vec3(1, 2, 3), .orbit_center = Vec3(0, 0.5, 0), .orbit_radius = 2, .orbit_height = 0.25};
+
+std::string fmt_rows(const std::vector<std::vector<double>>& rows) {
+    std::string out = "t,x,y,z,qw,qx,qy,qz\n";
+    for (const auto& r : rows) {
+        for (std::size_t i = 0; i < r.size(); ++i) out += (i ? "," : "") + std::to_string(r[i]);
+        out += "\n";
+    }
+    return out;
+}
 
 ViewerSettings parse(const std::string& viewer_json) {
     const Config c = Config::parse(R"({"viewer": )" + viewer_json + "}", "display.json");
@@ -101,6 +111,101 @@ TEST(Viewer, BadViewersNameTheFieldAndTheRange) {
         FAIL() << "negative orbit radius accepted";
     } catch (const UserError& e) {
         EXPECT_EQ(e.where().field, "/viewer/orbit/radius");
+    }
+}
+
+TEST(Viewer, OrbitFacesItsCentreAndAnEyeOffsetTurnsWithTheHead) {
+    // The orbit's head looks at the centre's vertical axis (its -z forward);
+    // an eye 4 cm to the right and 8 cm ahead of the tracked point moves with
+    // the head: p + R(q)·(0.04, 0, -0.08) at every sample.
+    const ViewerSettings plain = parse(R"({"orbit": {"arc_deg": 120, "frames": 4}})");
+    const ViewerSettings offset = parse(R"({"orbit": {"arc_deg": 120, "frames": 4}, "eye_offset": [0.04, 0, -0.08]})");
+    EXPECT_EQ(offset.eye_offset_field, "/viewer/eye_offset");
+    const auto& samples = plain.track->samples();
+    ASSERT_EQ(samples.size(), 4u);
+    for (const HeadSample& s : samples) {
+        ASSERT_TRUE(s.orientation);
+        const Vec3 forward = *s.orientation * Vec3(0, 0, -1);
+        const Vec3 to_axis = Vec3(0, 0.5, 0) - Vec3(s.eye.x(), 0.5, s.eye.z());
+        EXPECT_NEAR((forward - to_axis.normalized()).norm(), 0, 1e-12) << s.t;
+        EXPECT_NEAR((*s.orientation * Vec3(0, 1, 0) - Vec3(0, 1, 0)).norm(), 0, 1e-12) << s.t;
+    }
+    const auto a = plain.frames(), b = offset.frames();
+    ASSERT_EQ(a.size(), b.size());
+    // Frames at the sample times (every 2/3 s at 30 fps = every 20th frame).
+    for (std::size_t k = 0; k < 4; ++k) {
+        const HeadSample& s = samples[k];
+        const std::size_t f = 20 * k;
+        ASSERT_NEAR(a[f].t, s.t, 1e-9);
+        const double yaw = std::atan2(s.eye.x(), s.eye.z());  // the orbit angle
+        const Vec3 expect = s.eye + Vec3(0.04 * std::cos(yaw) - 0.08 * std::sin(yaw), 0,
+                                         -0.04 * std::sin(yaw) - 0.08 * std::cos(yaw));
+        EXPECT_NEAR((b[f].eye - expect).norm(), 0, 1e-9) << k;
+        EXPECT_NEAR((b[f].eye - a[f].eye).norm(), std::hypot(0.04, 0.08), 1e-9) << k;
+    }
+}
+
+TEST(Viewer, TrackFilesCarryOrientationsAndEyeOffsetsNeedThem) {
+    const auto dir = test_util::fresh_temp_dir();
+    // CSV rows of 8 numbers; a quarter turn about +y (w = x·... = cos 45°, y = sin 45°).
+    const double c = std::sqrt(0.5);
+    test_util::write_bytes(dir / "pose.csv", fmt_rows({{0, 0, 1, 2, 1, 0, 0, 0}, {0.1, 0, 1, 2, c, 0, c, 0}}));
+    const HeadTrack t = HeadTrack::load(dir / "pose.csv");
+    ASSERT_TRUE(t.samples()[1].orientation);
+    EXPECT_NEAR((*t.samples()[1].orientation * Vec3(1, 0, 0) - Vec3(0, 0, -1)).norm(), 0, 1e-12);
+    const HeadTrack moved = t.with_eye_offset(Vec3(0.05, 0, 0), "pose.csv", "/viewer/eye_offset");
+    EXPECT_NEAR((moved.samples()[0].eye - Vec3(0.05, 1, 2)).norm(), 0, 1e-12);
+    EXPECT_NEAR((moved.samples()[1].eye - Vec3(0, 1, 1.95)).norm(), 0, 1e-12);
+    // JSON: objects with an optional orientation, and 8-number arrays.
+    test_util::write_bytes(dir / "pose.json", R"({"samples": [{"t": 0, "eye": [0, 1, 2], "orientation": [1, 0, 0, 0]},
+        {"t": 0.1, "eye": [0, 1, 2]}]})");
+    const HeadTrack j = HeadTrack::load(dir / "pose.json");
+    EXPECT_TRUE(j.samples()[0].orientation);
+    EXPECT_FALSE(j.samples()[1].orientation);
+    try {
+        (void)j.with_eye_offset(Vec3(0, 0, -0.1), "pose.json", "/viewer/eye_offset");
+        FAIL() << "an offset without the orientation accepted";
+    } catch (const UserError& e) {
+        EXPECT_EQ(e.where().file, "pose.json");
+        EXPECT_EQ(e.where().field, "/viewer/eye_offset");
+        EXPECT_NE(e.where().found.find("sample 1"), std::string::npos) << e.where().found;
+    }
+    test_util::write_bytes(dir / "arr.json", "[[0, 0, 1, 2, 0, 0, 1, 0], [0.1, 0, 1, 2, 0, 0, 1, 0]]");
+    EXPECT_TRUE(HeadTrack::load(dir / "arr.json").samples()[1].orientation);
+    // Bad orientations: not unit length, the wrong count of numbers.
+    const struct {
+        const char* name;
+        std::string text, field;
+    } bad[] = {
+        {"norm.csv", "0,0,1,2,1,0,0,0\n0.1,0,1,2,0.9,0,0,0\n", "line 2"},
+        {"count.csv", "0,0,1,2,1,0,0\n", "line 1"},
+        {"norm.json", R"({"samples": [{"t": 0, "eye": [0, 1, 2], "orientation": [2, 0, 0, 0]}]})", "/samples/0/orientation"},
+        {"count.json", "[[0, 0, 1, 2, 1, 0]]", "/0"},
+    };
+    for (const auto& b : bad) {
+        test_util::write_bytes(dir / b.name, b.text);
+        try {
+            (void)HeadTrack::load(dir / b.name);
+            FAIL() << b.name << " accepted";
+        } catch (const UserError& e) {
+            EXPECT_EQ(e.where().field, b.field) << b.name;
+            EXPECT_EQ(e.where().file, (dir / b.name).string()) << b.name;
+        }
+    }
+    // An eye offset with a fixed eye, in the description or after --eye.
+    try {
+        parse(R"({"eye": [0, 0, 1], "eye_offset": [0, 0, -0.1]})");
+        FAIL() << "an eye offset with a fixed eye accepted";
+    } catch (const UserError& e) {
+        EXPECT_EQ(e.where().field, "/viewer/eye_offset");
+    }
+    ViewerSettings v = parse(R"({"orbit": {}, "eye_offset": [0, 0, -0.1]})");
+    EXPECT_THROW(v.apply(ViewerOverride{Vec3(0, 0, 1), std::nullopt, ""}), UserError);
+    try {
+        parse(R"({"orbit": {}, "eye_offset": [0, 0, -1.5]})");
+        FAIL() << "a 1.5 m eye offset accepted";
+    } catch (const UserError& e) {
+        EXPECT_EQ(e.where().field, "/viewer/eye_offset/2");
     }
 }
 
