@@ -11,6 +11,7 @@
 namespace compdisp::render {
 
 std::vector<HeadSample> ViewerSettings::frames() const {
+    check_eye_offset();
     if (eye) return {HeadSample(0.0, *eye)};
     const HeadTrack eyes = eye_offset.isZero() ? *track : track->with_eye_offset(eye_offset, track_source, eye_offset_field);
     if (eyes.samples().size() == 1) return {eyes.samples().front()};
@@ -27,11 +28,16 @@ std::vector<HeadSample> ViewerSettings::frames() const {
 
 void ViewerSettings::check_eye_offset() const {
     if (eye_offset.isZero()) return;
+    const std::string found = fmt::format("[{}, {}, {}]", eye_offset.x(), eye_offset.y(), eye_offset.z());
     if (!track)
-        throw_user_error("", eye_offset_field, "[0, 0, 0] with a fixed eye (an offset needs a tracked orientation)",
-                         fmt::format("[{}, {}, {}]", eye_offset.x(), eye_offset.y(), eye_offset.z()),
-                         "an eye offset needs a head track with orientations");
-    (void)track->with_eye_offset(eye_offset, track_source, eye_offset_field);
+        throw_user_error(eye_offset_file, eye_offset_field, "[0, 0, 0] with a fixed eye (an offset needs a tracked orientation)",
+                         found, "an eye offset needs a head track with orientations");
+    const auto& samples = track->samples();
+    for (std::size_t i = 0; i < samples.size(); ++i)
+        if (!samples[i].orientation)
+            throw_user_error(eye_offset_file, eye_offset_field, "[0, 0, 0] with a track that has no orientations",
+                             fmt::format("{} with {} (sample {}, t = {} s, without one)", found, track_source, i, samples[i].t),
+                             "an eye offset needs the tracker's orientation in every sample");
 }
 
 void ViewerSettings::use_eye(const Vec3& e, const std::string& field) {
@@ -66,6 +72,7 @@ ViewerSettings parse_viewer(const ConfigNode& v, const ViewerDefaults& defaults)
     const std::vector<double> offset = v.numbers("eye_offset", {0, 0, 0}, 3, {-1, 1});
     s.eye_offset = Vec3(offset[0], offset[1], offset[2]);
     s.eye_offset_field = v.path_of("eye_offset");
+    s.eye_offset_file = v.source();
     if (v.has("track")) {
         s.track = HeadTrack::load(v.file_path("track"));
         s.track_source = v.file_path("track").string();
@@ -83,7 +90,6 @@ ViewerSettings parse_viewer(const ConfigNode& v, const ViewerDefaults& defaults)
         s.eye = Vec3(e[0], e[1], e[2]);
         s.source_field = v.path_of("eye");
     }
-    s.check_eye_offset();
     return s;
 }
 

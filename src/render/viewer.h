@@ -31,7 +31,8 @@ struct ViewerSettings {
     double latency_ms = 0;                   // tracker-to-display latency the eye is predicted over, [0, 1000]
     int max_frames = 120;                    // cap on frames along a track, [1, 100000]
     Vec3 eye_offset{0, 0, 0};                // the eye in the tracker's frame, m; non-zero needs orientations
-    std::string eye_offset_field;            // its JSON path, named in messages
+    std::string eye_offset_field;            // its JSON path and file, named in messages
+    std::string eye_offset_file;
     std::string source_field;                // JSON path (or --eye / --track) named in messages
 
     // The eye of every frame to render: the fixed eye; a track's only sample;
@@ -40,7 +41,8 @@ struct ViewerSettings {
     // With an eye offset the track's samples are first moved to the eye.
     std::vector<HeadSample> frames() const;
 
-    // Command-line overrides replace whatever the description gave.
+    // Command-line overrides replace whatever the description gave; then the
+    // eye offset is checked against the source.
     void use_eye(const Vec3& e, const std::string& field = "--eye");
     void use_track(HeadTrack t, const std::string& source, const std::string& field = "--track");
     void apply(const ViewerOverride& o);
@@ -62,7 +64,8 @@ struct ViewerDefaults {
 // Reads `viewer` ({"eye": [...]} | {"track": FILE} | {"orbit": {"radius",
 // "height", "arc_deg", "duration", "frames"}}, plus "fps", "latency_ms",
 // "max_frames", "eye_offset"). More than one source is a UserError naming the
-// object; so is an eye offset without a track that has orientations.
+// object. An eye offset is checked against the source by apply() and frames()
+// (a command-line track may bring the orientations).
 ViewerSettings parse_viewer(const ConfigNode& viewer, const ViewerDefaults& defaults);
 
 // An eye given on the command line as "X,Y,Z": three finite numbers, else a

@@ -107,5 +107,12 @@ TEST(MultiplanarCli, BadInputIsOneClearLine) {
     expect_bad_input("multiplanar --display " + cube + " --eye 1,2 -o " + out.string(), out, {"--eye", "X,Y,Z"});
     const std::string d5 = display("preset.json", R"({"type": "multiplanar", "preset": "torus"})");
     expect_bad_input("run " + d5 + " -o " + out.string(), out, {"preset.json", "/preset", "cube"});
+    // An eye offset needs the tracker's orientation: not with a fixed eye, nor a track without orientations.
+    const std::string d6 = display("offset.json", R"({"type": "multiplanar", "preset": "cube", "size": 0.3, "facet_pixels": 16,
+        "viewer": {"eye": [0.12, 0.25, 0.9], "eye_offset": [0.03, 0, -0.08]}})");
+    expect_bad_input("multiplanar --display " + d6 + " -o " + out.string(), out, {"offset.json", "/viewer/eye_offset", "[0, 0, 0]"});
+    const fs::path positions = write_text(dir, "positions.csv", "0,0.12,0.25,0.9\n0.1,0.13,0.25,0.9\n");
+    expect_bad_input("multiplanar --display " + d6 + " --track " + positions.string() + " -o " + out.string(), out,
+                     {"offset.json", "/viewer/eye_offset", "positions.csv (sample 0"});
     fs::remove_all(dir);
 }

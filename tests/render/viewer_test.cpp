@@ -194,13 +194,25 @@ TEST(Viewer, TrackFilesCarryOrientationsAndEyeOffsetsNeedThem) {
     }
     // An eye offset with a fixed eye, in the description or after --eye.
     try {
-        parse(R"({"eye": [0, 0, 1], "eye_offset": [0, 0, -0.1]})");
+        (void)parse(R"({"eye": [0, 0, 1], "eye_offset": [0, 0, -0.1]})").frames();
         FAIL() << "an eye offset with a fixed eye accepted";
     } catch (const UserError& e) {
+        EXPECT_EQ(e.where().file, "display.json");
         EXPECT_EQ(e.where().field, "/viewer/eye_offset");
     }
     ViewerSettings v = parse(R"({"orbit": {}, "eye_offset": [0, 0, -0.1]})");
     EXPECT_THROW(v.apply(ViewerOverride{Vec3(0, 0, 1), std::nullopt, ""}), UserError);
+    // A command-line track with orientations replaces the description's fixed eye.
+    ViewerSettings w = parse(R"({"eye": [0, 0, 1], "eye_offset": [0, 0, -0.1]})");
+    w.apply(ViewerOverride{std::nullopt, HeadTrack::load(dir / "pose.csv"), "pose.csv"});
+    EXPECT_NEAR((w.frames().front().eye - Vec3(0, 1, 1.9)).norm(), 0, 1e-12);
+    try {
+        w.apply(ViewerOverride{std::nullopt, j, "pose.json"});
+        FAIL() << "a track with a sample without orientation accepted";
+    } catch (const UserError& e) {
+        EXPECT_EQ(e.where().file, "display.json");
+        EXPECT_NE(e.where().found.find("pose.json (sample 1"), std::string::npos) << e.where().found;
+    }
     try {
         parse(R"({"orbit": {}, "eye_offset": [0, 0, -1.5]})");
         FAIL() << "a 1.5 m eye offset accepted";
