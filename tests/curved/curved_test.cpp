@@ -321,13 +321,13 @@ TEST(Tessellation, CylinderAndFisheyeDome) {
         std::string json;
         Vec3 eye;
         double min_psnr;
-        double max_dev_px;  // the fisheye dome misses the 1 px bound near its rim (docs/curved.md, known issues)
+        double max_dev_px;
     };
     for (const Named& n : std::vector<Named>{
              {R"({"surface": {"shape": "cylinder", "radius": 0.2, "height": 0.3}, "mapping": "cylindrical",
                  "texture": {"width": 256, "height": 64}, "viewer": {"eye": [0.1, 0.1, 0.8]}})", {0.1, 0.1, 0.8}, 30, 1.0},
              {R"({"surface": {"shape": "sphere", "radius": 0.5, "latitude_range_deg": [0, 90]}, "mapping": "fisheye",
-                 "view": "inside", "texture": {"width": 160, "height": 160}, "viewer": {"eye": [0.05, 0.1, 0.1]}})", {0.05, 0.1, 0.1}, 26, 2.5}}) {
+                 "view": "inside", "texture": {"width": 160, "height": 160}, "viewer": {"eye": [0.05, 0.1, 0.1]}})", {0.05, 0.1, 0.1}, 26, 1.0}}) {
         GlCase c{display(n.json), {}, n.eye};
         c.scene = default_scene(c.d);
         const GlResult r = run_gl(*gl, c);
@@ -337,6 +337,44 @@ TEST(Tessellation, CylinderAndFisheyeDome) {
         EXPECT_GT(r.psnr, r.psnr_flat + 3.0) << n.json;
         EXPECT_GT(r.dev.edges, 20u) << n.json;
     }
+}
+
+// The edge deviation counts only points that land on the display: a fisheye
+// texture is not periodic, so an edge projected past s = 1 (the dome's extension
+// below its rim) is off the texture, not on its far side. (Wrapping it once made
+// the dome's maximum read 2.27 px at a 1 px threshold from such points.)
+TEST(EdgeDeviationMetric, IgnoresFisheyePointsOffTheTexture) {
+    const CurvedDisplay d = display(R"({"surface": {"shape": "sphere", "radius": 0.5, "latitude_range_deg": [0, 90]}, "mapping": "fisheye",
+        "view": "inside", "texture": {"width": 160, "height": 160}, "viewer": {"eye": [0.05, 0.1, 0.1]}})");
+    const Vec3 eye(0.05, 0.1, 0.1);
+    const Projector proj(d, eye);
+    auto patch = [](const std::array<Vec3, 3>& p) {
+        PatchList list;
+        for (const Vec3& v : p) {
+            PatchVertex pv{};
+            for (int c = 0; c < 3; ++c) pv.position[c] = float(v[c]);
+            list.vertices.push_back(pv);
+        }
+        list.patches = 1;
+        return list;
+    };
+    // A floor triangle 1.1 m below the eye: every point projects below the rim, at s > 1 in part.
+    const std::array<Vec3, 3> floor = {Vec3(-0.04, -1, -0.085), Vec3(0.21, -1, -0.2), Vec3(0.3, -1, 0.25)};
+    bool past_right_edge = false;
+    for (const Vec3& p : floor) {
+        const auto st = proj.st(p);
+        ASSERT_TRUE(st);
+        EXPECT_FALSE(proj.on_display(*st));
+        past_right_edge |= st->x() > 1;
+    }
+    EXPECT_TRUE(past_right_edge);
+    const EdgeDeviation off = measure_edge_deviation(patch(floor), proj, 1.0, 8);
+    EXPECT_EQ(off.samples, 0u);
+    EXPECT_EQ(off.max_px, 0.0);
+    // A triangle in the dome's view (above the eye) is measured.
+    const EdgeDeviation on = measure_edge_deviation(patch({Vec3(-0.3, 0.6, -0.2), Vec3(0.4, 0.6, -0.1), Vec3(0.1, 0.6, 0.5)}), proj, 1.0, 8);
+    EXPECT_GT(on.samples, 100u);
+    EXPECT_LE(on.max_px, 1.0);
 }
 
 TEST(Simulate, TheEyeSeesTheSceneThroughTheDisplay) {

@@ -46,6 +46,11 @@ std::optional<Vec2> Projector::apex_st(const Vec3& q, const Vec3& toward) const 
     return Vec2(b->x(), a->y());
 }
 
+bool Projector::on_display(const Vec2& st) const {
+    const double s = periodic() ? st.x() - std::floor(st.x()) : st.x();
+    return mapping_.to_params(Vec2(s, st.y())).has_value();
+}
+
 double Projector::edge_px(const Vec3& a, const Vec3& b, bool a_is_apex, const Vec3& toward) const {
     double length = 0;
     std::optional<Vec2> prev;
@@ -338,7 +343,7 @@ EdgeDeviation measure_edge_deviation(const PatchList& patches, const Projector& 
                         const double f = (k + double(m) / samples) / level;
                         const auto st = proj.st(a + f * (b - a));
                         // Only where the edge lands on the display's texture (off it nothing is drawn).
-                        if (!st || !proj.mapping().to_params(Vec2(st->x() - std::floor(st->x()), st->y()))) continue;
+                        if (!st || !proj.on_display(*st)) continue;
                         const Vec2 q = px(*st);
                         const double along = seg_len2 > 0 ? std::clamp((q - *p0).dot(seg) / seg_len2, 0.0, 1.0) : 0.0;
                         const double dev = (q - (*p0 + along * seg)).norm();

@@ -45,6 +45,8 @@ public:
     const Vec3& eye() const { return eye_; }
     const CurvedDisplay& display() const { return display_; }
     const TextureMapping& mapping() const { return mapping_; }
+    // Whether (s, t) shows a point of the display (periodic s wraps; a fisheye point past the texture does not).
+    bool on_display(const Vec2& st) const;
     // Length in base-texture px of the projected edge a -> b, from 8 chords (the GLSL twin does the same).
     double edge_px(const Vec3& a, const Vec3& b, bool a_is_apex, const Vec3& apex_toward) const;
     int level(double length_px, double threshold_px, int max_level) const;
