@@ -58,7 +58,8 @@ const SceneData& scene_for(std::size_t triangles) {
     return *slot;
 }
 
-// args: texture width, threshold x 10, triangles (0: the depths scene), read back (0/1)
+// args: texture width, threshold x 10, triangles (0: the depths scene), read back (0/1),
+// GL level cap (0: the display's max_level; lower caps move the splitting to the CPU pre-pass)
 void Tessellation(benchmark::State& state) {
     const CurvedDisplay& d = display_for(int(state.range(0)));
     const double threshold = double(state.range(1)) / 10;
@@ -68,15 +69,25 @@ void Tessellation(benchmark::State& state) {
     Image out;
     const bool read = state.range(3) != 0;
     TessellationGenerator::Stats st;
-    gen.render(kEye, threshold, d.max_level, read ? &out : nullptr);  // warm up (shader compilation, buffers)
-    double prepass = 0, gpu = 0;
+    const int max_level = state.range(4) > 0 ? int(state.range(4)) : d.max_level;
+    gen.render(kEye, threshold, max_level, read ? &out : nullptr);  // warm up (shader variants, buffers)
+    double prepass = 0, gpu = 0, upload = 0, submit = 0, finish = 0, readback = 0;
     for (auto _ : state) {
-        st = gen.render(kEye, threshold, d.max_level, read ? &out : nullptr);
+        st = gen.render(kEye, threshold, max_level, read ? &out : nullptr);
         prepass += st.prepass_ms;
         gpu += st.gpu_ms;
+        upload += st.upload_ms;
+        submit += st.submit_ms;
+        finish += st.finish_ms;
+        readback += st.readback_ms;
     }
-    state.counters["prepass_ms"] = prepass / double(state.iterations());
-    state.counters["gpu_ms"] = gpu / double(state.iterations());
+    const double n = double(state.iterations());
+    state.counters["prepass_ms"] = prepass / n;
+    state.counters["gpu_ms"] = gpu / n;
+    state.counters["upload_ms"] = upload / n;
+    state.counters["submit_ms"] = submit / n;
+    state.counters["finish_ms"] = finish / n;
+    state.counters["readback_ms"] = readback / n;
     state.counters["patches"] = double(st.patches);
     state.counters["triangles_out"] = double(st.primitives_generated);
     state.counters["triangles_in"] = double(s.world.triangle_count());
@@ -93,9 +104,11 @@ void RayCast(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(Tessellation)
-    ->ArgNames({"width", "thr_x10", "tris", "read"})
-    ->Args({512, 10, 0, 1})->Args({1024, 10, 0, 0})->Args({1024, 10, 0, 1})->Args({2048, 10, 0, 1})
-    ->Args({1024, 5, 0, 1})->Args({1024, 40, 0, 1})->Args({1024, 10, 100000, 1})
+    ->ArgNames({"width", "thr_x10", "tris", "read", "level"})
+    ->Args({512, 10, 0, 1, 0})->Args({1024, 10, 0, 0, 0})->Args({1024, 10, 0, 1, 0})->Args({2048, 10, 0, 1, 0})
+    ->Args({1024, 5, 0, 1, 0})->Args({1024, 40, 0, 1, 0})->Args({1024, 10, 100000, 1, 0})
+    ->Args({512, 10, 0, 1, 1})->Args({512, 10, 0, 1, 2})->Args({512, 10, 0, 1, 4})
+    ->Args({1024, 10, 0, 1, 1})->Args({1024, 10, 0, 1, 4})
     ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.5);
 BENCHMARK(RayCast)
     ->ArgNames({"width", "tris"})

@@ -146,11 +146,12 @@ struct PrepassContext {
 };
 
 struct ChunkOut {
-    std::vector<PatchVertex> vertices;
+    std::vector<PatchVertex> vertices, seam_vertices;  // seam: patches that may reach past s = 0 or 1
     std::size_t dropped = 0, size_splits = 0, pole_fans = 0, miss_splits = 0;
 };
 
-void emit(const WTri& t, ChunkOut& out) {
+void emit(const WTri& t, bool seam, ChunkOut& out) {
+    std::vector<PatchVertex>& dst = seam ? out.seam_vertices : out.vertices;
     for (int k = 0; k < 3; ++k) {
         PatchVertex pv{};
         for (int c = 0; c < 3; ++c) {
@@ -160,7 +161,7 @@ void emit(const WTri& t, ChunkOut& out) {
         pv.uv[0] = float(t.v[k].uv.x());
         pv.uv[1] = float(t.v[k].uv.y());
         pv.apex = (k == 0 && t.apex) ? 1.0f : 0.0f;
-        out.vertices.push_back(pv);
+        dst.push_back(pv);
     }
 }
 
@@ -245,7 +246,10 @@ void process(const WTri& t, int depth, const PrepassContext& c, ChunkOut& out) {
         fits = *std::max_element(len.begin(), len.end()) <= limit;
     }
     if (fits || depth >= 16) {
-        emit(t, out);
+        // Only patches near or across the seam need the second, shifted instance; the margin
+        // covers the GL stage's single-precision projection (a spare instance is culled there).
+        const double lo = *std::min_element(s.begin(), s.end()), hi = *std::max_element(s.begin(), s.end());
+        emit(t, proj.periodic() && (lo < 1e-3 || hi > 1 - 1e-3), out);
         return;
     }
     ++out.size_splits;
@@ -284,8 +288,10 @@ PatchList build_patches(const WorldScene& scene, const Projector& proj, double t
         });
         PatchList::Group pg;
         pg.first = list.vertices.size();
+        for (auto& o : outs) list.vertices.insert(list.vertices.end(), o.vertices.begin(), o.vertices.end());
+        pg.seam_first = list.vertices.size();
         for (auto& o : outs) {
-            list.vertices.insert(list.vertices.end(), o.vertices.begin(), o.vertices.end());
+            list.vertices.insert(list.vertices.end(), o.seam_vertices.begin(), o.seam_vertices.end());
             list.dropped += o.dropped;
             list.size_splits += o.size_splits;
             list.pole_fans += o.pole_fans;
@@ -468,9 +474,15 @@ void main() {
         else if (u_periodic && smin < 0.0) p_shift = 1.0;
         else draw = false;
     }
+    // The culled copy skips the 27 edge projections (half of all control invocations).
+    if (!draw) {
+        gl_TessLevelOuter[0] = gl_TessLevelOuter[1] = gl_TessLevelOuter[2] = gl_TessLevelInner[0] = 0.0;
+        return;
+    }
     // Outer level i belongs to the edge opposite vertex i. Edges from the apex are measured from it.
-    float l0 = level(edge_px(1, 2)), l1 = level(edge_px(0, 2)), l2 = level(edge_px(0, 1));
-    if (!draw) l0 = l1 = l2 = 0.0;
+    // With a cap of 1 (the pre-pass did all the splitting) nothing needs measuring.
+    float l0 = 1.0, l1 = 1.0, l2 = 1.0;
+    if (u_max_level > 1.0) { l0 = level(edge_px(1, 2)); l1 = level(edge_px(0, 2)); l2 = level(edge_px(0, 1)); }
     gl_TessLevelOuter[0] = l0;
     gl_TessLevelOuter[1] = l1;
     gl_TessLevelOuter[2] = l2;
@@ -634,6 +646,7 @@ TessellationGenerator::Stats TessellationGenerator::render(const Vec3& eye, doub
     GpuTimer timer;
     timer.begin();
     m.upload(list);
+    const auto t_upload = clock::now();
     m.target.bind();
     const float tex[2] = {float(d.texture_width), float(d.texture_height)};
     // Background where the display is seen, black elsewhere.
@@ -667,17 +680,25 @@ TessellationGenerator::Stats TessellationGenerator::render(const Vec3& eye, doub
         m.materials.bind_material(m.program, g);
         // Batches of patches: llvmpipe's tessellator slows down more than linearly
         // with the patches of one draw (and misplaces vertices in very large draws).
+        // Patches away from the seam are drawn once, those near it twice (the second shifted by a period).
         constexpr std::size_t kBatch = 3 * 512;
-        for (std::size_t first = 0; first < list.groups[g].count; first += kBatch)
-            glDrawArraysInstanced(GL_PATCHES, GLint(list.groups[g].first + first),
-                                  GLsizei(std::min(kBatch, list.groups[g].count - first)), 2);
+        const auto& grp = list.groups[g];
+        const std::size_t ranges[2][2] = {{grp.first, grp.seam_first}, {grp.seam_first, grp.first + grp.count}};
+        for (int r = 0; r < 2; ++r)
+            for (std::size_t first = ranges[r][0]; first < ranges[r][1]; first += kBatch)
+                glDrawArraysInstanced(GL_PATCHES, GLint(first), GLsizei(std::min(kBatch, ranges[r][1] - first)), r + 1);
     }
     glEndQuery(GL_PRIMITIVES_GENERATED);
     glBindVertexArray(0);
     glDisable(GL_DEPTH_TEST);
     timer.end();
+    const auto t_submit = clock::now();
     glFinish();
     const auto t2 = clock::now();
+    auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    stats.upload_ms = ms(t1, t_upload);
+    stats.submit_ms = ms(t_upload, t_submit);
+    stats.finish_ms = ms(t_submit, t2);
     stats.gpu_ms = timer.milliseconds();
     stats.wall_ms = std::chrono::duration<double, std::milli>(t2 - t0).count();
     GLuint64 prims = 0;

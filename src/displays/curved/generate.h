@@ -74,6 +74,7 @@ struct PatchList {
     std::vector<PatchVertex> vertices;  // 3 per patch, grouped by material
     struct Group {
         std::size_t first = 0, count = 0;  // in vertices
+        std::size_t seam_first = 0;        // [seam_first, first + count): patches near the seam, drawn twice
     };
     std::vector<Group> groups;            // one per WorldScene group
     std::size_t source_triangles = 0, patches = 0;
@@ -105,6 +106,10 @@ public:
 
     struct Stats {
         double prepass_ms = 0, gpu_ms = 0, wall_ms = 0, readback_ms = 0;
+        // CPU wall time of the parts after the pre-pass: the buffer upload; issuing the draws (on
+        // llvmpipe the draw module runs vertex, control and evaluation shaders, clipping and
+        // binning here, on the calling thread); glFinish (llvmpipe's rasterizer threads: fragments).
+        double upload_ms = 0, submit_ms = 0, finish_ms = 0;
         std::size_t patches = 0, primitives_generated = 0;
     };
     // Renders the base texture for `eye` into the GPU target; `read`: also into an Image.
