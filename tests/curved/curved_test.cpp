@@ -377,6 +377,46 @@ TEST(EdgeDeviationMetric, IgnoresFisheyePointsOffTheTexture) {
     EXPECT_LE(on.max_px, 1.0);
 }
 
+// The GL stage draws the second, shifted instance only for the patches at the end
+// of each group: every patch whose projection reaches past s = 0 or 1 must be there.
+TEST(Prepass, PatchesAcrossTheSeamAreInTheTwiceDrawnRange) {
+    const CurvedDisplay d = display(R"({"type": "curved", "surface": {"shape": "sphere", "radius": 0.5}, "view": "inside",
+        "texture": {"width": 256, "height": 128}, "viewer": {"eye": [0.05, -0.1, 0.08]}})");
+    const Vec3 eye(0.05, -0.1, 0.08);
+    const render::Scene scene = default_scene(d);
+    const render::WorldScene world = render::flatten(scene);
+    const Projector proj(d, eye);
+    const PatchList list = build_patches(world, proj, d.threshold_px, d.max_level, d.near_z);
+    std::size_t across = 0, twice = 0;
+    for (const auto& g : list.groups) {
+        ASSERT_LE(g.first, g.seam_first);
+        ASSERT_LE(g.seam_first, g.first + g.count);
+        twice += (g.first + g.count - g.seam_first) / 3;
+        for (std::size_t v = g.first; v < g.first + g.count; v += 3) {
+            std::array<double, 3> s{};
+            for (int k = 0; k < 3; ++k) {
+                const PatchVertex& pv = list.vertices[v + std::size_t(k)];
+                const Vec3 p(pv.position[0], pv.position[1], pv.position[2]);
+                const auto st = k == 0 && pv.apex > 0.5f
+                                    ? proj.apex_st(p, 0.5 * (Vec3(list.vertices[v + 1].position[0], list.vertices[v + 1].position[1],
+                                                                  list.vertices[v + 1].position[2]) +
+                                                             Vec3(list.vertices[v + 2].position[0], list.vertices[v + 2].position[1],
+                                                                  list.vertices[v + 2].position[2])))
+                                    : proj.st(p);
+                ASSERT_TRUE(st);
+                s[std::size_t(k)] = st->x();
+            }
+            for (int k = 1; k < 3; ++k) s[std::size_t(k)] -= std::round(s[std::size_t(k)] - s[0]);
+            const bool crosses = *std::min_element(s.begin(), s.end()) < 0 || *std::max_element(s.begin(), s.end()) > 1;
+            if (!crosses) continue;
+            ++across;
+            EXPECT_GE(v, g.seam_first) << "a patch across the seam is drawn only once";
+        }
+    }
+    EXPECT_GT(across, 10u);  // the eye inside sees the seam: patches cross it
+    EXPECT_LT(twice, list.patches / 4);  // and most patches are drawn once
+}
+
 TEST(Simulate, TheEyeSeesTheSceneThroughTheDisplay) {
     auto gl = render::create_headless_context();
     const CurvedDisplay d = display(R"({"type": "curved", "surface": {"shape": "sphere", "radius": 0.2}, "texture": {"width": 512, "height": 256},
