@@ -13,6 +13,7 @@
 #include <ctime>
 #include <map>
 #include <memory>
+#include <string_view>
 
 #include "displays/multiplanar/generate.h"
 #include "render/context.h"
@@ -68,7 +69,18 @@ void generate(benchmark::State& state, Mode mode) {
     const WorldScene& world = scene_for(triangles);
     const Vec3 eye(0.3, 0.35, 0.9);  // sees three cube faces, about a third of a sphere's facets
     const auto lit = visible_facets(facets, eye, "", "eye");
-    FacetRenderer renderer(gl, facets, world, 0.01, 100);
+    // The quilts' formats, for both methods (what a cheaper target buys):
+    // COMPDISP_QUILT_COLOR = 32f (default) | 16f | 8, COMPDISP_QUILT_DEPTH = 32f (default) | 24 | 16.
+    QuiltFormat format;
+    if (const char* c = std::getenv("COMPDISP_QUILT_COLOR"))
+        format.color = std::string_view(c) == "16f" ? ColorFormat::rgba16f
+                       : std::string_view(c) == "8" ? ColorFormat::rgba8
+                                                    : ColorFormat::rgba32f;
+    if (const char* c = std::getenv("COMPDISP_QUILT_DEPTH"))
+        format.depth = std::string_view(c) == "24" ? DepthFormat::unorm24
+                       : std::string_view(c) == "16" ? DepthFormat::unorm16
+                                                     : DepthFormat::float32;
+    FacetRenderer renderer(gl, facets, world, 0.01, 100, format);
     renderer.set_cull_small_triangles(mode != Mode::single_no_small_cull);
     double binning = 0, sort = 0, upload = 0, wall = 0, gpu = 0;
     std::size_t passes = 0, drawn = 0;

@@ -5,7 +5,8 @@
 
 namespace compdisp::render {
 
-Framebuffer::Framebuffer(int width, int height, ColorFormat format, bool depth) : width_(width), height_(height) {
+Framebuffer::Framebuffer(int width, int height, ColorFormat format, bool depth, DepthFormat depth_format)
+    : width_(width), height_(height) {
     CD_ASSERT(width > 0 && height > 0, "framebuffer size {}x{}", width, height);
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
@@ -24,7 +25,10 @@ Framebuffer::Framebuffer(int width, int height, ColorFormat format, bool depth) 
     glNamedFramebufferTexture(fbo_, GL_COLOR_ATTACHMENT0, color_, 0);
     if (depth) {
         glCreateRenderbuffers(1, &depth_);
-        glNamedRenderbufferStorage(depth_, GL_DEPTH_COMPONENT32F, width, height);
+        const GLenum depth_internal = depth_format == DepthFormat::float32   ? GL_DEPTH_COMPONENT32F
+                                     : depth_format == DepthFormat::unorm24 ? GL_DEPTH_COMPONENT24
+                                                                            : GL_DEPTH_COMPONENT16;
+        glNamedRenderbufferStorage(depth_, depth_internal, width, height);
         glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
     }
     const GLenum status = glCheckNamedFramebufferStatus(fbo_, GL_FRAMEBUFFER);

@@ -8,11 +8,14 @@
 namespace compdisp::render {
 
 enum class ColorFormat { rgba32f, rgba16f, rgba8 };
+// The depth attachment's format (32-bit float unless a cheaper one suffices).
+enum class DepthFormat { float32, unorm24, unorm16 };
 
 class Framebuffer {
 public:
     Framebuffer() = default;
-    Framebuffer(int width, int height, ColorFormat format = ColorFormat::rgba32f, bool depth = true);
+    Framebuffer(int width, int height, ColorFormat format = ColorFormat::rgba32f, bool depth = true,
+                DepthFormat depth_format = DepthFormat::float32);
     ~Framebuffer();
     Framebuffer(Framebuffer&& o) noexcept;
     Framebuffer& operator=(Framebuffer&& o) noexcept;

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <set>
 
@@ -109,6 +110,73 @@ TEST(Binning, KeepsEveryTriangleSeenThroughAFacet) {
     for (std::size_t i = 0; i < all.size(); ++i) all_pairs.insert({all.triangle[i], all.facet[i]});
     EXPECT_GE(all.size(), bins.size());
     for (const auto& p : pairs) EXPECT_TRUE(all_pairs.count(p));
+}
+
+// The binning against brute force on every (triangle, lit facet) pair: a pair
+// is kept when no frustum plane (four sides, near) has all three vertices
+// outside, and (with culling) when the triangle's pixel bounding box on the
+// facet, with the binning's 0.01 px margin, holds a pixel centre or a vertex is
+// nearer than the near plane. The binning computes some pixel positions in
+// float (a rounding below 1e-3 px), so it must lie between the brute force
+// with the margin 2e-3 px smaller and 2e-3 px larger.
+TEST(Binning, MatchesBruteForceOverEveryPair) {
+    const Scene s = triangle_count_scene(20000, 0.1);
+    const WorldScene w = flatten(s);
+    const auto facets = make_preset("sphere120", 0.2, Vec3::Zero(), 16, "t", "p");
+    const Vec3 eye(0.2, 0.25, 0.7);
+    const double near_z = 0.01;
+    const auto lit = visible_facets(facets, eye, "t", "eye");
+    using PairSet = std::set<std::pair<std::uint32_t, std::uint32_t>>;
+    auto brute_force = [&](bool cull, double margin) {
+        PairSet pairs;
+        for (std::size_t f = 0; f < facets.size(); ++f) {
+            if (!lit[f]) continue;
+            const Screen& r = facets[f].rect;
+            const Vec3 n = r.normal();  // towards the eye
+            const std::array<Vec3, 4> c = {r.pa, r.pb, r.corner_upper_right(), r.pc};
+            const Vec3 inside = (r.pa + r.corner_upper_right()) / 2;
+            std::array<Vec3, 4> side;
+            for (int k = 0; k < 4; ++k) {
+                side[k] = (c[k] - eye).cross(c[(k + 1) % 4] - eye);
+                if (side[k].dot(inside - eye) < 0) side[k] = -side[k];
+            }
+            for (std::size_t t = 0; t < w.triangle_count(); ++t) {
+                std::array<Vec3, 3> d;
+                for (int k = 0; k < 3; ++k) d[k] = w.positions[w.indices[3 * t + std::size_t(k)]] - eye;
+                bool outside = false;
+                for (int k = 0; k < 4 && !outside; ++k)
+                    outside = side[k].dot(d[0]) < 0 && side[k].dot(d[1]) < 0 && side[k].dot(d[2]) < 0;
+                if (outside || (-n.dot(d[0]) < near_z && -n.dot(d[1]) < near_z && -n.dot(d[2]) < near_z)) continue;
+                bool keep = true;
+                if (cull && -n.dot(d[0]) > near_z && -n.dot(d[1]) > near_z && -n.dot(d[2]) > near_z) {
+                    double lo_u = 1e300, hi_u = -1e300, lo_v = 1e300, hi_v = -1e300;
+                    for (const Vec3& dk : d) {
+                        const Vec3 q = eye + dk * (n.dot(r.pa - eye) / n.dot(dk)) - r.pa;  // on the facet plane
+                        const double u = q.dot(r.pb - r.pa) / (r.pb - r.pa).squaredNorm() * facets[f].width;
+                        const double v = q.dot(r.pc - r.pa) / (r.pc - r.pa).squaredNorm() * facets[f].height;
+                        lo_u = std::min(lo_u, u), hi_u = std::max(hi_u, u), lo_v = std::min(lo_v, v), hi_v = std::max(hi_v, v);
+                    }
+                    keep = std::floor(hi_u + margin - 0.5) >= std::ceil(lo_u - margin - 0.5) &&
+                           std::floor(hi_v + margin - 0.5) >= std::ceil(lo_v - margin - 0.5);
+                }
+                if (keep) pairs.insert({std::uint32_t(t), std::uint32_t(f)});
+            }
+        }
+        return pairs;
+    };
+    for (bool cull : {false, true}) {
+        const Bins bins = bin_triangles(w, facets, lit, eye, near_z, cull);
+        PairSet got;
+        for (std::size_t i = 0; i < bins.size(); ++i) got.insert({bins.triangle[i], bins.facet[i]});
+        EXPECT_EQ(got.size(), bins.size()) << "a pair binned twice";
+        const PairSet lower = brute_force(cull, 0.01 - 2e-3), upper = brute_force(cull, 0.01 + 2e-3);
+        EXPECT_GT(lower.size(), 1000u);
+        std::size_t missing = 0, extra = 0;
+        for (const auto& p : lower) missing += !got.count(p);
+        for (const auto& p : got) extra += !upper.count(p);
+        EXPECT_EQ(missing, 0u) << "cull " << cull;
+        EXPECT_EQ(extra, 0u) << "cull " << cull;
+    }
 }
 
 // On a mesh much finer than the facet pixels, most triangles cover no pixel

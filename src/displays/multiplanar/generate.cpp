@@ -144,12 +144,21 @@ struct CellEntry {
     bool inside;
 };
 
-// Each vertex's cube-map cell, seen from the eye.
-struct VertexCell {
-    std::uint8_t face;
-    std::uint8_t i, j;
+// Per vertex, seen from the eye: its cube-map cell, and where that cell lies
+// inside exactly one facet's side planes (most vertices) and the vertex is
+// beyond the near plane, that "home" facet and the vertex's pixel position on
+// it. One 16-byte record, so a triangle reads three of them and, in the common
+// case (one cell, one home facet), nothing else.
+constexpr std::uint32_t kNoFacet = ~0u;
+struct VertexBin {
+    std::uint32_t home = kNoFacet;
+    float u = 0, v = 0;
+    std::uint16_t cell = 0;  // (face * kCells + j) * kCells + i
+    std::uint8_t i = 0, j = 0;
+    int face() const { return cell / (kCells * kCells); }
 };
-static_assert(kCells <= 256);
+static_assert(kCells <= 256 && 6 * kCells * kCells <= 65536);
+static_assert(sizeof(VertexBin) == 16);
 
 }  // namespace
 
@@ -238,33 +247,39 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
         pixel_maps[f] = {(eye - s.pa).dot(ru) * n + plane * ru, (eye - s.pa).dot(rv) * n + plane * rv, n};
     }
     constexpr double kCoverMargin = 1e-2;  // px
-    // The cell of every vertex, once (vertices are shared by about six triangles).
+    // The cell of every vertex, once (vertices are shared by about six triangles),
+    // and its home facet and pixel position there (for the culling of the
+    // triangles around it, and the one-cell fast path below).
     const std::size_t nv = scene.positions.size();
-    // A vertex whose cell lies inside exactly one facet's side planes (most
-    // vertices) also gets its pixel position on that facet, for the culling of
-    // the triangles around it.
-    struct HomePixel {
-        std::uint32_t facet = ~0u;
-        float u = 0, v = 0;
-    };
-    std::vector<VertexCell> vcell(nv);
-    std::vector<HomePixel> home(cull_small ? nv : 0);
+    std::vector<VertexBin> vbin(nv);
     parallel_for_chunks(0, std::int64_t(nv), 8192, [&](std::int64_t b, std::int64_t e) {
         for (std::int64_t v = b; v < e; ++v) {
             const Vec3 d = scene.positions[std::size_t(v)] - eye;
             const int face = cube_face(d);
             const Vec2 uv = face_uv(face, d);
-            const VertexCell c = {std::uint8_t(face), std::uint8_t(cell_index(uv.x())), std::uint8_t(cell_index(uv.y()))};
-            vcell[std::size_t(v)] = c;
-            if (!cull_small) continue;
-            const auto& list = cells[(c.face * kCells + c.j) * kCells + c.i];
+            VertexBin& out = vbin[std::size_t(v)];
+            out.i = std::uint8_t(cell_index(uv.x()));
+            out.j = std::uint8_t(cell_index(uv.y()));
+            out.cell = std::uint16_t((face * kCells + out.j) * kCells + out.i);
+            const auto& list = cells[out.cell];
             if (list.size() != 1 || !list[0].inside) continue;
             const PixelMap& m = pixel_maps[list[0].facet];
             const double w = -m.n.dot(d);
             if (!(w > near_z)) continue;
-            home[std::size_t(v)] = {list[0].facet, float(-m.au.dot(d) / w), float(-m.av.dot(d) / w)};
+            out.home = list[0].facet;
+            out.u = float(-m.au.dot(d) / w);
+            out.v = float(-m.av.dot(d) / w);
         }
     });
+    // Float pixel positions round by < 1e-3 px (facets up to 8192 px): inside the margin.
+    auto home_covers_no_pixel_centre = [](const VertexBin& h0, const VertexBin& h1, const VertexBin& h2) {
+        const double lo_u = std::min({h0.u, h1.u, h2.u}) - kCoverMargin;
+        const double hi_u = std::max({h0.u, h1.u, h2.u}) + kCoverMargin;
+        if (std::floor(hi_u - 0.5) < std::ceil(lo_u - 0.5)) return true;
+        const double lo_v = std::min({h0.v, h1.v, h2.v}) - kCoverMargin;
+        const double hi_v = std::max({h0.v, h1.v, h2.v}) + kCoverMargin;
+        return std::floor(hi_v - 0.5) < std::ceil(lo_v - 0.5);
+    };
     const std::size_t nt = scene.triangle_count();
     grain = std::max<std::size_t>(grain, 1);
     const std::size_t chunks = (nt + grain - 1) / grain;
@@ -280,6 +295,21 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
         std::vector<std::uint32_t> stamp(nf, ~0u);
         for (std::size_t t = begin; t < end; ++t) {
             const std::uint32_t* tri = &scene.indices[3 * t];
+            const VertexBin &a = vbin[tri[0]], &b = vbin[tri[1]], &c = vbin[tri[2]];
+            // Fast path (most triangles): all three vertices in one cell that lies
+            // inside exactly one facet's side planes, each beyond its near plane.
+            // The general path below would test just that facet, skip the side
+            // planes (the cell is inside them), pass the near plane and cull with
+            // the same home pixel positions: the same result, without reading
+            // the positions.
+            if (a.cell == b.cell && a.cell == c.cell && a.home != kNoFacet && b.home != kNoFacet &&
+                c.home != kNoFacet) {
+                if (!cull_small || !home_covers_no_pixel_centre(a, b, c)) {
+                    out.triangle.push_back(std::uint32_t(t));
+                    out.facet.push_back(a.home);
+                }
+                continue;
+            }
             const Vec3& p0 = scene.positions[tri[0]];
             const Vec3& p1 = scene.positions[tri[1]];
             const Vec3& p2 = scene.positions[tri[2]];
@@ -289,16 +319,7 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
             };
             const Vec3 d0 = p0 - eye, d1 = p1 - eye, d2 = p2 - eye;
             auto covers_no_pixel_centre = [&](std::uint32_t f) {
-                const HomePixel &h0 = home[tri[0]], &h1 = home[tri[1]], &h2 = home[tri[2]];
-                if (h0.facet == f && h1.facet == f && h2.facet == f) {
-                    // Float pixel positions round by < 1e-3 px (facets up to 8192 px): inside the margin.
-                    const double lo_u = std::min({h0.u, h1.u, h2.u}) - kCoverMargin;
-                    const double hi_u = std::max({h0.u, h1.u, h2.u}) + kCoverMargin;
-                    if (std::floor(hi_u - 0.5) < std::ceil(lo_u - 0.5)) return true;
-                    const double lo_v = std::min({h0.v, h1.v, h2.v}) - kCoverMargin;
-                    const double hi_v = std::max({h0.v, h1.v, h2.v}) + kCoverMargin;
-                    return std::floor(hi_v - 0.5) < std::ceil(lo_v - 0.5);
-                }
+                if (a.home == f && b.home == f && c.home == f) return home_covers_no_pixel_centre(a, b, c);
                 const PixelMap& m = pixel_maps[f];
                 // n points back at the eye: n·d < 0 in front of it. Near or behind the eye: keep.
                 const double w0 = -m.n.dot(d0), w1 = -m.n.dot(d1), w2 = -m.n.dot(d2);
@@ -320,8 +341,7 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
                     if (outside_plane(pl)) return;
                 emit(f);
             };
-            const VertexCell a = vcell[tri[0]], b = vcell[tri[1]], c = vcell[tri[2]];
-            if (a.face != b.face || a.face != c.face) {
+            if (a.face() != b.face() || a.face() != c.face()) {
                 for (auto f : lit_ids) test_all(f);
                 continue;
             }
@@ -332,7 +352,7 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
             if (i0 == i1 && j0 == j1) {
                 // The common case: one cell. Facets whose side planes hold the
                 // whole cell need only the near-plane test.
-                for (const CellEntry& entry : cells[(a.face * kCells + j0) * kCells + i0]) {
+                for (const CellEntry& entry : cells[(a.face() * kCells + j0) * kCells + i0]) {
                     if (!entry.inside)
                         test_all(entry.facet);
                     else if (!outside_plane(planes[entry.facet][4]))
@@ -343,7 +363,7 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
             candidates.clear();
             for (int j = j0; j <= j1; ++j)
                 for (int i = i0; i <= i1; ++i)
-                    for (const CellEntry& entry : cells[(a.face * kCells + j) * kCells + i])
+                    for (const CellEntry& entry : cells[(a.face() * kCells + j) * kCells + i])
                         if (stamp[entry.facet] != t) {
                             stamp[entry.facet] = std::uint32_t(t);
                             candidates.push_back(entry.facet);
@@ -491,11 +511,11 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const WorldScene& scene, double near_z,
-                             double far_z)
+                             double far_z, QuiltFormat format)
     : gl_(gl), facets_(std::move(facets)), scene_(&scene), near_(near_z), far_(far_z) {
     gl_.make_current();
     layout_ = layout_quilts(facets_, std::min(gl_.info().max_texture_size, 8192));
-    for (const auto& [w, h] : layout_.sizes) quilts_.emplace_back(w, h, ColorFormat::rgba32f, true);
+    for (const auto& [w, h] : layout_.sizes) quilts_.emplace_back(w, h, format.color, true, format.depth);
     renderer_ = std::make_unique<SceneRenderer>(scene);
     multi_program_ = ShaderProgram("multiplanar multi-pass", {{ShaderStage::vertex, scene_vertex_glsl()},
                                                               {ShaderStage::fragment, scene_fragment_glsl()}});

@@ -83,10 +83,16 @@ struct FrameTiming {
 // keeping early depth tests).
 enum class DepthCorrection { fragment, vertex };
 
+// The quilts' render target formats (both methods draw into the same quilts).
+struct QuiltFormat {
+    render::ColorFormat color = render::ColorFormat::rgba32f;
+    render::DepthFormat depth = render::DepthFormat::float32;
+};
+
 class FacetRenderer {
 public:
     FacetRenderer(render::GlContext& gl, std::vector<Facet> facets, const render::WorldScene& scene, double near_z,
-                  double far_z);
+                  double far_z, QuiltFormat format = {});
     ~FacetRenderer();
     FacetRenderer(const FacetRenderer&) = delete;
     FacetRenderer& operator=(const FacetRenderer&) = delete;
