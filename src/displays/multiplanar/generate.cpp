@@ -201,6 +201,31 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
                 cos_half = std::min(cos_half, axis.dot((c - eye).normalized()));
             facet_cones.push_back({axis, cos_half, std::sqrt(std::max(0.0, 1 - cos_half * cos_half)), cos_half <= 0});
         }
+        // One cone around all lit facets' cones: a cell outside it (most of the
+        // cube map: the display covers a small part of the eye's sphere of
+        // directions) needs no per-facet test.
+        Cone all{Vec3::Zero(), -1, 0, true};
+        {
+            Vec3 sum = Vec3::Zero();
+            for (const Cone& fc : facet_cones) sum += fc.axis;
+            double half = std::numbers::pi;
+            if (sum.norm() > 1e-9) {
+                all.axis = sum.normalized();
+                half = 0;
+                for (const Cone& fc : facet_cones)
+                    half = std::max(half, std::acos(std::clamp(all.axis.dot(fc.axis), -1.0, 1.0)) +
+                                              std::acos(std::clamp(fc.cos_half, -1.0, 1.0)));
+                half += 1e-6;  // rad: conservative against the rounding of acos
+            }
+            all.wide = half >= std::numbers::pi / 2;
+            all.cos_half = std::cos(half);
+            all.sin_half = std::sin(std::min(half, std::numbers::pi));
+        }
+        auto cones_overlap = [](const Cone& fc, const Vec3& axis, double cos_cell, double sin_cell) {
+            const double cos_sum = fc.cos_half * cos_cell - fc.sin_half * sin_cell;
+            // A margin of 1e-9 in cosine keeps the test conservative under rounding.
+            return fc.wide || cos_sum <= -1 + 1e-12 || axis.dot(fc.axis) >= cos_sum - 1e-9;
+        };
         parallel_for(0, 6 * kCells, [&](std::int64_t row) {
             const int face = int(row / kCells), j = int(row % kCells);
             for (int i = 0; i < kCells; ++i) {
@@ -213,11 +238,9 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
                 for (const Vec3& c : corner) cos_cell = std::min(cos_cell, axis.dot(c));
                 const double sin_cell = std::sqrt(std::max(0.0, 1 - cos_cell * cos_cell));
                 auto& list = cells[(face * kCells + j) * kCells + i];
+                if (!cones_overlap(all, axis, cos_cell, sin_cell)) continue;
                 for (std::size_t k = 0; k < lit_ids.size(); ++k) {
-                    const Cone& fc = facet_cones[k];
-                    const double cos_sum = fc.cos_half * cos_cell - fc.sin_half * sin_cell;
-                    // A margin of 1e-9 in cosine keeps the test conservative under rounding.
-                    if (!(fc.wide || cos_sum <= -1 + 1e-12 || axis.dot(fc.axis) >= cos_sum - 1e-9)) continue;
+                    if (!cones_overlap(facet_cones[k], axis, cos_cell, sin_cell)) continue;
                     const auto& pl = planes[lit_ids[k]];
                     bool outside = false, inside = true;
                     for (int p = 0; p < 4 && !outside; ++p) {
