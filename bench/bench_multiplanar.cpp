@@ -8,6 +8,7 @@
 // sort / upload ms, passes, triangles drawn (pairs for the single pass).
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
@@ -17,6 +18,7 @@
 
 #include "displays/multiplanar/generate.h"
 #include "render/context.h"
+#include "render/gl.h"
 
 using namespace compdisp;
 using namespace compdisp::multiplanar;
@@ -59,7 +61,31 @@ const WorldScene& scene_for(std::size_t triangles) {
     return it->second.second;
 }
 
-enum class Mode { single_fragment_depth, single_vertex_depth, single_no_small_cull, multi };
+enum class Mode { single_fragment_depth, single_vertex_depth, single_no_small_cull, single_no_draw, multi };
+
+// GL pipeline statistics of one frame (ARB_pipeline_statistics_query, core
+// in 4.6; llvmpipe has it): what the GL did, to compare the two methods'
+// work item by item. Counted on the warm-up frame only (outside the timing).
+struct PipelineStats {
+    static constexpr GLenum kinds[4] = {GL_VERTEX_SHADER_INVOCATIONS, GL_PRIMITIVES_SUBMITTED,
+                                        GL_CLIPPING_OUTPUT_PRIMITIVES, GL_FRAGMENT_SHADER_INVOCATIONS};
+    GLuint queries[4] = {};
+    void begin() {
+        glGenQueries(4, queries);
+        for (int i = 0; i < 4; ++i) glBeginQuery(kinds[i], queries[i]);
+    }
+    std::array<double, 4> end() {
+        std::array<double, 4> v{};
+        for (int i = 0; i < 4; ++i) glEndQuery(kinds[i]);
+        for (int i = 0; i < 4; ++i) {
+            GLuint64 n = 0;
+            glGetQueryObjectui64v(queries[i], GL_QUERY_RESULT, &n);
+            v[std::size_t(i)] = double(n);
+        }
+        glDeleteQueries(4, queries);
+        return v;
+    }
+};
 
 void generate(benchmark::State& state, Mode mode) {
     auto& gl = context();
@@ -82,6 +108,7 @@ void generate(benchmark::State& state, Mode mode) {
                                                      : DepthFormat::float32;
     FacetRenderer renderer(gl, facets, world, 0.01, 100, format);
     renderer.set_cull_small_triangles(mode != Mode::single_no_small_cull);
+    renderer.set_single_pass_draws(mode != Mode::single_no_draw);
     double binning = 0, sort = 0, upload = 0, wall = 0, gpu = 0;
     std::size_t passes = 0, drawn = 0;
     auto frame = [&] {
@@ -92,7 +119,10 @@ void generate(benchmark::State& state, Mode mode) {
     };
     // A warm-up frame: llvmpipe compiles each shader variant at its first draw
     // (hundreds of ms), and buffers reach their size; neither belongs in a frame time.
+    PipelineStats stats;
+    stats.begin();
     frame();
+    const auto gl_counts = stats.end();
     // CPU time of every thread of the process (binning workers, llvmpipe's
     // rasterizer threads, the driver thread): the frame's total work, which the
     // load of a shared machine inflates less than its wall time.
@@ -127,12 +157,18 @@ void generate(benchmark::State& state, Mode mode) {
     state.counters["lit_facets"] = lit_count;
     state.counters["triangles"] = double(world.triangle_count());
     state.counters["triangles_drawn"] = double(drawn);
+    state.counters["gl_vertex_invocations"] = gl_counts[0];
+    state.counters["gl_primitives"] = gl_counts[1];
+    state.counters["gl_clipped_primitives"] = gl_counts[2];
+    state.counters["gl_fragment_invocations"] = gl_counts[3];
 }
 
 void BM_SinglePass(benchmark::State& state) { generate(state, Mode::single_fragment_depth); }
 void BM_SinglePassVertexDepth(benchmark::State& state) { generate(state, Mode::single_vertex_depth); }
 // Vertex depth without the small-primitive culling in the binning (what it saves).
 void BM_SinglePassNoSmallCull(benchmark::State& state) { generate(state, Mode::single_no_small_cull); }
+// The single pass without its draw calls: its CPU side (binning, sort, upload, clears).
+void BM_SinglePassNoDraw(benchmark::State& state) { generate(state, Mode::single_no_draw); }
 
 // The CPU binning alone (part of BM_SinglePass).
 void BM_Binning(benchmark::State& state) {
@@ -164,5 +200,6 @@ BENCHMARK(BM_Binning)->Apply(facet_grid);
 BENCHMARK(BM_SinglePass)->Apply(facet_grid);
 BENCHMARK(BM_SinglePassVertexDepth)->Apply(facet_grid);
 BENCHMARK(BM_SinglePassNoSmallCull)->Apply(facet_grid);
+BENCHMARK(BM_SinglePassNoDraw)->Apply(facet_grid);
 BENCHMARK(BM_MultiPass)->Apply(facet_grid);
 BENCHMARK_MAIN();

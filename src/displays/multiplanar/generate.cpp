@@ -903,7 +903,7 @@ FrameTiming FacetRenderer::render_single_pass(const Vec3& eye, const std::vector
         }
         for (std::size_t g = 0; g < groups; ++g) {
             const auto [first, count] = command_ranges[b * groups + g];
-            if (count == 0) continue;
+            if (count == 0 || !single_pass_draws_) continue;
             renderer_->bind_material(program, g);
             glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
                                         reinterpret_cast<const void*>(first * sizeof(DrawCommand)), GLsizei(count), 0);

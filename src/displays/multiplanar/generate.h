@@ -112,6 +112,9 @@ public:
     // Small-primitive culling in the single pass's binning (on by default; the
     // benchmark turns it off to show what it saves).
     void set_cull_small_triangles(bool on) { cull_small_triangles_ = on; }
+    // Benchmark only: the single pass does everything but its draw calls
+    // (binning, sort, upload, clears), to separate the CPU side from the GL's.
+    void set_single_pass_draws(bool on) { single_pass_draws_ = on; }
     // The single pass selects each facet's tile by viewport arrays where the
     // driver lets the vertex stage choose the viewport (default), else it maps
     // into the tile itself and clips with clip distances; tests compare the two.
@@ -136,6 +139,7 @@ private:
     GLuint bin_pairs_ = 0, facet_data_ = 0, bin_vao_ = 0, indirect_ = 0, instance_data_ = 0;
     std::size_t bin_capacity_ = 0;
     bool cull_small_triangles_ = true;
+    bool single_pass_draws_ = true;
     std::uint32_t* bin_mapped_ = nullptr;  // bin_pairs_, persistently mapped
     std::vector<Bins> chunk_scratch_;      // per-frame scratch, kept to avoid reallocation
     std::vector<std::vector<std::uint32_t>> group_scratch_;
