@@ -149,23 +149,16 @@ struct CellEntry {
 // beyond the near plane, that "home" facet and the vertex's pixel position on
 // it. One 16-byte record, so a triangle reads three of them and, in the common
 // case (one cell, one home facet), nothing else.
-// For a triangle in one cell whose vertices are near several facets, each
-// vertex also carries which frustum planes of its cell's facets it lies
-// outside (5 bits per entry of the cell's list: four sides, near), so the
-// triangle's plane tests are one AND of three masks instead of 15 dot
-// products per facet.
 constexpr std::uint32_t kNoFacet = ~0u;
-constexpr std::size_t kMaskedEntries = 12;  // 12 x 5 bits in a 64-bit mask
 struct VertexBin {
     std::uint32_t home = kNoFacet;
     float u = 0, v = 0;
     std::uint16_t cell = 0;  // (face * kCells + j) * kCells + i
     std::uint8_t i = 0, j = 0;
-    std::uint64_t outside = 0;  // bit 5e + k: outside plane k of the cell's entry e
     int face() const { return cell / (kCells * kCells); }
 };
 static_assert(kCells <= 256 && 6 * kCells * kCells <= 65536);
-static_assert(sizeof(VertexBin) == 24);
+static_assert(sizeof(VertexBin) == 16);
 
 }  // namespace
 
@@ -292,20 +285,6 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
             out.j = std::uint8_t(cell_index(uv.y()));
             out.cell = std::uint16_t((face * kCells + out.j) * kCells + out.i);
             const auto& list = cells[out.cell];
-            // Plane masks for the cell's facets (same test as the triangle loop's
-            // outside_plane: n·X + w < 0; cells inside a facet's sides skip them).
-            if (list.size() <= kMaskedEntries) {
-                const Vec3& p = scene.positions[std::size_t(v)];
-                std::uint64_t mask = 0;
-                for (std::size_t entry = 0; entry < list.size(); ++entry) {
-                    const auto& pl = planes[list[entry].facet];
-                    std::uint64_t bits = pl[4].head<3>().dot(p) + pl[4].w() < 0 ? 16u : 0u;
-                    if (!list[entry].inside)
-                        for (int k = 0; k < 4; ++k) bits |= std::uint64_t(pl[k].head<3>().dot(p) + pl[k].w() < 0) << k;
-                    mask |= bits << (5 * entry);
-                }
-                out.outside = mask;
-            }
             if (list.size() != 1 || !list[0].inside) continue;
             const PixelMap& m = pixel_maps[list[0].facet];
             const double w = -m.n.dot(d);
@@ -395,16 +374,8 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
             const int j0 = std::min({a.j, b.j, c.j}), j1 = std::max({a.j, b.j, c.j});
             if (i0 == i1 && j0 == j1) {
                 // The common case: one cell. Facets whose side planes hold the
-                // whole cell need only the near-plane test; with the vertices'
-                // plane masks, a facet is out when all three are outside one plane.
-                const auto& list = cells[a.cell];
-                if (list.size() <= kMaskedEntries) {
-                    const std::uint64_t out_all = a.outside & b.outside & c.outside;
-                    for (std::size_t e = 0; e < list.size(); ++e)
-                        if (((out_all >> (5 * e)) & 31u) == 0) emit(list[e].facet);
-                    continue;
-                }
-                for (const CellEntry& entry : list) {
+                // whole cell need only the near-plane test.
+                for (const CellEntry& entry : cells[(a.face() * kCells + j0) * kCells + i0]) {
                     if (!entry.inside)
                         test_all(entry.facet);
                     else if (!outside_plane(planes[entry.facet][4]))
