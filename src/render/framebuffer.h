@@ -1,5 +1,5 @@
 // Off-screen render targets: a colour texture (linear float or 8-bit) and a
-// 32-bit float depth buffer, read back into Image with row 0 at the top.
+// depth buffer (32-bit float unless asked otherwise), read back into Image with row 0 at the top.
 #pragma once
 
 #include "core/image.h"
