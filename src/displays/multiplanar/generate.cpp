@@ -145,10 +145,10 @@ struct CellEntry {
 };
 
 // Per vertex, seen from the eye: its cube-map cell, and where that cell lies
-// inside exactly one facet's side planes (most vertices) and the vertex is
-// beyond the near plane, that "home" facet and the vertex's pixel position on
-// it. One 16-byte record, so a triangle reads three of them and, in the common
-// case (one cell, one home facet), nothing else.
+// inside exactly one facet's side planes and the vertex is beyond the near
+// plane, that "home" facet and the vertex's pixel position on it. One 16-byte
+// record, so a triangle with one cell and one home facet reads three of them
+// and nothing else.
 constexpr std::uint32_t kNoFacet = ~0u;
 struct VertexBin {
     std::uint32_t home = kNoFacet;
@@ -319,8 +319,9 @@ void bin_triangle_chunks(const WorldScene& scene, const std::vector<Facet>& face
         for (std::size_t t = begin; t < end; ++t) {
             const std::uint32_t* tri = &scene.indices[3 * t];
             const VertexBin &a = vbin[tri[0]], &b = vbin[tri[1]], &c = vbin[tri[2]];
-            // Fast path (most triangles): all three vertices in one cell that lies
-            // inside exactly one facet's side planes, each beyond its near plane.
+            // Fast path: all three vertices in one cell that lies inside exactly
+            // one facet's side planes, each beyond its near plane (12 % of the
+            // triangles at 120 facets / 100k, more where facets span many cells).
             // The general path below would test just that facet, skip the side
             // planes (the cell is inside them), pass the near plane and cull with
             // the same home pixel positions: the same result, without reading
