@@ -1,5 +1,5 @@
 // Off-screen render targets: a colour texture (linear float or 8-bit) and a
-// 32-bit float depth buffer, read back into Image with row 0 at the top.
+// depth buffer (32-bit float unless asked otherwise), read back into Image with row 0 at the top.
 #pragma once
 
 #include "core/image.h"
@@ -8,11 +8,14 @@
 namespace compdisp::render {
 
 enum class ColorFormat { rgba32f, rgba16f, rgba8 };
+// The depth attachment's format (32-bit float unless a cheaper one suffices).
+enum class DepthFormat { float32, unorm24, unorm16 };
 
 class Framebuffer {
 public:
     Framebuffer() = default;
-    Framebuffer(int width, int height, ColorFormat format = ColorFormat::rgba32f, bool depth = true);
+    Framebuffer(int width, int height, ColorFormat format = ColorFormat::rgba32f, bool depth = true,
+                DepthFormat depth_format = DepthFormat::float32);
     ~Framebuffer();
     Framebuffer(Framebuffer&& o) noexcept;
     Framebuffer& operator=(Framebuffer&& o) noexcept;
