@@ -239,6 +239,55 @@ TEST(HdrLcd, RowEncoderMatchesEncodeAtEveryBoundary) {
     EXPECT_TRUE(LcdEncoder(deep).has_fine());
 }
 
+// The pair table (the fused pass's one lookup per value) gives encode()'s code and
+// that code's transmittance, bit for bit, at every bin edge and every code boundary
+// with their float neighbours, and on random values over the whole range.
+TEST(HdrLcd, PairTableGivesTheCodeAndItsTransmittance) {
+    int with_pairs = 0;
+    for (int bits : {1, 4, 8, 10, 12, 16})
+        for (double gamma : {1.0, 2.2, 2.4, 4.0}) {
+            LcdPanel lcd;
+            lcd.bits = bits;
+            lcd.gamma = gamma;
+            lcd.leakage = 0.005;
+            const LcdEncoder enc(lcd);
+            if (!enc.has_pairs()) continue;
+            ++with_pairs;
+            const LcdEncoder::Pairs p = enc.pairs();
+            const int max = (1 << bits) - 1;
+            std::vector<float> u;
+            const std::uint32_t top = std::bit_cast<std::uint32_t>(1.0f) >> p.shift;
+            for (std::uint32_t b = p.base; b <= top; ++b) {
+                const std::uint32_t lower = b << p.shift;
+                for (std::uint32_t v : {lower - 1, lower, lower + 1, lower + (1u << (p.shift - 1))}) u.push_back(std::bit_cast<float>(v));
+            }
+            for (int c = 0; c < max; ++c) {
+                const float t = float(std::pow((c + 0.5) / max, gamma));
+                for (float v : {std::nextafter(t, 0.0f), t, std::nextafter(t, 2.0f)}) u.push_back(v);
+            }
+            for (int k = 0; k <= 20000; ++k) u.push_back(float(std::pow(double(rnd(std::uint32_t(k))), 1.0 + 6.0 * (k % 4))));
+            for (float v : {0.0f, 1e-30f, 1e-12f, 1.0f}) u.push_back(v);
+            int wrong_code = 0, wrong_transmittance = 0;
+            std::size_t tested = 0;
+            for (float v : u) {
+                if (!(v >= 0.0f && v <= 1.0f)) continue;
+                ++tested;
+                float t = -1;
+                const std::uint16_t code = p.lookup(v, t);
+                const std::uint16_t want = enc.encode(v);
+                wrong_code += code != want;
+                wrong_transmittance += std::bit_cast<std::uint32_t>(t) != std::bit_cast<std::uint32_t>(enc.transmittance()[want]);
+            }
+            EXPECT_GT(tested, std::size_t(20000));
+            EXPECT_EQ(wrong_code, 0) << bits << " bits, gamma " << gamma;
+            EXPECT_EQ(wrong_transmittance, 0) << bits << " bits, gamma " << gamma;
+        }
+    EXPECT_GE(with_pairs, 12);  // 8, 10 and 12 bits at every gamma at least
+    LcdPanel sim2;
+    sim2.bits = 10;
+    EXPECT_TRUE(LcdEncoder(sim2).has_pairs());
+}
+
 // Values whose LCD code in `r` differs from encode(clamp(Y / B, leak, 1)),
 // B the upsampled backlight: the fused pass against the scalar definition.
 int codes_unlike_the_encoder(const HdrDisplay& d, const DualModulation& dm, const Image& target, const FrameResult& r) {

@@ -45,32 +45,53 @@ LcdEncoder::LcdEncoder(const LcdPanel& lcd) : max_code_((1 << lcd.bits) - 1) {
     for (std::size_t i = 0; i + 1 < table_.size(); ++i) max_scan_ = std::max(max_scan_, int(table_[i + 1]) - int(table_[i]));
 
     // The single-step table: bins of bits + 2 kept mantissa bits hold at most one
-    // boundary on gamma panels (fewer than one code step per bin at any u); the
-    // first bin is the one below the bin of the first boundary.
+    // boundary on gamma panels (fewer than one code step per bin at any u).
     // (At least 8 kept bits, so that an offset fits in 16 bits.)
     const int fine_shift = 23 - std::max(lcd.bits + 2, 8);
-    const std::uint32_t first_boundary_bin = bits_of(threshold_[0]) >> fine_shift;
-    if (fine_shift >= 1 && first_boundary_bin >= 1) {
-        const std::uint32_t first = first_boundary_bin - 1, last = bits_of(1.0f) >> fine_shift;
-        if (last - first + 1 <= (1u << 19)) {
-            std::vector<std::uint32_t> fine(last - first + 1);
-            bool single = true;
-            fine[0] = std::uint32_t(1u << fine_shift) << 16;  // code 0, no boundary
-            for (std::uint32_t i = 1; i < fine.size() && single; ++i) {
-                const std::uint32_t lower = (first + i) << fine_shift;
-                const int c0 = search(0, max_code_, std::bit_cast<float>(lower));
-                const int c1 = i + 1 < fine.size() ? search(0, max_code_, std::bit_cast<float>((first + i + 1) << fine_shift)) : c0;
-                single = c1 - c0 <= 1;
-                const std::uint32_t offset = c1 > c0 ? bits_of(threshold_[std::size_t(c0)]) - lower : (1u << fine_shift);
-                fine[i] = std::uint32_t(c0) | (offset << 16);
-            }
-            if (single) {
-                fine_ = std::move(fine);
-                fine_shift_ = fine_shift;
-                fine_base_ = first;
-            }
-        }
+    std::uint32_t first = 0;
+    fine_ = single_step_table(fine_shift, first);
+    if (!fine_.empty()) {
+        fine_shift_ = fine_shift;
+        fine_base_ = first;
     }
+    // The pair table: the coarsest bins that still hold at most one boundary each
+    // (a smaller table, closer to the core), each entry with its code's transmittance.
+    for (int kept = 8; kept <= std::max(lcd.bits + 2, 8) && pairs_.empty(); ++kept) {
+        const std::vector<std::uint32_t> entries = single_step_table(23 - kept, first);
+        if (entries.empty()) continue;
+        pairs_.resize(2 * entries.size() + 2);
+        for (std::size_t i = 0; i < entries.size(); ++i) {
+            pairs_[2 * i] = entries[i];
+            pairs_[2 * i + 1] = std::bit_cast<std::uint32_t>(transmittance_[entries[i] & 0xFFFFu]);
+        }
+        // One spare pair past the top bin, so that every bin's 16-byte load stays inside.
+        pairs_[2 * entries.size()] = pairs_[2 * entries.size() - 2];
+        pairs_[2 * entries.size() + 1] = pairs_[2 * entries.size() - 1];
+        pairs_shift_ = 23 - kept;
+        pairs_base_ = first;
+    }
+}
+
+// Per bin of the float's bits >> shift from the bin below the first boundary's up to
+// the bin of 1: the code of the bin's lower edge | the boundary's low-bit offset << 16
+// (2^shift: none). Empty where a bin holds two boundaries or the table is too large.
+std::vector<std::uint32_t> LcdEncoder::single_step_table(int shift, std::uint32_t& first) const {
+    const std::uint32_t first_boundary_bin = bits_of(threshold_[0]) >> shift;
+    if (shift < 1 || shift > 15 || first_boundary_bin < 1) return {};
+    first = first_boundary_bin - 1;
+    const std::uint32_t last = bits_of(1.0f) >> shift;
+    if (last - first + 1 > (1u << 19)) return {};
+    std::vector<std::uint32_t> table(last - first + 1);
+    table[0] = std::uint32_t(1u << shift) << 16;  // code 0, no boundary
+    for (std::uint32_t i = 1; i < table.size(); ++i) {
+        const std::uint32_t lower = (first + i) << shift;
+        const int c0 = search(0, max_code_, std::bit_cast<float>(lower));
+        const int c1 = i + 1 < table.size() ? search(0, max_code_, std::bit_cast<float>((first + i + 1) << shift)) : c0;
+        if (c1 - c0 > 1) return {};
+        const std::uint32_t offset = c1 > c0 ? bits_of(threshold_[std::size_t(c0)]) - lower : (1u << shift);
+        table[i] = std::uint32_t(c0) | (offset << 16);
+    }
+    return table;
 }
 
 namespace detail {
@@ -794,12 +815,61 @@ template <bool Stream>
     }
 }
 
-template <int CH, bool Stream>
+// The same with the pair table: per value one 16-byte load (the code entry and the
+// transmittances of the code and the one above it) instead of two dependent gathers.
+// The 8 loads land as 128-bit lanes [entry, t(c), entry', t(c + 1)]; a 4x4 transpose
+// per 128-bit half gives the entries, t(c) and t(c + 1) of the 8 values in order.
+// Two bins' 16 bytes of the pair table, one per 128-bit half.
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i two_pairs_avx2(const int* lo, const int* hi) {
+    return _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(lo))),
+                                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(hi)), 1);
+}
+
+template <bool Stream>
+[[gnu::target("avx2"), gnu::always_inline]] inline void values8_pairs_avx2(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
+                                                                          std::uint16_t* codes, float* out) {
+    const __m256 T = _mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(_mm256_loadu_ps(in), k.zero), k.peak), ib);
+    const __m256 u = _mm256_mul_ps(_mm256_sub_ps(_mm256_min_ps(_mm256_max_ps(T, k.leak), k.unit), k.leak), k.inv_range);
+    const __m256i v = _mm256_castps_si256(u);
+    // Word offsets of the bins' pairs (2 words per bin).
+    const __m256i at = _mm256_slli_epi32(_mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, k.shift), k.base), k.base), 1);
+    alignas(32) std::uint32_t idx[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(idx), at);
+    const int* w = k.entries;
+    const __m256i A = two_pairs_avx2(w + idx[0], w + idx[4]), B = two_pairs_avx2(w + idx[1], w + idx[5]),
+                  C = two_pairs_avx2(w + idx[2], w + idx[6]), D = two_pairs_avx2(w + idx[3], w + idx[7]);
+    const __m256i ab = _mm256_unpacklo_epi32(A, B), cd = _mm256_unpacklo_epi32(C, D);      // [e0 e1 t0 t1] [e2 e3 t2 t3]
+    const __m256i ab_up = _mm256_unpackhi_epi32(A, B), cd_up = _mm256_unpackhi_epi32(C, D);  // [. . u0 u1] [. . u2 u3]
+    const __m256i e = _mm256_unpacklo_epi64(ab, cd);
+    const __m256 t_here = _mm256_castsi256_ps(_mm256_unpackhi_epi64(ab, cd));
+    const __m256 t_up = _mm256_castsi256_ps(_mm256_unpackhi_epi64(ab_up, cd_up));
+    const __m256i step = _mm256_cmpgt_epi32(_mm256_and_si256(v, k.mask), _mm256_sub_epi32(_mm256_srli_epi32(e, 16), k.one));
+    const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, k.low16), step);
+    const __m256 t = _mm256_blendv_ps(t_here, t_up, _mm256_castsi256_ps(step));
+    const __m256 o = _mm256_add_ps(_mm256_mul_ps(b, t), k.refl);
+    const __m128i packed = _mm_packus_epi32(_mm256_castsi256_si128(c), _mm256_extracti128_si256(c, 1));
+    if constexpr (Stream) {
+        _mm256_stream_ps(out, o);
+        _mm_stream_si128(reinterpret_cast<__m128i*>(codes), packed);
+    } else {
+        _mm256_storeu_ps(out, o);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(codes), packed);
+    }
+}
+
+template <bool Stream, bool Pairs>
+[[gnu::target("avx2"), gnu::always_inline]] inline void values8(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
+                                                               std::uint16_t* codes, float* out) {
+    if constexpr (Pairs) values8_pairs_avx2<Stream>(k, in, b, ib, codes, out);
+    else values8_avx2<Stream>(k, in, b, ib, codes, out);
+}
+
+template <int CH, bool Stream, bool Pairs>
 [[gnu::target("avx2")]] int pixels_avx2(const RowJob& j, const Avx2Consts& k) {
     int x = 0;
     if constexpr (CH == 1) {
         for (; x + 8 <= j.W; x += 8)
-            values8_avx2<Stream>(k, j.in + x, _mm256_loadu_ps(j.B + x), _mm256_loadu_ps(j.ib + x), j.codes + x, j.out + x);
+            values8<Stream, Pairs>(k, j.in + x, _mm256_loadu_ps(j.B + x), _mm256_loadu_ps(j.ib + x), j.codes + x, j.out + x);
     } else {
         // 8 RGB pixels are 24 values, 3 vectors; each gets its pixels' B and 1 / B.
         const __m256i p0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2), p1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5),
@@ -807,29 +877,42 @@ template <int CH, bool Stream>
         for (; x + 8 <= j.W; x += 8) {
             const __m256 b = _mm256_loadu_ps(j.B + x), r = _mm256_loadu_ps(j.ib + x);
             const std::size_t v = std::size_t(3 * x);
-            values8_avx2<Stream>(k, j.in + v, _mm256_permutevar8x32_ps(b, p0), _mm256_permutevar8x32_ps(r, p0), j.codes + v, j.out + v);
-            values8_avx2<Stream>(k, j.in + v + 8, _mm256_permutevar8x32_ps(b, p1), _mm256_permutevar8x32_ps(r, p1), j.codes + v + 8, j.out + v + 8);
-            values8_avx2<Stream>(k, j.in + v + 16, _mm256_permutevar8x32_ps(b, p2), _mm256_permutevar8x32_ps(r, p2), j.codes + v + 16, j.out + v + 16);
+            values8<Stream, Pairs>(k, j.in + v, _mm256_permutevar8x32_ps(b, p0), _mm256_permutevar8x32_ps(r, p0), j.codes + v, j.out + v);
+            values8<Stream, Pairs>(k, j.in + v + 8, _mm256_permutevar8x32_ps(b, p1), _mm256_permutevar8x32_ps(r, p1), j.codes + v + 8, j.out + v + 8);
+            values8<Stream, Pairs>(k, j.in + v + 16, _mm256_permutevar8x32_ps(b, p2), _mm256_permutevar8x32_ps(r, p2), j.codes + v + 16, j.out + v + 16);
         }
     }
     if constexpr (Stream) _mm_sfence();
     return x;
 }
 
+// Which table the fused AVX2 pass reads: the pair table (one load per value) unless
+// COMPDISP_HDR_TWO_GATHERS is set (the single-step table and the transmittance, two
+// gathers: the previous form, kept for A/B measurements and panels without pairs).
+bool use_pairs() {
+    static const bool yes = std::getenv("COMPDISP_HDR_TWO_GATHERS") == nullptr;
+    return yes;
+}
+
 template <int CH>
 [[gnu::target("avx2")]] void row_avx2(const RowJob& j, CompensationStats& s) {
-    if (!j.enc->has_fine()) {
+    const bool pairs = j.enc->has_pairs() && use_pairs();
+    if (!pairs && !j.enc->has_fine()) {
         row_baseline<CH>(j, s);
         return;
     }
     row_stats<CH>(j, s);
     const LcdEncoder::Fine f = j.enc->fine();
-    const Avx2Consts k{_mm_cvtsi32_si128(f.shift), _mm256_set1_epi32(int(f.base)), _mm256_set1_epi32(0xFFFF),
-                       _mm256_set1_epi32(int((1u << f.shift) - 1u)), _mm256_set1_epi32(1), _mm256_setzero_ps(),
+    const LcdEncoder::Pairs p = j.enc->pairs();
+    const int shift = pairs ? p.shift : f.shift;
+    const Avx2Consts k{_mm_cvtsi32_si128(shift), _mm256_set1_epi32(int(pairs ? p.base : f.base)), _mm256_set1_epi32(0xFFFF),
+                       _mm256_set1_epi32(int((1u << shift) - 1u)), _mm256_set1_epi32(1), _mm256_setzero_ps(),
                        _mm256_set1_ps(j.peak), _mm256_set1_ps(j.leak), _mm256_set1_ps(1.0f), _mm256_set1_ps(1.0f / (1.0f - j.leak)),
-                       _mm256_set1_ps(j.reflected), reinterpret_cast<const int*>(f.entries), j.enc->transmittance().data()};
+                       _mm256_set1_ps(j.reflected), reinterpret_cast<const int*>(pairs ? p.words : f.entries),
+                       j.enc->transmittance().data()};
     const bool stream = reinterpret_cast<std::uintptr_t>(j.out) % 32 == 0 && reinterpret_cast<std::uintptr_t>(j.codes) % 16 == 0;
-    const int done = stream ? pixels_avx2<CH, true>(j, k) : pixels_avx2<CH, false>(j, k);
+    const int done = pairs ? (stream ? pixels_avx2<CH, true, true>(j, k) : pixels_avx2<CH, false, true>(j, k))
+                           : (stream ? pixels_avx2<CH, true, false>(j, k) : pixels_avx2<CH, false, false>(j, k));
     // The last pixels (fewer than 8), value by value.
     const float inv_range = 1.0f / (1.0f - j.leak);
     const float* tt = j.enc->transmittance().data();

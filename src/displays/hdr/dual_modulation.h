@@ -83,6 +83,30 @@ public:
     };
     bool has_fine() const { return !fine_.empty(); }
     Fine fine() const { return {fine_.data(), fine_shift_, fine_base_}; }
+    // The pair table (the fused AVX2 pass): the single-step table on the coarsest bins
+    // that still hold one boundary each, every entry followed by the transmittance of
+    // its lower-edge code. Where a bin holds a boundary, the next bin's lower-edge code
+    // is the code above it, so one 16-byte load at a bin gives the code entry and both
+    // transmittances it can need: one lookup per value instead of two dependent ones.
+    struct Pairs {
+        const std::uint32_t* words;  // per bin: entry, transmittance bits; one spare pair
+        int shift;
+        std::uint32_t base;
+        std::uint32_t bin(std::uint32_t ubits) const {
+            const std::uint32_t b = ubits >> shift;
+            return (b > base ? b : base) - base;
+        }
+        // The code of u in [0, 1] and its transmittance (what encode() and transmittance() give).
+        std::uint16_t lookup(float u, float& transmittance) const {
+            const std::uint32_t ubits = std::bit_cast<std::uint32_t>(u);
+            const std::uint32_t* w = words + 2 * bin(ubits);
+            const bool up = (ubits & ((1u << shift) - 1u)) >= (w[0] >> 16);
+            transmittance = std::bit_cast<float>(w[up ? 3 : 1]);
+            return std::uint16_t((w[0] & 0xFFFFu) + (up ? 1u : 0u));
+        }
+    };
+    bool has_pairs() const { return !pairs_.empty(); }
+    Pairs pairs() const { return {pairs_.data(), pairs_shift_, pairs_base_}; }
     // leak + (1 - leak) r(code), the LCD's transmittance factor.
     const std::vector<float>& transmittance() const { return transmittance_; }
     int max_code() const { return max_code_; }
@@ -107,7 +131,11 @@ private:
     std::vector<std::uint16_t> table_;  // per bin: the code of the bin's lower edge
     std::uint32_t base_ = 0;
     int max_scan_ = 0;  // most boundaries inside one bin
+    std::vector<std::uint32_t> single_step_table(int shift, std::uint32_t& first) const;
     std::vector<std::uint32_t> fine_;  // the single-step table (empty where it does not fit)
+    std::vector<std::uint32_t> pairs_;  // the pair table (empty where no bins fit)
+    int pairs_shift_ = 0;
+    std::uint32_t pairs_base_ = 0;
     int fine_shift_ = 0;
     std::uint32_t fine_base_ = 0;
 };
