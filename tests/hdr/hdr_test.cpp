@@ -7,12 +7,14 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <numeric>
 #include <cstdio>
 
 #include "core/config.h"
 #include "core/error.h"
 #include "core/hdr_scenes.h"
+#include "core/parallel.h"
 #include "displays/hdr/backlight.h"
 #include "displays/hdr/dual_modulation.h"
 #include "displays/hdr/evaluate.h"
@@ -352,6 +354,36 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
                     << method_name(m) << " grid " << grid_px << " channels " << target->channels();
                 EXPECT_EQ(codes_unlike_the_encoder(d, dm, *target, r), 0) << method_name(m) << " grid " << grid_px;
             }
+    }
+}
+
+// Zerman's refinement split over threads (grid rows for the splat and error, LEDs
+// for the gather and update) gives the one-thread drive values bit for bit, and the
+// same iteration count and final change.
+TEST(HdrMethods, ZermanRefinementSplitMatchesOneThread) {
+    const HdrDisplay d = display_from(small_json("", R"("psf": {"type": "gaussian", "sigma_px": 9})", 10));
+    const DualModulation dm(d);
+    const Image target = hdr_sunlit_scene(96, 64);
+    MethodParams p;
+    p.method = Method::zerman2016;
+    set_thread_count(1);
+    const LedFrame one = dm.solve(target, p);
+    set_thread_count(2);
+    ::setenv("COMPDISP_HDR_REFINE_SPLIT", "always", 1);
+    const LedFrame split = dm.solve(target, p);
+    ::setenv("COMPDISP_HDR_REFINE_SPLIT", "never", 1);
+    const LedFrame serial = dm.solve(target, p);
+    ::unsetenv("COMPDISP_HDR_REFINE_SPLIT");
+    set_thread_count(0);
+    EXPECT_GE(one.iterations, 3);
+    for (const LedFrame* f : {&split, &serial}) {
+        EXPECT_EQ(f->iterations, one.iterations);
+        EXPECT_EQ(f->final_change_pu, one.final_change_pu);
+        ASSERT_EQ(f->drive.size(), one.drive.size());
+        int differ = 0;
+        for (std::size_t i = 0; i < one.drive.size(); ++i)
+            differ += std::bit_cast<std::uint32_t>(f->drive[i]) != std::bit_cast<std::uint32_t>(one.drive[i]);
+        EXPECT_EQ(differ, 0);
     }
 }
 

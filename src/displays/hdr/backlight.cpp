@@ -129,49 +129,54 @@ void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) 
     }
 }
 
+void BacklightModel::gather_leds(std::span<const float> field, std::span<float> out, int begin, int end) const {
+    CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size() && begin >= 0 && end <= led_count(), "gather sizes");
+    const std::int64_t b = begin, e = end;
+    constexpr int kMaxRows = 64;
+    float row_sums[kMaxRows];
+    for (std::int64_t i = b; i < e; ++i) {
+        const LedTable& t = leds_[std::size_t(i)];
+        double sum = 0;
+        if (t.ny <= kMaxRows) {
+            // The rows' dot products side by side (column outer, row inner): each row's
+            // sum is added in the same order as one row at a time (the same bits), but
+            // the rows' chains of dependent additions run in parallel instead of one
+            // after another (the solver's 11-wide rows were latency-bound).
+            const float* f0 = field.data() + std::size_t(t.gy0) * std::size_t(gw_) + t.gx0;
+            const std::size_t stride = std::size_t(gw_);
+            std::fill(row_sums, row_sums + t.ny, 0.0f);
+            for (int k = 0; k < t.nx; ++k) {
+                if (separable_) {
+                    const float wk = weights_[t.wx + std::size_t(k)];
+                    for (int j = 0; j < t.ny; ++j) row_sums[j] += wk * f0[std::size_t(j) * stride + std::size_t(k)];
+                } else {
+                    const float* w = weights_.data() + t.wx + std::size_t(k);
+                    for (int j = 0; j < t.ny; ++j)
+                        row_sums[j] += w[std::size_t(j) * std::size_t(t.nx)] * f0[std::size_t(j) * stride + std::size_t(k)];
+                }
+            }
+            for (int j = 0; j < t.ny; ++j)
+                sum += separable_ ? double(row_sums[j]) * weights_[t.wy + std::size_t(j)] : double(row_sums[j]);
+            out[std::size_t(i)] = float(sum);
+            continue;
+        }
+        for (int j = 0; j < t.ny; ++j) {
+            const float* f = field.data() + std::size_t(t.gy0 + j) * std::size_t(gw_) + t.gx0;
+            const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j) * std::size_t(t.nx);
+            float s = 0;
+            for (int k = 0; k < t.nx; ++k) s += w[k] * f[k];
+            sum += separable_ ? double(s) * weights_[t.wy + std::size_t(j)] : double(s);
+        }
+        out[std::size_t(i)] = float(sum);
+    }
+}
+
 void BacklightModel::gather(std::span<const float> field, std::span<float> out) const {
     CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size(), "gather sizes");
-    auto body = [&](std::int64_t b, std::int64_t e) {
-        constexpr int kMaxRows = 64;
-        float row_sums[kMaxRows];
-        for (std::int64_t i = b; i < e; ++i) {
-            const LedTable& t = leds_[std::size_t(i)];
-            double sum = 0;
-            if (t.ny <= kMaxRows) {
-                // The rows' dot products side by side (column outer, row inner): each row's
-                // sum is added in the same order as one row at a time (the same bits), but
-                // the rows' chains of dependent additions run in parallel instead of one
-                // after another (the solver's 11-wide rows were latency-bound).
-                const float* f0 = field.data() + std::size_t(t.gy0) * std::size_t(gw_) + t.gx0;
-                const std::size_t stride = std::size_t(gw_);
-                std::fill(row_sums, row_sums + t.ny, 0.0f);
-                for (int k = 0; k < t.nx; ++k) {
-                    if (separable_) {
-                        const float wk = weights_[t.wx + std::size_t(k)];
-                        for (int j = 0; j < t.ny; ++j) row_sums[j] += wk * f0[std::size_t(j) * stride + std::size_t(k)];
-                    } else {
-                        const float* w = weights_.data() + t.wx + std::size_t(k);
-                        for (int j = 0; j < t.ny; ++j)
-                            row_sums[j] += w[std::size_t(j) * std::size_t(t.nx)] * f0[std::size_t(j) * stride + std::size_t(k)];
-                    }
-                }
-                for (int j = 0; j < t.ny; ++j)
-                    sum += separable_ ? double(row_sums[j]) * weights_[t.wy + std::size_t(j)] : double(row_sums[j]);
-                out[std::size_t(i)] = float(sum);
-                continue;
-            }
-            for (int j = 0; j < t.ny; ++j) {
-                const float* f = field.data() + std::size_t(t.gy0 + j) * std::size_t(gw_) + t.gx0;
-                const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j) * std::size_t(t.nx);
-                float s = 0;
-                for (int k = 0; k < t.nx; ++k) s += w[k] * f[k];
-                sum += separable_ ? double(s) * weights_[t.wy + std::size_t(j)] : double(s);
-            }
-            out[std::size_t(i)] = float(sum);
-        }
-    };
-    if (work_ < kParallelWork) body(0, std::int64_t(leds_.size()));
-    else parallel_for_chunks(0, std::int64_t(leds_.size()), 64, body);
+    if (work_ < kParallelWork) gather_leds(field, out, 0, led_count());
+    else
+        parallel_for_chunks(0, std::int64_t(leds_.size()), 64,
+                            [&](std::int64_t b, std::int64_t e) { gather_leds(field, out, int(b), int(e)); });
 }
 
 float BacklightModel::sample(std::span<const float> grid, double x, double y) const {

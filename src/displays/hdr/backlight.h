@@ -35,6 +35,9 @@ public:
     void splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1) const;
     // out_i = sum over the cells of LED i's footprint of PSF_i(cell) * field(cell) (the transpose of splat).
     void gather(std::span<const float> field, std::span<float> out) const;
+    // The same for LEDs [begin, end) only, on the calling thread (out holds every LED):
+    // ranges of LEDs can be gathered by different threads, each sum as in gather().
+    void gather_leds(std::span<const float> field, std::span<float> out, int begin, int end) const;
     // The same light evaluated exactly at one panel point, summing over every LED.
     double exact(double x, double y, std::span<const float> drive) const;
     // Bilinear value of a grid field at a panel point.

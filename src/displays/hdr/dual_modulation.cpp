@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <string_view>
 
 #include <immintrin.h>
 
@@ -634,35 +636,68 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             const int gw = solver_->grid_width(), gh = solver_->grid_height();
             LedFrame one;
             one.channels = lc;
-            for (int it = 0; it < m.max_iterations; ++it) {
-                // On the calling thread, like the splat and gather of the solver grid: a
-                // parallel region per iteration would cost little on idle cores but a
-                // scheduler time slice per barrier whenever the cores are shared.
-                solver_->splat(std::span<const float>(d, std::size_t(n)), grid);
-                double change = 0;
-                for (int gy = 0; gy < gh; ++gy)
+            std::vector<double> cell_change(grid.size());
+            const std::span<const float> drive(d, std::size_t(n));
+            // An iteration in two parts, each over a range (so that threads can split it):
+            // the splat and PU21 error of grid rows [r0, r1), and the gather and update
+            // of LEDs [i0, i1). Every value is computed as on one thread, and the change
+            // is summed afterwards in cell order: the same bits however it is split.
+            auto error_rows = [&](int r0, int r1) {
+                solver_->splat_rows(drive, grid, r0, r1);
+                for (int gy = r0; gy < r1; ++gy)
                     for (int gx = 0; gx < gw; ++gx) {
                         const std::size_t k = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
                         const float pu = pu21_fast(grid[k]);
-                        change += std::abs(pu - pu_prev[k]);
+                        cell_change[k] = std::abs(pu - pu_prev[k]);
                         pu_prev[k] = pu;
                         err[k] = stats.pu_error(c, gx, gy, grid[k], pu, leak);
                     }
-                change /= double(grid.size());
-                out.iterations = it + 1;
-                out.final_change_pu = change;
-                if (it > 0 && change < m.tolerance_pu) break;
-                solver_->gather(err, num);
-                for (int i = 0; i < n; ++i) {
+            };
+            auto update_leds = [&](int i0, int i1) {
+                solver_->gather_leds(err, num, i0, i1);
+                for (int i = i0; i < i1; ++i) {
                     const float e = norm[std::size_t(i)] > 0 ? num[std::size_t(i)] / norm[std::size_t(i)] : 0.0f;
                     // An LED that is off but whose pixels need light restarts from one LED code.
                     const float base = e > 0 ? std::max(d[i], 1.0f / 255.0f) : d[i];
                     d[i] = std::clamp(base * std::exp(float(m.step) * e), lo, hi);
                 }
+            };
+            // On all threads where that pays: the first iteration runs on the calling
+            // thread and the second split over the threads, both timed, and the faster
+            // way runs the rest. On idle cores the split halves the refinement; on shared
+            // ones each of its two joins per iteration can wait a scheduler time slice for
+            // the other thread, and the serial way wins.
+            // COMPDISP_HDR_REFINE_SPLIT=always / never fixes the choice (tests, A/B runs).
+            const char* force = std::getenv("COMPDISP_HDR_REFINE_SPLIT");
+            const bool always = force && std::string_view(force) == "always", never = force && std::string_view(force) == "never";
+            const int parts = never ? 1 : std::min(thread_count(), 8);
+            bool split = always && parts > 1;
+            double serial_s = 0;
+            using Clock = std::chrono::steady_clock;
+            for (int it = 0; it < m.max_iterations; ++it) {
+                const bool trial = parts > 1 && it == 1 && !always;
+                const Clock::time_point start = Clock::now();
+                if (split || trial)
+                    parallel_for(0, parts, [&](std::int64_t p) { error_rows(int(p * gh / parts), int((p + 1) * gh / parts)); });
+                else
+                    error_rows(0, gh);
+                double change = 0;
+                for (double v : cell_change) change += v;
+                change /= double(grid.size());
+                out.iterations = it + 1;
+                out.final_change_pu = change;
+                if (it > 0 && change < m.tolerance_pu) break;
+                if (split || trial)
+                    parallel_for(0, parts, [&](std::int64_t p) { update_leds(int(p * n / parts), int((p + 1) * n / parts)); });
+                else
+                    update_leds(0, n);
                 // The total cap inside the loop, so the refinement works within it.
                 one.drive.assign(d, d + n);
                 apply_power_cap(display_.power, one);
                 std::copy(one.drive.begin(), one.drive.end(), d);
+                const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+                if (it == 0) serial_s = seconds;
+                if (trial) split = seconds < serial_s;
             }
         }
     }
