@@ -357,6 +357,33 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
     }
 }
 
+// The vectorized gather (separable PSF, footprints of at most 16 grid rows: the
+// solver grid) against the portable loop, bit for bit, on random fields, for the
+// whole LED range and for LED ranges split as the refinement's threads split them.
+TEST(HdrBacklight, VectorizedGatherMatchesPortableBitForBit) {
+    const HdrDisplay sim2 = display_from(R"({"type": "hdr", "lcd": {"width": 960, "height": 540},
+        "backlight": {"layout": {"grid": "hex", "columns": 60, "rows": 37, "short_odd_rows": true, "count": 2202},
+                      "psf": {"type": "gaussian", "sigma_px": 13}}})");
+    for (int cell : {8, 4}) {
+        const BacklightModel m(sim2, cell);
+        if (__builtin_cpu_supports("avx2")) {
+            EXPECT_EQ(m.gather_vectorized(), cell == 8) << cell;  // 4 px cells: footprints over 16 rows
+        }
+        std::vector<float> field(m.grid_size());
+        for (std::size_t k = 0; k < field.size(); ++k) field[k] = rnd(std::uint32_t(k) * 7u + 3u) * (k % 5 == 0 ? -1.0f : 1.0f);
+        std::vector<float> fast(std::size_t(m.led_count())), split(fast.size(), -1.0f), slow(fast.size());
+        m.gather(field, fast);
+        m.gather_leds(field, split, 0, 700);
+        m.gather_leds(field, split, 700, m.led_count());
+        m.gather_portable(field, slow);
+        int differ = 0;
+        for (std::size_t i = 0; i < fast.size(); ++i)
+            differ += (std::bit_cast<std::uint32_t>(fast[i]) != std::bit_cast<std::uint32_t>(slow[i])) +
+                      (std::bit_cast<std::uint32_t>(split[i]) != std::bit_cast<std::uint32_t>(slow[i]));
+        EXPECT_EQ(differ, 0) << cell;
+    }
+}
+
 // Zerman's refinement split over threads (grid rows for the splat and error, LEDs
 // for the gather and update) gives the one-thread drive values bit for bit, and the
 // same iteration count and final change.

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+
+#include <immintrin.h>
 
 #include "core/error.h"
 #include "core/parallel.h"
@@ -69,6 +72,7 @@ BacklightModel::BacklightModel(const HdrDisplay& display, int cell)
         }
         leds_.push_back(t);
         work_ += std::size_t(t.nx) * std::size_t(t.ny);
+        max_rows_ = std::max(max_rows_, t.ny);
     }
 
     columns_.i0.resize(std::size_t(panel_width_));
@@ -129,8 +133,60 @@ void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) 
     }
 }
 
+namespace {
+bool cpu_has_avx2() {
+    static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
+    return yes;
+}
+}  // namespace
+
+// The separable gather with AVX2 for footprints of at most 16 rows, on a transposed
+// copy of the field (column-major, so that a footprint column's rows are adjacent):
+// per footprint column k, the rows' running sums (two vectors, in registers) add
+// w_x[k] * field, the same products added in the same order as the scalar loop's
+// row_sums (the same bits; no FMA). Lanes past the footprint's rows read cells that
+// are not used (the copy has 16 spare values at its end).
+[[gnu::target("avx2")]] void BacklightModel::gather_leds_avx2(std::span<const float> field, std::span<float> out, int begin,
+                                                              int end) const {
+    static thread_local std::vector<float> transposed;
+    const std::size_t gw = std::size_t(gw_), gh = std::size_t(gh_);
+    transposed.resize(gw * gh + 16);
+    for (std::size_t y = 0; y < gh; ++y)
+        for (std::size_t x = 0; x < gw; ++x) transposed[x * gh + y] = field[y * gw + x];
+    std::fill(transposed.end() - 16, transposed.end(), 0.0f);
+    alignas(32) float row_sums[16];
+    for (int i = begin; i < end; ++i) {
+        const LedTable& t = leds_[std::size_t(i)];
+        __m256 lo = _mm256_setzero_ps(), hi = _mm256_setzero_ps();
+        const float* col = transposed.data() + std::size_t(t.gx0) * gh + std::size_t(t.gy0);
+        const float* wx = weights_.data() + t.wx;
+        for (int k = 0; k < t.nx; ++k, col += gh) {
+            const __m256 w = _mm256_set1_ps(wx[k]);
+            lo = _mm256_add_ps(lo, _mm256_mul_ps(w, _mm256_loadu_ps(col)));
+            hi = _mm256_add_ps(hi, _mm256_mul_ps(w, _mm256_loadu_ps(col + 8)));
+        }
+        _mm256_store_ps(row_sums, lo);
+        _mm256_store_ps(row_sums + 8, hi);
+        double sum = 0;
+        for (int j = 0; j < t.ny; ++j) sum += double(row_sums[j]) * weights_[t.wy + std::size_t(j)];
+        out[std::size_t(i)] = float(sum);
+    }
+}
+
 void BacklightModel::gather_leds(std::span<const float> field, std::span<float> out, int begin, int end) const {
     CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size() && begin >= 0 && end <= led_count(), "gather sizes");
+    if (gather_vectorized()) gather_leds_avx2(field, out, begin, end);
+    else gather_leds_portable(field, out, begin, end);
+}
+
+bool BacklightModel::gather_vectorized() const { return separable_ && max_rows_ <= 16 && cpu_has_avx2(); }
+
+void BacklightModel::gather_portable(std::span<const float> field, std::span<float> out) const {
+    CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size(), "gather sizes");
+    gather_leds_portable(field, out, 0, led_count());
+}
+
+void BacklightModel::gather_leds_portable(std::span<const float> field, std::span<float> out, int begin, int end) const {
     const std::int64_t b = begin, e = end;
     constexpr int kMaxRows = 64;
     float row_sums[kMaxRows];

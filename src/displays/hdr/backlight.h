@@ -38,6 +38,10 @@ public:
     // The same for LEDs [begin, end) only, on the calling thread (out holds every LED):
     // ranges of LEDs can be gathered by different threads, each sum as in gather().
     void gather_leds(std::span<const float> field, std::span<float> out, int begin, int end) const;
+    // Whether gather runs the AVX2 form (separable PSF, footprints of at most 16 grid
+    // rows, an AVX2 CPU), and the portable form on its own: the two give the same bits.
+    bool gather_vectorized() const;
+    void gather_portable(std::span<const float> field, std::span<float> out) const;
     // The same light evaluated exactly at one panel point, summing over every LED.
     double exact(double x, double y, std::span<const float> drive) const;
     // Bilinear value of a grid field at a panel point.
@@ -69,6 +73,9 @@ private:
     Columns columns_;
     int panel_width_, panel_height_;
     std::size_t work_ = 0;  // multiply-adds of one splat
+    int max_rows_ = 0;      // the most grid rows of one LED's footprint
+    void gather_leds_portable(std::span<const float> field, std::span<float> out, int begin, int end) const;
+    void gather_leds_avx2(std::span<const float> field, std::span<float> out, int begin, int end) const;
     // Splats and gathers of more multiply-adds than this run on all threads; the
     // solver grid's (~0.4 M for 2202 LEDs) stay on the calling thread.
     static constexpr std::size_t kParallelWork = std::size_t(1) << 21;
