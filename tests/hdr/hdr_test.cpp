@@ -357,10 +357,11 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
     }
 }
 
-// The vectorized gather (separable PSF, footprints of at most 16 grid rows: the
-// solver grid) against the portable loop, bit for bit, on random fields, for the
-// whole LED range and for LED ranges split as the refinement's threads split them.
-TEST(HdrBacklight, VectorizedGatherMatchesPortableBitForBit) {
+// The vectorized splat and gather (the gather: separable PSF, footprints of at most
+// 16 grid rows, as on the solver grid) against the portable loops, bit for bit, on
+// random drives and fields; the gather also for LED ranges split as the
+// refinement's threads split them.
+TEST(HdrBacklight, VectorizedSplatAndGatherMatchPortableBitForBit) {
     const HdrDisplay sim2 = display_from(R"({"type": "hdr", "lcd": {"width": 960, "height": 540},
         "backlight": {"layout": {"grid": "hex", "columns": 60, "rows": 37, "short_odd_rows": true, "count": 2202},
                       "psf": {"type": "gaussian", "sigma_px": 13}}})");
@@ -376,6 +377,16 @@ TEST(HdrBacklight, VectorizedGatherMatchesPortableBitForBit) {
         m.gather_leds(field, split, 0, 700);
         m.gather_leds(field, split, 700, m.led_count());
         m.gather_portable(field, slow);
+        // The splat's vectorized rows (8 cells at a time, a masked tail) against the portable loop.
+        std::vector<float> drive(std::size_t(m.led_count()));
+        for (std::size_t i = 0; i < drive.size(); ++i) drive[i] = i % 7 == 0 ? 0.0f : rnd(std::uint32_t(i) + 77u);
+        std::vector<float> grid_fast(m.grid_size()), grid_slow(m.grid_size());
+        m.splat(drive, grid_fast);
+        m.splat_portable(drive, grid_slow);
+        int grid_differ = 0;
+        for (std::size_t k = 0; k < grid_fast.size(); ++k)
+            grid_differ += std::bit_cast<std::uint32_t>(grid_fast[k]) != std::bit_cast<std::uint32_t>(grid_slow[k]);
+        EXPECT_EQ(grid_differ, 0) << cell;
         int differ = 0;
         for (std::size_t i = 0; i < fast.size(); ++i)
             differ += (std::bit_cast<std::uint32_t>(fast[i]) != std::bit_cast<std::uint32_t>(slow[i])) +

@@ -11,6 +11,13 @@
 
 namespace compdisp::hdr {
 
+namespace {
+bool cpu_has_avx2() {
+    static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
+    return yes;
+}
+}  // namespace
+
 int default_simulation_cell(const HdrDisplay& d) {
     if (d.simulation.grid_px > 0) return d.simulation.grid_px;
     const double pitch = std::min(d.backlight.layout.pitch_x, d.backlight.layout.pitch_y);
@@ -98,7 +105,29 @@ double BacklightModel::exact(double x, double y, std::span<const float> drive) c
     return sum * scale_;
 }
 
+// One LED's weights added to a run of n grid cells, row[k] += a * w[k], 8 at a time with
+// a masked tail (masked lanes are neither read nor written: the cells past the run may
+// belong to another thread's band). The same product and sum per cell as the scalar
+// loop (no FMA): the same bits.
+[[gnu::target("avx2")]] static void add_scaled_avx2(float* row, const float* w, float a, int n) {
+    const __m256 av = _mm256_set1_ps(a);
+    int k = 0;
+    for (; k + 8 <= n; k += 8)
+        _mm256_storeu_ps(row + k, _mm256_add_ps(_mm256_loadu_ps(row + k), _mm256_mul_ps(av, _mm256_loadu_ps(w + k))));
+    if (k < n) {
+        const __m256i mask = _mm256_cmpgt_epi32(_mm256_set1_epi32(n - k), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+        const __m256 r = _mm256_maskload_ps(row + k, mask), wv = _mm256_maskload_ps(w + k, mask);
+        _mm256_maskstore_ps(row + k, mask, _mm256_add_ps(r, _mm256_mul_ps(av, wv)));
+    }
+}
+
 void BacklightModel::splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1) const {
+    splat_rows(drive, grid, r0, r1, cpu_has_avx2());
+}
+
+void BacklightModel::splat_portable(std::span<const float> drive, std::span<float> grid) const { splat_rows(drive, grid, 0, gh_, false); }
+
+void BacklightModel::splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1, bool avx2) const {
     CD_ASSERT(drive.size() == leds_.size() && grid.size() == grid_size() && r0 >= 0 && r1 <= gh_, "splat sizes");
     std::fill(grid.begin() + std::ptrdiff_t(r0) * gw_, grid.begin() + std::ptrdiff_t(r1) * gw_, 0.0f);
     for (std::size_t i = 0; i < leds_.size(); ++i) {
@@ -110,7 +139,9 @@ void BacklightModel::splat_rows(std::span<const float> drive, std::span<float> g
             float* __restrict row = grid.data() + std::size_t(j) * std::size_t(gw_) + t.gx0;
             const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j - t.gy0) * std::size_t(t.nx);
             const float a = separable_ ? d * weights_[t.wy + std::size_t(j - t.gy0)] : d;
-            for (int k = 0; k < t.nx; ++k) row[k] += a * w[k];
+            if (avx2) add_scaled_avx2(row, w, a, t.nx);
+            else
+                for (int k = 0; k < t.nx; ++k) row[k] += a * w[k];
         }
     }
 }
@@ -133,12 +164,6 @@ void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) 
     }
 }
 
-namespace {
-bool cpu_has_avx2() {
-    static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
-    return yes;
-}
-}  // namespace
 
 // The separable gather with AVX2 for footprints of at most 16 rows, on a transposed
 // copy of the field (column-major, so that a footprint column's rows are adjacent):

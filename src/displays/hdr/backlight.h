@@ -42,6 +42,8 @@ public:
     // rows, an AVX2 CPU), and the portable form on its own: the two give the same bits.
     bool gather_vectorized() const;
     void gather_portable(std::span<const float> field, std::span<float> out) const;
+    // splat() with the portable row loop (the AVX2 one gives the same bits).
+    void splat_portable(std::span<const float> drive, std::span<float> grid) const;
     // The same light evaluated exactly at one panel point, summing over every LED.
     double exact(double x, double y, std::span<const float> drive) const;
     // Bilinear value of a grid field at a panel point.
@@ -74,6 +76,7 @@ private:
     int panel_width_, panel_height_;
     std::size_t work_ = 0;  // multiply-adds of one splat
     int max_rows_ = 0;      // the most grid rows of one LED's footprint
+    void splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1, bool avx2) const;
     void gather_leds_portable(std::span<const float> field, std::span<float> out, int begin, int end) const;
     void gather_leds_avx2(std::span<const float> field, std::span<float> out, int begin, int end) const;
     // Splats and gathers of more multiply-adds than this run on all threads; the
