@@ -1,6 +1,7 @@
 #include "displays/hdr/dual_modulation.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -192,11 +193,17 @@ struct CellStats {
     float bounded_mean(int channel, int gx, int gy, float D, float leak) const {
         const std::size_t cell = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
         const std::size_t base = ((std::size_t(channel) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
+        // The octaves' edges, computed once (the same values as ldexp per call).
+        static const std::array<double, kOctaves + 1> edge = [] {
+            std::array<double, kOctaves + 1> e{};
+            for (int b = 0; b <= kOctaves; ++b) e[std::size_t(b)] = b == 0 ? 0.0 : b == kOctaves ? 1e300 : std::ldexp(1.0, b - kOctaveBias);
+            return e;
+        }();
         double acc = 0;
         for (int b = 0; b < kOctaves; ++b) {
             const std::uint32_t n = hist_count[base + std::size_t(b)];
             if (!n) continue;
-            const double lo = b == 0 ? 0.0 : std::ldexp(1.0, b - kOctaveBias), hi = b == kOctaves - 1 ? 1e300 : std::ldexp(1.0, b + 1 - kOctaveBias);
+            const double lo = edge[std::size_t(b)], hi = edge[std::size_t(b) + 1];
             const double bounded = hist_sum[base + std::size_t(b)] / leak, capped = double(n) * D;
             acc += hi / leak <= D ? bounded : lo / leak >= D ? capped : std::min(bounded, capped);
         }
@@ -623,8 +630,9 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             t = disk_blur(t, m.disk_pitch * pitch_cells);
             // The pixelwise bound min(D, Y / leak), averaged over each cell.
             const float leak = float(display_.lcd.leakage);
-            for (int gy = 0; gy < t.h; ++gy)
-                for (int gx = 0; gx < t.w; ++gx) t.at(gx, gy) = std::clamp(stats.bounded_mean(c, gx, gy, t.at(gx, gy), leak), 0.0f, peak);
+            parallel_for(0, t.h, [&](std::int64_t gy) {
+                for (int gx = 0; gx < t.w; ++gx) t.at(gx, int(gy)) = std::clamp(stats.bounded_mean(c, gx, int(gy), t.at(gx, int(gy)), leak), 0.0f, peak);
+            });
             for (int i = 0; i < n; ++i) d[i] = solver_->sample(t.v, leds[std::size_t(i)].x, leds[std::size_t(i)].y) / peak;
             // Refinement: each LED's drive is multiplied by exp(step * mean PU21 error over
             // its footprint), the error measured against the band [Y, Y / leak] that the
