@@ -357,6 +357,8 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
                     // Mostly a cell row's samples share one octave: then one sum (four
                     // independent partial sums) and one update; otherwise runs of one
                     // octave are summed in registers and added once each.
+                    // (The AVX2 test's "no" is the scalar test's: then straight to the runs.)
+                    bool mixed = false;
                     if (avx2 && (x1 - x0) % 8 == 0) {
                         int octave;
                         float sum;
@@ -366,21 +368,25 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
                             if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0) / 2);
                             continue;
                         }
+                        mixed = true;
                     }
                     int lo = octave_of(dv[x0]), hi = lo;
                     float part[4] = {0, 0, 0, 0};
                     std::uint32_t count = 0;
-                    for (int x = x0; x < x1; x += 2, ++count) {
-                        const int b = octave_of(dv[x]);
-                        lo = b < lo ? b : lo;
-                        hi = b > hi ? b : hi;
-                        part[count & 3] += dv[x];
-                    }
-                    if (lo == hi) {
+                    if (!mixed)
+                        for (int x = x0; x < x1; x += 2, ++count) {
+                            const int b = octave_of(dv[x]);
+                            lo = b < lo ? b : lo;
+                            hi = b > hi ? b : hi;
+                            part[count & 3] += dv[x];
+                        }
+                    if (!mixed && lo == hi) {
                         hs[lo] += (part[0] + part[1]) + (part[2] + part[3]);
                         hc[lo] += count;
                     } else {
-                        int run_bin = lo;
+                        // The first run starts at the first sample's octave (starting
+                        // it anywhere else would only add an empty run: 0 to a sum).
+                        int run_bin = octave_of(dv[x0]);
                         float run_sum = 0;
                         std::uint32_t run_count = 0;
                         for (int x = x0; x < x1; x += 2) {
