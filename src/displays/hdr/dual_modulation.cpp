@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <atomic>
 #include <string_view>
 
 #include <immintrin.h>
@@ -17,6 +18,10 @@
 #include "perception/pu21.h"
 
 namespace compdisp::hdr {
+
+namespace {
+constexpr int kRetrial = 16;  // frames between two timed trials of the split refinement
+}  // namespace
 
 // --- the LCD encoder ---
 
@@ -676,20 +681,26 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
                     d[i] = std::clamp(base * std::exp(float(m.step) * e), lo, hi);
                 }
             };
-            // On all threads where that pays: the first iteration runs on the calling
-            // thread and the second split over the threads, both timed, and the faster
-            // way runs the rest. On idle cores the split halves the refinement; on shared
-            // ones each of its two joins per iteration can wait a scheduler time slice for
-            // the other thread, and the serial way wins.
+            // On all threads where that pays. Every kRetrial-th frame (process-wide) is a
+            // trial: its first iteration runs on the calling thread and its second split
+            // over the threads, both timed, and the faster way runs the rest of it and the
+            // frames up to the next trial. On idle cores the split halves the refinement;
+            // on shared ones each of its two joins per iteration can wait a scheduler time
+            // slice for the other thread, and the serial way wins (a trial on every frame
+            // cost that wait every frame).
             // COMPDISP_HDR_REFINE_SPLIT=always / never fixes the choice (tests, A/B runs).
+            static std::atomic<int> frames_since_trial{kRetrial};
+            static std::atomic<bool> split_won{false};
             const char* force = std::getenv("COMPDISP_HDR_REFINE_SPLIT");
             const bool always = force && std::string_view(force) == "always", never = force && std::string_view(force) == "never";
             const int parts = never ? 1 : std::min(thread_count(), 8);
-            bool split = always && parts > 1;
+            const bool trial_frame = parts > 1 && !always && frames_since_trial.fetch_add(1) >= kRetrial;
+            if (trial_frame) frames_since_trial = 0;
+            bool split = parts > 1 && (always || (!trial_frame && split_won.load()));
             double serial_s = 0;
             using Clock = std::chrono::steady_clock;
             for (int it = 0; it < m.max_iterations; ++it) {
-                const bool trial = parts > 1 && it == 1 && !always;
+                const bool trial = trial_frame && it == 1;
                 const Clock::time_point start = Clock::now();
                 if (split || trial)
                     parallel_for(0, parts, [&](std::int64_t p) { error_rows(int(p * gh / parts), int((p + 1) * gh / parts)); });
@@ -710,8 +721,11 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
                 apply_power_cap(display_.power, one);
                 std::copy(one.drive.begin(), one.drive.end(), d);
                 const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-                if (it == 0) serial_s = seconds;
-                if (trial) split = seconds < serial_s;
+                if (trial_frame && it == 0) serial_s = seconds;
+                if (trial) {
+                    split = seconds < serial_s;
+                    split_won = split;
+                }
             }
         }
     }
