@@ -7,12 +7,14 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <numeric>
 #include <cstdio>
 
 #include "core/config.h"
 #include "core/error.h"
 #include "core/hdr_scenes.h"
+#include "core/parallel.h"
 #include "displays/hdr/backlight.h"
 #include "displays/hdr/dual_modulation.h"
 #include "displays/hdr/evaluate.h"
@@ -239,6 +241,55 @@ TEST(HdrLcd, RowEncoderMatchesEncodeAtEveryBoundary) {
     EXPECT_TRUE(LcdEncoder(deep).has_fine());
 }
 
+// The pair table (the fused pass's one lookup per value) gives encode()'s code and
+// that code's transmittance, bit for bit, at every bin edge and every code boundary
+// with their float neighbours, and on random values over the whole range.
+TEST(HdrLcd, PairTableGivesTheCodeAndItsTransmittance) {
+    int with_pairs = 0;
+    for (int bits : {1, 4, 8, 10, 12, 16})
+        for (double gamma : {1.0, 2.2, 2.4, 4.0}) {
+            LcdPanel lcd;
+            lcd.bits = bits;
+            lcd.gamma = gamma;
+            lcd.leakage = 0.005;
+            const LcdEncoder enc(lcd);
+            if (!enc.has_pairs()) continue;
+            ++with_pairs;
+            const LcdEncoder::Pairs p = enc.pairs();
+            const int max = (1 << bits) - 1;
+            std::vector<float> u;
+            const std::uint32_t top = std::bit_cast<std::uint32_t>(1.0f) >> p.shift;
+            for (std::uint32_t b = p.base; b <= top; ++b) {
+                const std::uint32_t lower = b << p.shift;
+                for (std::uint32_t v : {lower - 1, lower, lower + 1, lower + (1u << (p.shift - 1))}) u.push_back(std::bit_cast<float>(v));
+            }
+            for (int c = 0; c < max; ++c) {
+                const float t = float(std::pow((c + 0.5) / max, gamma));
+                for (float v : {std::nextafter(t, 0.0f), t, std::nextafter(t, 2.0f)}) u.push_back(v);
+            }
+            for (int k = 0; k <= 20000; ++k) u.push_back(float(std::pow(double(rnd(std::uint32_t(k))), 1.0 + 6.0 * (k % 4))));
+            for (float v : {0.0f, 1e-30f, 1e-12f, 1.0f}) u.push_back(v);
+            int wrong_code = 0, wrong_transmittance = 0;
+            std::size_t tested = 0;
+            for (float v : u) {
+                if (!(v >= 0.0f && v <= 1.0f)) continue;
+                ++tested;
+                float t = -1;
+                const std::uint16_t code = p.lookup(v, t);
+                const std::uint16_t want = enc.encode(v);
+                wrong_code += code != want;
+                wrong_transmittance += std::bit_cast<std::uint32_t>(t) != std::bit_cast<std::uint32_t>(enc.transmittance()[want]);
+            }
+            EXPECT_GT(tested, std::size_t(20000));
+            EXPECT_EQ(wrong_code, 0) << bits << " bits, gamma " << gamma;
+            EXPECT_EQ(wrong_transmittance, 0) << bits << " bits, gamma " << gamma;
+        }
+    EXPECT_GE(with_pairs, 12);  // 8, 10 and 12 bits at every gamma at least
+    LcdPanel sim2;
+    sim2.bits = 10;
+    EXPECT_TRUE(LcdEncoder(sim2).has_pairs());
+}
+
 // Values whose LCD code in `r` differs from encode(clamp(Y / B, leak, 1)),
 // B the upsampled backlight: the fused pass against the scalar definition.
 int codes_unlike_the_encoder(const HdrDisplay& d, const DualModulation& dm, const Image& target, const FrameResult& r) {
@@ -303,6 +354,74 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
                     << method_name(m) << " grid " << grid_px << " channels " << target->channels();
                 EXPECT_EQ(codes_unlike_the_encoder(d, dm, *target, r), 0) << method_name(m) << " grid " << grid_px;
             }
+    }
+}
+
+// The vectorized splat and gather (the gather: separable PSF, footprints of at most
+// 16 grid rows, as on the solver grid) against the portable loops, bit for bit, on
+// random drives and fields; the gather also for LED ranges split as the
+// refinement's threads split them.
+TEST(HdrBacklight, VectorizedSplatAndGatherMatchPortableBitForBit) {
+    const HdrDisplay sim2 = display_from(R"({"type": "hdr", "lcd": {"width": 960, "height": 540},
+        "backlight": {"layout": {"grid": "hex", "columns": 60, "rows": 37, "short_odd_rows": true, "count": 2202},
+                      "psf": {"type": "gaussian", "sigma_px": 13}}})");
+    for (int cell : {8, 4}) {
+        const BacklightModel m(sim2, cell);
+        if (__builtin_cpu_supports("avx2")) {
+            EXPECT_EQ(m.gather_vectorized(), cell == 8) << cell;  // 4 px cells: footprints over 16 rows
+        }
+        std::vector<float> field(m.grid_size());
+        for (std::size_t k = 0; k < field.size(); ++k) field[k] = rnd(std::uint32_t(k) * 7u + 3u) * (k % 5 == 0 ? -1.0f : 1.0f);
+        std::vector<float> fast(std::size_t(m.led_count())), split(fast.size(), -1.0f), slow(fast.size());
+        m.gather(field, fast);
+        m.gather_leds(field, split, 0, 700);
+        m.gather_leds(field, split, 700, m.led_count());
+        m.gather_portable(field, slow);
+        // The splat's vectorized rows (8 cells at a time, a masked tail) against the portable loop.
+        std::vector<float> drive(std::size_t(m.led_count()));
+        for (std::size_t i = 0; i < drive.size(); ++i) drive[i] = i % 7 == 0 ? 0.0f : rnd(std::uint32_t(i) + 77u);
+        std::vector<float> grid_fast(m.grid_size()), grid_slow(m.grid_size());
+        m.splat(drive, grid_fast);
+        m.splat_portable(drive, grid_slow);
+        int grid_differ = 0;
+        for (std::size_t k = 0; k < grid_fast.size(); ++k)
+            grid_differ += std::bit_cast<std::uint32_t>(grid_fast[k]) != std::bit_cast<std::uint32_t>(grid_slow[k]);
+        EXPECT_EQ(grid_differ, 0) << cell;
+        int differ = 0;
+        for (std::size_t i = 0; i < fast.size(); ++i)
+            differ += (std::bit_cast<std::uint32_t>(fast[i]) != std::bit_cast<std::uint32_t>(slow[i])) +
+                      (std::bit_cast<std::uint32_t>(split[i]) != std::bit_cast<std::uint32_t>(slow[i]));
+        EXPECT_EQ(differ, 0) << cell;
+    }
+}
+
+// Zerman's refinement split over threads (grid rows for the splat and error, LEDs
+// for the gather and update) gives the one-thread drive values bit for bit, and the
+// same iteration count and final change.
+TEST(HdrMethods, ZermanRefinementSplitMatchesOneThread) {
+    const HdrDisplay d = display_from(small_json("", R"("psf": {"type": "gaussian", "sigma_px": 9})", 10));
+    const DualModulation dm(d);
+    const Image target = hdr_sunlit_scene(96, 64);
+    MethodParams p;
+    p.method = Method::zerman2016;
+    set_thread_count(1);
+    const LedFrame one = dm.solve(target, p);
+    set_thread_count(2);
+    ::setenv("COMPDISP_HDR_REFINE_SPLIT", "always", 1);
+    const LedFrame split = dm.solve(target, p);
+    ::setenv("COMPDISP_HDR_REFINE_SPLIT", "never", 1);
+    const LedFrame serial = dm.solve(target, p);
+    ::unsetenv("COMPDISP_HDR_REFINE_SPLIT");
+    set_thread_count(0);
+    EXPECT_GE(one.iterations, 3);
+    for (const LedFrame* f : {&split, &serial}) {
+        EXPECT_EQ(f->iterations, one.iterations);
+        EXPECT_EQ(f->final_change_pu, one.final_change_pu);
+        ASSERT_EQ(f->drive.size(), one.drive.size());
+        int differ = 0;
+        for (std::size_t i = 0; i < one.drive.size(); ++i)
+            differ += std::bit_cast<std::uint32_t>(f->drive[i]) != std::bit_cast<std::uint32_t>(one.drive[i]);
+        EXPECT_EQ(differ, 0);
     }
 }
 

@@ -2,11 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+
+#include <immintrin.h>
 
 #include "core/error.h"
 #include "core/parallel.h"
 
 namespace compdisp::hdr {
+
+namespace {
+bool cpu_has_avx2() {
+    static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
+    return yes;
+}
+}  // namespace
 
 int default_simulation_cell(const HdrDisplay& d) {
     if (d.simulation.grid_px > 0) return d.simulation.grid_px;
@@ -69,6 +79,7 @@ BacklightModel::BacklightModel(const HdrDisplay& display, int cell)
         }
         leds_.push_back(t);
         work_ += std::size_t(t.nx) * std::size_t(t.ny);
+        max_rows_ = std::max(max_rows_, t.ny);
     }
 
     columns_.i0.resize(std::size_t(panel_width_));
@@ -94,7 +105,29 @@ double BacklightModel::exact(double x, double y, std::span<const float> drive) c
     return sum * scale_;
 }
 
+// One LED's weights added to a run of n grid cells, row[k] += a * w[k], 8 at a time with
+// a masked tail (masked lanes are neither read nor written: the cells past the run may
+// belong to another thread's band). The same product and sum per cell as the scalar
+// loop (no FMA): the same bits.
+[[gnu::target("avx2")]] static void add_scaled_avx2(float* row, const float* w, float a, int n) {
+    const __m256 av = _mm256_set1_ps(a);
+    int k = 0;
+    for (; k + 8 <= n; k += 8)
+        _mm256_storeu_ps(row + k, _mm256_add_ps(_mm256_loadu_ps(row + k), _mm256_mul_ps(av, _mm256_loadu_ps(w + k))));
+    if (k < n) {
+        const __m256i mask = _mm256_cmpgt_epi32(_mm256_set1_epi32(n - k), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+        const __m256 r = _mm256_maskload_ps(row + k, mask), wv = _mm256_maskload_ps(w + k, mask);
+        _mm256_maskstore_ps(row + k, mask, _mm256_add_ps(r, _mm256_mul_ps(av, wv)));
+    }
+}
+
 void BacklightModel::splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1) const {
+    splat_rows(drive, grid, r0, r1, cpu_has_avx2());
+}
+
+void BacklightModel::splat_portable(std::span<const float> drive, std::span<float> grid) const { splat_rows(drive, grid, 0, gh_, false); }
+
+void BacklightModel::splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1, bool avx2) const {
     CD_ASSERT(drive.size() == leds_.size() && grid.size() == grid_size() && r0 >= 0 && r1 <= gh_, "splat sizes");
     std::fill(grid.begin() + std::ptrdiff_t(r0) * gw_, grid.begin() + std::ptrdiff_t(r1) * gw_, 0.0f);
     for (std::size_t i = 0; i < leds_.size(); ++i) {
@@ -106,7 +139,9 @@ void BacklightModel::splat_rows(std::span<const float> drive, std::span<float> g
             float* __restrict row = grid.data() + std::size_t(j) * std::size_t(gw_) + t.gx0;
             const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j - t.gy0) * std::size_t(t.nx);
             const float a = separable_ ? d * weights_[t.wy + std::size_t(j - t.gy0)] : d;
-            for (int k = 0; k < t.nx; ++k) row[k] += a * w[k];
+            if (avx2) add_scaled_avx2(row, w, a, t.nx);
+            else
+                for (int k = 0; k < t.nx; ++k) row[k] += a * w[k];
         }
     }
 }
@@ -129,49 +164,100 @@ void BacklightModel::splat(std::span<const float> drive, std::span<float> grid) 
     }
 }
 
+
+// The separable gather with AVX2 for footprints of at most 16 rows, on a transposed
+// copy of the field (column-major, so that a footprint column's rows are adjacent):
+// per footprint column k, the rows' running sums (two vectors, in registers) add
+// w_x[k] * field, the same products added in the same order as the scalar loop's
+// row_sums (the same bits; no FMA). Lanes past the footprint's rows read cells that
+// are not used (the copy has 16 spare values at its end).
+[[gnu::target("avx2")]] void BacklightModel::gather_leds_avx2(std::span<const float> field, std::span<float> out, int begin,
+                                                              int end) const {
+    static thread_local std::vector<float> transposed;
+    const std::size_t gw = std::size_t(gw_), gh = std::size_t(gh_);
+    transposed.resize(gw * gh + 16);
+    for (std::size_t y = 0; y < gh; ++y)
+        for (std::size_t x = 0; x < gw; ++x) transposed[x * gh + y] = field[y * gw + x];
+    std::fill(transposed.end() - 16, transposed.end(), 0.0f);
+    alignas(32) float row_sums[16];
+    for (int i = begin; i < end; ++i) {
+        const LedTable& t = leds_[std::size_t(i)];
+        __m256 lo = _mm256_setzero_ps(), hi = _mm256_setzero_ps();
+        const float* col = transposed.data() + std::size_t(t.gx0) * gh + std::size_t(t.gy0);
+        const float* wx = weights_.data() + t.wx;
+        for (int k = 0; k < t.nx; ++k, col += gh) {
+            const __m256 w = _mm256_set1_ps(wx[k]);
+            lo = _mm256_add_ps(lo, _mm256_mul_ps(w, _mm256_loadu_ps(col)));
+            hi = _mm256_add_ps(hi, _mm256_mul_ps(w, _mm256_loadu_ps(col + 8)));
+        }
+        _mm256_store_ps(row_sums, lo);
+        _mm256_store_ps(row_sums + 8, hi);
+        double sum = 0;
+        for (int j = 0; j < t.ny; ++j) sum += double(row_sums[j]) * weights_[t.wy + std::size_t(j)];
+        out[std::size_t(i)] = float(sum);
+    }
+}
+
+void BacklightModel::gather_leds(std::span<const float> field, std::span<float> out, int begin, int end) const {
+    CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size() && begin >= 0 && end <= led_count(), "gather sizes");
+    if (gather_vectorized()) gather_leds_avx2(field, out, begin, end);
+    else gather_leds_portable(field, out, begin, end);
+}
+
+bool BacklightModel::gather_vectorized() const { return separable_ && max_rows_ <= 16 && cpu_has_avx2(); }
+
+void BacklightModel::gather_portable(std::span<const float> field, std::span<float> out) const {
+    CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size(), "gather sizes");
+    gather_leds_portable(field, out, 0, led_count());
+}
+
+void BacklightModel::gather_leds_portable(std::span<const float> field, std::span<float> out, int begin, int end) const {
+    const std::int64_t b = begin, e = end;
+    constexpr int kMaxRows = 64;
+    float row_sums[kMaxRows];
+    for (std::int64_t i = b; i < e; ++i) {
+        const LedTable& t = leds_[std::size_t(i)];
+        double sum = 0;
+        if (t.ny <= kMaxRows) {
+            // The rows' dot products side by side (column outer, row inner): each row's
+            // sum is added in the same order as one row at a time (the same bits), but
+            // the rows' chains of dependent additions run in parallel instead of one
+            // after another (the solver's 11-wide rows were latency-bound).
+            const float* f0 = field.data() + std::size_t(t.gy0) * std::size_t(gw_) + t.gx0;
+            const std::size_t stride = std::size_t(gw_);
+            std::fill(row_sums, row_sums + t.ny, 0.0f);
+            for (int k = 0; k < t.nx; ++k) {
+                if (separable_) {
+                    const float wk = weights_[t.wx + std::size_t(k)];
+                    for (int j = 0; j < t.ny; ++j) row_sums[j] += wk * f0[std::size_t(j) * stride + std::size_t(k)];
+                } else {
+                    const float* w = weights_.data() + t.wx + std::size_t(k);
+                    for (int j = 0; j < t.ny; ++j)
+                        row_sums[j] += w[std::size_t(j) * std::size_t(t.nx)] * f0[std::size_t(j) * stride + std::size_t(k)];
+                }
+            }
+            for (int j = 0; j < t.ny; ++j)
+                sum += separable_ ? double(row_sums[j]) * weights_[t.wy + std::size_t(j)] : double(row_sums[j]);
+            out[std::size_t(i)] = float(sum);
+            continue;
+        }
+        for (int j = 0; j < t.ny; ++j) {
+            const float* f = field.data() + std::size_t(t.gy0 + j) * std::size_t(gw_) + t.gx0;
+            const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j) * std::size_t(t.nx);
+            float s = 0;
+            for (int k = 0; k < t.nx; ++k) s += w[k] * f[k];
+            sum += separable_ ? double(s) * weights_[t.wy + std::size_t(j)] : double(s);
+        }
+        out[std::size_t(i)] = float(sum);
+    }
+}
+
 void BacklightModel::gather(std::span<const float> field, std::span<float> out) const {
     CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size(), "gather sizes");
-    auto body = [&](std::int64_t b, std::int64_t e) {
-        constexpr int kMaxRows = 64;
-        float row_sums[kMaxRows];
-        for (std::int64_t i = b; i < e; ++i) {
-            const LedTable& t = leds_[std::size_t(i)];
-            double sum = 0;
-            if (t.ny <= kMaxRows) {
-                // The rows' dot products side by side (column outer, row inner): each row's
-                // sum is added in the same order as one row at a time (the same bits), but
-                // the rows' chains of dependent additions run in parallel instead of one
-                // after another (the solver's 11-wide rows were latency-bound).
-                const float* f0 = field.data() + std::size_t(t.gy0) * std::size_t(gw_) + t.gx0;
-                const std::size_t stride = std::size_t(gw_);
-                std::fill(row_sums, row_sums + t.ny, 0.0f);
-                for (int k = 0; k < t.nx; ++k) {
-                    if (separable_) {
-                        const float wk = weights_[t.wx + std::size_t(k)];
-                        for (int j = 0; j < t.ny; ++j) row_sums[j] += wk * f0[std::size_t(j) * stride + std::size_t(k)];
-                    } else {
-                        const float* w = weights_.data() + t.wx + std::size_t(k);
-                        for (int j = 0; j < t.ny; ++j)
-                            row_sums[j] += w[std::size_t(j) * std::size_t(t.nx)] * f0[std::size_t(j) * stride + std::size_t(k)];
-                    }
-                }
-                for (int j = 0; j < t.ny; ++j)
-                    sum += separable_ ? double(row_sums[j]) * weights_[t.wy + std::size_t(j)] : double(row_sums[j]);
-                out[std::size_t(i)] = float(sum);
-                continue;
-            }
-            for (int j = 0; j < t.ny; ++j) {
-                const float* f = field.data() + std::size_t(t.gy0 + j) * std::size_t(gw_) + t.gx0;
-                const float* w = separable_ ? weights_.data() + t.wx : weights_.data() + t.wx + std::size_t(j) * std::size_t(t.nx);
-                float s = 0;
-                for (int k = 0; k < t.nx; ++k) s += w[k] * f[k];
-                sum += separable_ ? double(s) * weights_[t.wy + std::size_t(j)] : double(s);
-            }
-            out[std::size_t(i)] = float(sum);
-        }
-    };
-    if (work_ < kParallelWork) body(0, std::int64_t(leds_.size()));
-    else parallel_for_chunks(0, std::int64_t(leds_.size()), 64, body);
+    if (work_ < kParallelWork) gather_leds(field, out, 0, led_count());
+    else
+        parallel_for_chunks(0, std::int64_t(leds_.size()), 64,
+                            [&](std::int64_t b, std::int64_t e) { gather_leds(field, out, int(b), int(e)); });
 }
 
 float BacklightModel::sample(std::span<const float> grid, double x, double y) const {

@@ -35,6 +35,15 @@ public:
     void splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1) const;
     // out_i = sum over the cells of LED i's footprint of PSF_i(cell) * field(cell) (the transpose of splat).
     void gather(std::span<const float> field, std::span<float> out) const;
+    // The same for LEDs [begin, end) only, on the calling thread (out holds every LED):
+    // ranges of LEDs can be gathered by different threads, each sum as in gather().
+    void gather_leds(std::span<const float> field, std::span<float> out, int begin, int end) const;
+    // Whether gather runs the AVX2 form (separable PSF, footprints of at most 16 grid
+    // rows, an AVX2 CPU), and the portable form on its own: the two give the same bits.
+    bool gather_vectorized() const;
+    void gather_portable(std::span<const float> field, std::span<float> out) const;
+    // splat() with the portable row loop (the AVX2 one gives the same bits).
+    void splat_portable(std::span<const float> drive, std::span<float> grid) const;
     // The same light evaluated exactly at one panel point, summing over every LED.
     double exact(double x, double y, std::span<const float> drive) const;
     // Bilinear value of a grid field at a panel point.
@@ -66,6 +75,10 @@ private:
     Columns columns_;
     int panel_width_, panel_height_;
     std::size_t work_ = 0;  // multiply-adds of one splat
+    int max_rows_ = 0;      // the most grid rows of one LED's footprint
+    void splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1, bool avx2) const;
+    void gather_leds_portable(std::span<const float> field, std::span<float> out, int begin, int end) const;
+    void gather_leds_avx2(std::span<const float> field, std::span<float> out, int begin, int end) const;
     // Splats and gathers of more multiply-adds than this run on all threads; the
     // solver grid's (~0.4 M for 2202 LEDs) stay on the calling thread.
     static constexpr std::size_t kParallelWork = std::size_t(1) << 21;

@@ -1,10 +1,14 @@
 #include "displays/hdr/dual_modulation.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <atomic>
+#include <string_view>
 
 #include <immintrin.h>
 
@@ -14,6 +18,10 @@
 #include "perception/pu21.h"
 
 namespace compdisp::hdr {
+
+namespace {
+constexpr int kRetrial = 16;  // frames between two timed trials of the split refinement
+}  // namespace
 
 // --- the LCD encoder ---
 
@@ -45,32 +53,53 @@ LcdEncoder::LcdEncoder(const LcdPanel& lcd) : max_code_((1 << lcd.bits) - 1) {
     for (std::size_t i = 0; i + 1 < table_.size(); ++i) max_scan_ = std::max(max_scan_, int(table_[i + 1]) - int(table_[i]));
 
     // The single-step table: bins of bits + 2 kept mantissa bits hold at most one
-    // boundary on gamma panels (fewer than one code step per bin at any u); the
-    // first bin is the one below the bin of the first boundary.
+    // boundary on gamma panels (fewer than one code step per bin at any u).
     // (At least 8 kept bits, so that an offset fits in 16 bits.)
     const int fine_shift = 23 - std::max(lcd.bits + 2, 8);
-    const std::uint32_t first_boundary_bin = bits_of(threshold_[0]) >> fine_shift;
-    if (fine_shift >= 1 && first_boundary_bin >= 1) {
-        const std::uint32_t first = first_boundary_bin - 1, last = bits_of(1.0f) >> fine_shift;
-        if (last - first + 1 <= (1u << 19)) {
-            std::vector<std::uint32_t> fine(last - first + 1);
-            bool single = true;
-            fine[0] = std::uint32_t(1u << fine_shift) << 16;  // code 0, no boundary
-            for (std::uint32_t i = 1; i < fine.size() && single; ++i) {
-                const std::uint32_t lower = (first + i) << fine_shift;
-                const int c0 = search(0, max_code_, std::bit_cast<float>(lower));
-                const int c1 = i + 1 < fine.size() ? search(0, max_code_, std::bit_cast<float>((first + i + 1) << fine_shift)) : c0;
-                single = c1 - c0 <= 1;
-                const std::uint32_t offset = c1 > c0 ? bits_of(threshold_[std::size_t(c0)]) - lower : (1u << fine_shift);
-                fine[i] = std::uint32_t(c0) | (offset << 16);
-            }
-            if (single) {
-                fine_ = std::move(fine);
-                fine_shift_ = fine_shift;
-                fine_base_ = first;
-            }
-        }
+    std::uint32_t first = 0;
+    fine_ = single_step_table(fine_shift, first);
+    if (!fine_.empty()) {
+        fine_shift_ = fine_shift;
+        fine_base_ = first;
     }
+    // The pair table: the coarsest bins that still hold at most one boundary each
+    // (a smaller table, closer to the core), each entry with its code's transmittance.
+    for (int kept = 8; kept <= std::max(lcd.bits + 2, 8) && pairs_.empty(); ++kept) {
+        const std::vector<std::uint32_t> entries = single_step_table(23 - kept, first);
+        if (entries.empty()) continue;
+        pairs_.resize(2 * entries.size() + 2);
+        for (std::size_t i = 0; i < entries.size(); ++i) {
+            pairs_[2 * i] = entries[i];
+            pairs_[2 * i + 1] = std::bit_cast<std::uint32_t>(transmittance_[entries[i] & 0xFFFFu]);
+        }
+        // One spare pair past the top bin, so that every bin's 16-byte load stays inside.
+        pairs_[2 * entries.size()] = pairs_[2 * entries.size() - 2];
+        pairs_[2 * entries.size() + 1] = pairs_[2 * entries.size() - 1];
+        pairs_shift_ = 23 - kept;
+        pairs_base_ = first;
+    }
+}
+
+// Per bin of the float's bits >> shift from the bin below the first boundary's up to
+// the bin of 1: the code of the bin's lower edge | the boundary's low-bit offset << 16
+// (2^shift: none). Empty where a bin holds two boundaries or the table is too large.
+std::vector<std::uint32_t> LcdEncoder::single_step_table(int shift, std::uint32_t& first) const {
+    const std::uint32_t first_boundary_bin = bits_of(threshold_[0]) >> shift;
+    if (shift < 1 || shift > 15 || first_boundary_bin < 1) return {};
+    first = first_boundary_bin - 1;
+    const std::uint32_t last = bits_of(1.0f) >> shift;
+    if (last - first + 1 > (1u << 19)) return {};
+    std::vector<std::uint32_t> table(last - first + 1);
+    table[0] = std::uint32_t(1u << shift) << 16;  // code 0, no boundary
+    for (std::uint32_t i = 1; i < table.size(); ++i) {
+        const std::uint32_t lower = (first + i) << shift;
+        const int c0 = search(0, max_code_, std::bit_cast<float>(lower));
+        const int c1 = i + 1 < table.size() ? search(0, max_code_, std::bit_cast<float>((first + i + 1) << shift)) : c0;
+        if (c1 - c0 > 1) return {};
+        const std::uint32_t offset = c1 > c0 ? bits_of(threshold_[std::size_t(c0)]) - lower : (1u << shift);
+        table[i] = std::uint32_t(c0) | (offset << 16);
+    }
+    return table;
 }
 
 namespace detail {
@@ -169,11 +198,17 @@ struct CellStats {
     float bounded_mean(int channel, int gx, int gy, float D, float leak) const {
         const std::size_t cell = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
         const std::size_t base = ((std::size_t(channel) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
+        // The octaves' edges, computed once (the same values as ldexp per call).
+        static const std::array<double, kOctaves + 1> edge = [] {
+            std::array<double, kOctaves + 1> e{};
+            for (int b = 0; b <= kOctaves; ++b) e[std::size_t(b)] = b == 0 ? 0.0 : b == kOctaves ? 1e300 : std::ldexp(1.0, b - kOctaveBias);
+            return e;
+        }();
         double acc = 0;
         for (int b = 0; b < kOctaves; ++b) {
             const std::uint32_t n = hist_count[base + std::size_t(b)];
             if (!n) continue;
-            const double lo = b == 0 ? 0.0 : std::ldexp(1.0, b - kOctaveBias), hi = b == kOctaves - 1 ? 1e300 : std::ldexp(1.0, b + 1 - kOctaveBias);
+            const double lo = edge[std::size_t(b)], hi = edge[std::size_t(b) + 1];
             const double bounded = hist_sum[base + std::size_t(b)] / leak, capped = double(n) * D;
             acc += hi / leak <= D ? bounded : lo / leak >= D ? capped : std::min(bounded, capped);
         }
@@ -327,6 +362,8 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
                     // Mostly a cell row's samples share one octave: then one sum (four
                     // independent partial sums) and one update; otherwise runs of one
                     // octave are summed in registers and added once each.
+                    // (The AVX2 test's "no" is the scalar test's: then straight to the runs.)
+                    bool mixed = false;
                     if (avx2 && (x1 - x0) % 8 == 0) {
                         int octave;
                         float sum;
@@ -336,21 +373,25 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
                             if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0) / 2);
                             continue;
                         }
+                        mixed = true;
                     }
                     int lo = octave_of(dv[x0]), hi = lo;
                     float part[4] = {0, 0, 0, 0};
                     std::uint32_t count = 0;
-                    for (int x = x0; x < x1; x += 2, ++count) {
-                        const int b = octave_of(dv[x]);
-                        lo = b < lo ? b : lo;
-                        hi = b > hi ? b : hi;
-                        part[count & 3] += dv[x];
-                    }
-                    if (lo == hi) {
+                    if (!mixed)
+                        for (int x = x0; x < x1; x += 2, ++count) {
+                            const int b = octave_of(dv[x]);
+                            lo = b < lo ? b : lo;
+                            hi = b > hi ? b : hi;
+                            part[count & 3] += dv[x];
+                        }
+                    if (!mixed && lo == hi) {
                         hs[lo] += (part[0] + part[1]) + (part[2] + part[3]);
                         hc[lo] += count;
                     } else {
-                        int run_bin = lo;
+                        // The first run starts at the first sample's octave (starting
+                        // it anywhere else would only add an empty run: 0 to a sum).
+                        int run_bin = octave_of(dv[x0]);
                         float run_sum = 0;
                         std::uint32_t run_count = 0;
                         for (int x = x0; x < x1; x += 2) {
@@ -600,8 +641,9 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             t = disk_blur(t, m.disk_pitch * pitch_cells);
             // The pixelwise bound min(D, Y / leak), averaged over each cell.
             const float leak = float(display_.lcd.leakage);
-            for (int gy = 0; gy < t.h; ++gy)
-                for (int gx = 0; gx < t.w; ++gx) t.at(gx, gy) = std::clamp(stats.bounded_mean(c, gx, gy, t.at(gx, gy), leak), 0.0f, peak);
+            parallel_for(0, t.h, [&](std::int64_t gy) {
+                for (int gx = 0; gx < t.w; ++gx) t.at(gx, int(gy)) = std::clamp(stats.bounded_mean(c, gx, int(gy), t.at(gx, int(gy)), leak), 0.0f, peak);
+            });
             for (int i = 0; i < n; ++i) d[i] = solver_->sample(t.v, leds[std::size_t(i)].x, leds[std::size_t(i)].y) / peak;
             // Refinement: each LED's drive is multiplied by exp(step * mean PU21 error over
             // its footprint), the error measured against the band [Y, Y / leak] that the
@@ -613,35 +655,77 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             const int gw = solver_->grid_width(), gh = solver_->grid_height();
             LedFrame one;
             one.channels = lc;
-            for (int it = 0; it < m.max_iterations; ++it) {
-                // On the calling thread, like the splat and gather of the solver grid: a
-                // parallel region per iteration would cost little on idle cores but a
-                // scheduler time slice per barrier whenever the cores are shared.
-                solver_->splat(std::span<const float>(d, std::size_t(n)), grid);
-                double change = 0;
-                for (int gy = 0; gy < gh; ++gy)
+            std::vector<double> cell_change(grid.size());
+            const std::span<const float> drive(d, std::size_t(n));
+            // An iteration in two parts, each over a range (so that threads can split it):
+            // the splat and PU21 error of grid rows [r0, r1), and the gather and update
+            // of LEDs [i0, i1). Every value is computed as on one thread, and the change
+            // is summed afterwards in cell order: the same bits however it is split.
+            auto error_rows = [&](int r0, int r1) {
+                solver_->splat_rows(drive, grid, r0, r1);
+                for (int gy = r0; gy < r1; ++gy)
                     for (int gx = 0; gx < gw; ++gx) {
                         const std::size_t k = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
                         const float pu = pu21_fast(grid[k]);
-                        change += std::abs(pu - pu_prev[k]);
+                        cell_change[k] = std::abs(pu - pu_prev[k]);
                         pu_prev[k] = pu;
                         err[k] = stats.pu_error(c, gx, gy, grid[k], pu, leak);
                     }
-                change /= double(grid.size());
-                out.iterations = it + 1;
-                out.final_change_pu = change;
-                if (it > 0 && change < m.tolerance_pu) break;
-                solver_->gather(err, num);
-                for (int i = 0; i < n; ++i) {
+            };
+            auto update_leds = [&](int i0, int i1) {
+                solver_->gather_leds(err, num, i0, i1);
+                for (int i = i0; i < i1; ++i) {
                     const float e = norm[std::size_t(i)] > 0 ? num[std::size_t(i)] / norm[std::size_t(i)] : 0.0f;
                     // An LED that is off but whose pixels need light restarts from one LED code.
                     const float base = e > 0 ? std::max(d[i], 1.0f / 255.0f) : d[i];
                     d[i] = std::clamp(base * std::exp(float(m.step) * e), lo, hi);
                 }
+            };
+            // On all threads where that pays. Every kRetrial-th frame (process-wide) is a
+            // trial: its first iteration runs on the calling thread and its second split
+            // over the threads, both timed, and the faster way runs the rest of it and the
+            // frames up to the next trial. On idle cores the split halves the refinement;
+            // on shared ones each of its two joins per iteration can wait a scheduler time
+            // slice for the other thread, and the serial way wins (a trial on every frame
+            // cost that wait every frame).
+            // COMPDISP_HDR_REFINE_SPLIT=always / never fixes the choice (tests, A/B runs).
+            static std::atomic<int> frames_since_trial{kRetrial};
+            static std::atomic<bool> split_won{false};
+            const char* force = std::getenv("COMPDISP_HDR_REFINE_SPLIT");
+            const bool always = force && std::string_view(force) == "always", never = force && std::string_view(force) == "never";
+            const int parts = never ? 1 : std::min(thread_count(), 8);
+            const bool trial_frame = parts > 1 && !always && frames_since_trial.fetch_add(1) >= kRetrial;
+            if (trial_frame) frames_since_trial = 0;
+            bool split = parts > 1 && (always || (!trial_frame && split_won.load()));
+            double serial_s = 0;
+            using Clock = std::chrono::steady_clock;
+            for (int it = 0; it < m.max_iterations; ++it) {
+                const bool trial = trial_frame && it == 1;
+                const Clock::time_point start = Clock::now();
+                if (split || trial)
+                    parallel_for(0, parts, [&](std::int64_t p) { error_rows(int(p * gh / parts), int((p + 1) * gh / parts)); });
+                else
+                    error_rows(0, gh);
+                double change = 0;
+                for (double v : cell_change) change += v;
+                change /= double(grid.size());
+                out.iterations = it + 1;
+                out.final_change_pu = change;
+                if (it > 0 && change < m.tolerance_pu) break;
+                if (split || trial)
+                    parallel_for(0, parts, [&](std::int64_t p) { update_leds(int(p * n / parts), int((p + 1) * n / parts)); });
+                else
+                    update_leds(0, n);
                 // The total cap inside the loop, so the refinement works within it.
                 one.drive.assign(d, d + n);
                 apply_power_cap(display_.power, one);
                 std::copy(one.drive.begin(), one.drive.end(), d);
+                const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+                if (trial_frame && it == 0) serial_s = seconds;
+                if (trial) {
+                    split = seconds < serial_s;
+                    split_won = split;
+                }
             }
         }
     }
@@ -794,12 +878,61 @@ template <bool Stream>
     }
 }
 
-template <int CH, bool Stream>
+// The same with the pair table: per value one 16-byte load (the code entry and the
+// transmittances of the code and the one above it) instead of two dependent gathers.
+// The 8 loads land as 128-bit lanes [entry, t(c), entry', t(c + 1)]; a 4x4 transpose
+// per 128-bit half gives the entries, t(c) and t(c + 1) of the 8 values in order.
+// Two bins' 16 bytes of the pair table, one per 128-bit half.
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i two_pairs_avx2(const int* lo, const int* hi) {
+    return _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(lo))),
+                                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(hi)), 1);
+}
+
+template <bool Stream>
+[[gnu::target("avx2"), gnu::always_inline]] inline void values8_pairs_avx2(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
+                                                                          std::uint16_t* codes, float* out) {
+    const __m256 T = _mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(_mm256_loadu_ps(in), k.zero), k.peak), ib);
+    const __m256 u = _mm256_mul_ps(_mm256_sub_ps(_mm256_min_ps(_mm256_max_ps(T, k.leak), k.unit), k.leak), k.inv_range);
+    const __m256i v = _mm256_castps_si256(u);
+    // Word offsets of the bins' pairs (2 words per bin).
+    const __m256i at = _mm256_slli_epi32(_mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, k.shift), k.base), k.base), 1);
+    alignas(32) std::uint32_t idx[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(idx), at);
+    const int* w = k.entries;
+    const __m256i A = two_pairs_avx2(w + idx[0], w + idx[4]), B = two_pairs_avx2(w + idx[1], w + idx[5]),
+                  C = two_pairs_avx2(w + idx[2], w + idx[6]), D = two_pairs_avx2(w + idx[3], w + idx[7]);
+    const __m256i ab = _mm256_unpacklo_epi32(A, B), cd = _mm256_unpacklo_epi32(C, D);      // [e0 e1 t0 t1] [e2 e3 t2 t3]
+    const __m256i ab_up = _mm256_unpackhi_epi32(A, B), cd_up = _mm256_unpackhi_epi32(C, D);  // [. . u0 u1] [. . u2 u3]
+    const __m256i e = _mm256_unpacklo_epi64(ab, cd);
+    const __m256 t_here = _mm256_castsi256_ps(_mm256_unpackhi_epi64(ab, cd));
+    const __m256 t_up = _mm256_castsi256_ps(_mm256_unpackhi_epi64(ab_up, cd_up));
+    const __m256i step = _mm256_cmpgt_epi32(_mm256_and_si256(v, k.mask), _mm256_sub_epi32(_mm256_srli_epi32(e, 16), k.one));
+    const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, k.low16), step);
+    const __m256 t = _mm256_blendv_ps(t_here, t_up, _mm256_castsi256_ps(step));
+    const __m256 o = _mm256_add_ps(_mm256_mul_ps(b, t), k.refl);
+    const __m128i packed = _mm_packus_epi32(_mm256_castsi256_si128(c), _mm256_extracti128_si256(c, 1));
+    if constexpr (Stream) {
+        _mm256_stream_ps(out, o);
+        _mm_stream_si128(reinterpret_cast<__m128i*>(codes), packed);
+    } else {
+        _mm256_storeu_ps(out, o);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(codes), packed);
+    }
+}
+
+template <bool Stream, bool Pairs>
+[[gnu::target("avx2"), gnu::always_inline]] inline void values8(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
+                                                               std::uint16_t* codes, float* out) {
+    if constexpr (Pairs) values8_pairs_avx2<Stream>(k, in, b, ib, codes, out);
+    else values8_avx2<Stream>(k, in, b, ib, codes, out);
+}
+
+template <int CH, bool Stream, bool Pairs>
 [[gnu::target("avx2")]] int pixels_avx2(const RowJob& j, const Avx2Consts& k) {
     int x = 0;
     if constexpr (CH == 1) {
         for (; x + 8 <= j.W; x += 8)
-            values8_avx2<Stream>(k, j.in + x, _mm256_loadu_ps(j.B + x), _mm256_loadu_ps(j.ib + x), j.codes + x, j.out + x);
+            values8<Stream, Pairs>(k, j.in + x, _mm256_loadu_ps(j.B + x), _mm256_loadu_ps(j.ib + x), j.codes + x, j.out + x);
     } else {
         // 8 RGB pixels are 24 values, 3 vectors; each gets its pixels' B and 1 / B.
         const __m256i p0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2), p1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5),
@@ -807,29 +940,42 @@ template <int CH, bool Stream>
         for (; x + 8 <= j.W; x += 8) {
             const __m256 b = _mm256_loadu_ps(j.B + x), r = _mm256_loadu_ps(j.ib + x);
             const std::size_t v = std::size_t(3 * x);
-            values8_avx2<Stream>(k, j.in + v, _mm256_permutevar8x32_ps(b, p0), _mm256_permutevar8x32_ps(r, p0), j.codes + v, j.out + v);
-            values8_avx2<Stream>(k, j.in + v + 8, _mm256_permutevar8x32_ps(b, p1), _mm256_permutevar8x32_ps(r, p1), j.codes + v + 8, j.out + v + 8);
-            values8_avx2<Stream>(k, j.in + v + 16, _mm256_permutevar8x32_ps(b, p2), _mm256_permutevar8x32_ps(r, p2), j.codes + v + 16, j.out + v + 16);
+            values8<Stream, Pairs>(k, j.in + v, _mm256_permutevar8x32_ps(b, p0), _mm256_permutevar8x32_ps(r, p0), j.codes + v, j.out + v);
+            values8<Stream, Pairs>(k, j.in + v + 8, _mm256_permutevar8x32_ps(b, p1), _mm256_permutevar8x32_ps(r, p1), j.codes + v + 8, j.out + v + 8);
+            values8<Stream, Pairs>(k, j.in + v + 16, _mm256_permutevar8x32_ps(b, p2), _mm256_permutevar8x32_ps(r, p2), j.codes + v + 16, j.out + v + 16);
         }
     }
     if constexpr (Stream) _mm_sfence();
     return x;
 }
 
+// Which table the fused AVX2 pass reads: the pair table (one load per value) unless
+// COMPDISP_HDR_TWO_GATHERS is set (the single-step table and the transmittance, two
+// gathers: the previous form, kept for A/B measurements and panels without pairs).
+bool use_pairs() {
+    static const bool yes = std::getenv("COMPDISP_HDR_TWO_GATHERS") == nullptr;
+    return yes;
+}
+
 template <int CH>
 [[gnu::target("avx2")]] void row_avx2(const RowJob& j, CompensationStats& s) {
-    if (!j.enc->has_fine()) {
+    const bool pairs = j.enc->has_pairs() && use_pairs();
+    if (!pairs && !j.enc->has_fine()) {
         row_baseline<CH>(j, s);
         return;
     }
     row_stats<CH>(j, s);
     const LcdEncoder::Fine f = j.enc->fine();
-    const Avx2Consts k{_mm_cvtsi32_si128(f.shift), _mm256_set1_epi32(int(f.base)), _mm256_set1_epi32(0xFFFF),
-                       _mm256_set1_epi32(int((1u << f.shift) - 1u)), _mm256_set1_epi32(1), _mm256_setzero_ps(),
+    const LcdEncoder::Pairs p = j.enc->pairs();
+    const int shift = pairs ? p.shift : f.shift;
+    const Avx2Consts k{_mm_cvtsi32_si128(shift), _mm256_set1_epi32(int(pairs ? p.base : f.base)), _mm256_set1_epi32(0xFFFF),
+                       _mm256_set1_epi32(int((1u << shift) - 1u)), _mm256_set1_epi32(1), _mm256_setzero_ps(),
                        _mm256_set1_ps(j.peak), _mm256_set1_ps(j.leak), _mm256_set1_ps(1.0f), _mm256_set1_ps(1.0f / (1.0f - j.leak)),
-                       _mm256_set1_ps(j.reflected), reinterpret_cast<const int*>(f.entries), j.enc->transmittance().data()};
+                       _mm256_set1_ps(j.reflected), reinterpret_cast<const int*>(pairs ? p.words : f.entries),
+                       j.enc->transmittance().data()};
     const bool stream = reinterpret_cast<std::uintptr_t>(j.out) % 32 == 0 && reinterpret_cast<std::uintptr_t>(j.codes) % 16 == 0;
-    const int done = stream ? pixels_avx2<CH, true>(j, k) : pixels_avx2<CH, false>(j, k);
+    const int done = pairs ? (stream ? pixels_avx2<CH, true, true>(j, k) : pixels_avx2<CH, false, true>(j, k))
+                           : (stream ? pixels_avx2<CH, true, false>(j, k) : pixels_avx2<CH, false, false>(j, k));
     // The last pixels (fewer than 8), value by value.
     const float inv_range = 1.0f / (1.0f - j.leak);
     const float* tt = j.enc->transmittance().data();
