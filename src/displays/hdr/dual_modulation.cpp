@@ -855,19 +855,17 @@ struct Avx2Consts {
     const float* tt;
 };
 
-template <bool Stream>
-[[gnu::target("avx2"), gnu::always_inline]] inline void values8_avx2(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
-                                                                    std::uint16_t* codes, float* out) {
+// The start of both forms: the wanted relative response u of 8 values, as float
+// bits (wanted_response's arithmetic).
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i wanted_response8(const Avx2Consts& k, const float* in, __m256 ib) {
     const __m256 T = _mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(_mm256_loadu_ps(in), k.zero), k.peak), ib);
     const __m256 u = _mm256_mul_ps(_mm256_sub_ps(_mm256_min_ps(_mm256_max_ps(T, k.leak), k.unit), k.leak), k.inv_range);
-    const __m256i v = _mm256_castps_si256(u);
-    const __m256i bin = _mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, k.shift), k.base), k.base);
-    const __m256i e = _mm256_i32gather_epi32(k.entries, bin, 4);
-    // low bits >= offset, as low > offset - 1 (both below 2^16: the signed compare is
-    // safe); a true compare is all ones (-1), so subtracting it steps to the next code.
-    const __m256i step = _mm256_cmpgt_epi32(_mm256_and_si256(v, k.mask), _mm256_sub_epi32(_mm256_srli_epi32(e, 16), k.one));
-    const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, k.low16), step);
-    const __m256 o = _mm256_add_ps(_mm256_mul_ps(b, _mm256_i32gather_ps(k.tt, c, 4)), k.refl);
+    return _mm256_castps_si256(u);
+}
+
+// The end of both forms: 8 codes (16 bits) and 8 shaded values.
+template <bool Stream>
+[[gnu::target("avx2"), gnu::always_inline]] inline void store8(__m256i c, __m256 o, std::uint16_t* codes, float* out) {
     const __m128i packed = _mm_packus_epi32(_mm256_castsi256_si128(c), _mm256_extracti128_si256(c, 1));
     if constexpr (Stream) {
         _mm256_stream_ps(out, o);
@@ -876,6 +874,20 @@ template <bool Stream>
         _mm256_storeu_ps(out, o);
         _mm_storeu_si128(reinterpret_cast<__m128i*>(codes), packed);
     }
+}
+
+template <bool Stream>
+[[gnu::target("avx2"), gnu::always_inline]] inline void values8_avx2(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
+                                                                    std::uint16_t* codes, float* out) {
+    const __m256i v = wanted_response8(k, in, ib);
+    const __m256i bin = _mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, k.shift), k.base), k.base);
+    const __m256i e = _mm256_i32gather_epi32(k.entries, bin, 4);
+    // low bits >= offset, as low > offset - 1 (both below 2^16: the signed compare is
+    // safe); a true compare is all ones (-1), so subtracting it steps to the next code.
+    const __m256i step = _mm256_cmpgt_epi32(_mm256_and_si256(v, k.mask), _mm256_sub_epi32(_mm256_srli_epi32(e, 16), k.one));
+    const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, k.low16), step);
+    const __m256 o = _mm256_add_ps(_mm256_mul_ps(b, _mm256_i32gather_ps(k.tt, c, 4)), k.refl);
+    store8<Stream>(c, o, codes, out);
 }
 
 // The same with the pair table: per value one 16-byte load (the code entry and the
@@ -891,9 +903,7 @@ template <bool Stream>
 template <bool Stream>
 [[gnu::target("avx2"), gnu::always_inline]] inline void values8_pairs_avx2(const Avx2Consts& k, const float* in, __m256 b, __m256 ib,
                                                                           std::uint16_t* codes, float* out) {
-    const __m256 T = _mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(_mm256_loadu_ps(in), k.zero), k.peak), ib);
-    const __m256 u = _mm256_mul_ps(_mm256_sub_ps(_mm256_min_ps(_mm256_max_ps(T, k.leak), k.unit), k.leak), k.inv_range);
-    const __m256i v = _mm256_castps_si256(u);
+    const __m256i v = wanted_response8(k, in, ib);
     // Word offsets of the bins' pairs (2 words per bin).
     const __m256i at = _mm256_slli_epi32(_mm256_sub_epi32(_mm256_max_epu32(_mm256_srl_epi32(v, k.shift), k.base), k.base), 1);
     alignas(32) std::uint32_t idx[8];
@@ -910,14 +920,7 @@ template <bool Stream>
     const __m256i c = _mm256_sub_epi32(_mm256_and_si256(e, k.low16), step);
     const __m256 t = _mm256_blendv_ps(t_here, t_up, _mm256_castsi256_ps(step));
     const __m256 o = _mm256_add_ps(_mm256_mul_ps(b, t), k.refl);
-    const __m128i packed = _mm_packus_epi32(_mm256_castsi256_si128(c), _mm256_extracti128_si256(c, 1));
-    if constexpr (Stream) {
-        _mm256_stream_ps(out, o);
-        _mm_stream_si128(reinterpret_cast<__m128i*>(codes), packed);
-    } else {
-        _mm256_storeu_ps(out, o);
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(codes), packed);
-    }
+    store8<Stream>(c, o, codes, out);
 }
 
 template <bool Stream, bool Pairs>
