@@ -141,17 +141,18 @@ HeadTrack HeadTrack::orbit(const Vec3& center, double radius, double height, dou
         s.push_back({f * duration, center + Vec3(radius * std::sin(a), height, radius * std::cos(a)),
                      Eigen::Quaterniond(Eigen::AngleAxisd(a, Vec3::UnitY()))});
     }
-    if (frames == 1) return HeadTrack(s);
     return HeadTrack(std::move(s));
 }
 
-HeadTrack HeadTrack::with_eye_offset(const Vec3& offset, const std::string& source, const std::string& field) const {
+HeadTrack HeadTrack::with_eye_offset(const Vec3& offset, const std::string& file, const std::string& field,
+                                     const std::string& name) const {
     std::vector<HeadSample> s = samples_;
     for (std::size_t i = 0; i < s.size(); ++i) {
         if (!s[i].orientation)
-            throw_user_error(source, field, "a head track with an orientation in every sample",
-                             fmt::format("sample {} (t = {} s) without one", i, s[i].t),
-                             "an eye offset needs the tracker's orientation");
+            throw_user_error(file, field, "[0, 0, 0] with a track that has no orientation in every sample",
+                             fmt::format("[{}, {}, {}] with {} (sample {}, t = {} s, without one)", offset.x(), offset.y(),
+                                         offset.z(), name, i, s[i].t),
+                             "an eye offset needs the tracker's orientation in every sample");
         // Interpolating and predicting the offset eyes (not the poses) is the
         // chord of the turn between two samples: for a 10 cm offset and 10°
         // between samples it is 0.4 mm off the arc.

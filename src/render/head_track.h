@@ -47,8 +47,10 @@ public:
     // The eye of each sample at `offset` (metres) in the tracker's frame:
     // eye + orientation · offset. For trackers that report a point on the head
     // (a marker, the headset) rather than the eye. Throws UserError naming
-    // `source` and `field` when a sample has no orientation.
-    HeadTrack with_eye_offset(const Vec3& offset, const std::string& source, const std::string& field) const;
+    // `file` and `field` (where the offset was given) and the track `name`
+    // with the first sample that has no orientation.
+    HeadTrack with_eye_offset(const Vec3& offset, const std::string& file, const std::string& field,
+                              const std::string& name) const;
 
     const std::vector<HeadSample>& samples() const { return samples_; }
     bool empty() const { return samples_.empty(); }

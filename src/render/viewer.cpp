@@ -11,9 +11,11 @@
 namespace compdisp::render {
 
 std::vector<HeadSample> ViewerSettings::frames() const {
-    check_eye_offset();
-    if (eye) return {HeadSample(0.0, *eye)};
-    const HeadTrack eyes = eye_offset.isZero() ? *track : track->with_eye_offset(eye_offset, track_source, eye_offset_field);
+    if (eye) {
+        check_eye_offset();
+        return {HeadSample(0.0, *eye)};
+    }
+    const HeadTrack eyes = eye_track();
     if (eyes.samples().size() == 1) return {eyes.samples().front()};
     std::vector<HeadSample> out;
     for (int i = 0; i < max_frames; ++i) {
@@ -26,18 +28,18 @@ std::vector<HeadSample> ViewerSettings::frames() const {
     return out;
 }
 
+HeadTrack ViewerSettings::eye_track() const {
+    if (eye_offset.isZero()) return *track;
+    return track->with_eye_offset(eye_offset, eye_offset_file, eye_offset_field, track_source);
+}
+
 void ViewerSettings::check_eye_offset() const {
     if (eye_offset.isZero()) return;
-    const std::string found = fmt::format("[{}, {}, {}]", eye_offset.x(), eye_offset.y(), eye_offset.z());
     if (!track)
         throw_user_error(eye_offset_file, eye_offset_field, "[0, 0, 0] with a fixed eye (an offset needs a tracked orientation)",
-                         found, "an eye offset needs a head track with orientations");
-    const auto& samples = track->samples();
-    for (std::size_t i = 0; i < samples.size(); ++i)
-        if (!samples[i].orientation)
-            throw_user_error(eye_offset_file, eye_offset_field, "[0, 0, 0] with a track that has no orientations",
-                             fmt::format("{} with {} (sample {}, t = {} s, without one)", found, track_source, i, samples[i].t),
-                             "an eye offset needs the tracker's orientation in every sample");
+                         fmt::format("[{}, {}, {}]", eye_offset.x(), eye_offset.y(), eye_offset.z()),
+                         "an eye offset needs a head track with orientations");
+    (void)eye_track();  // throws at the first sample without an orientation
 }
 
 void ViewerSettings::use_eye(const Vec3& e, const std::string& field) {

@@ -50,6 +50,9 @@ struct ViewerSettings {
     // A UserError unless the eye offset is zero or the track has an
     // orientation in every sample.
     void check_eye_offset() const;
+
+private:
+    HeadTrack eye_track() const;  // the track's samples moved to the eye (a track is set)
 };
 
 // Where the eye is when the description says nothing, and the orbit's

@@ -153,7 +153,7 @@ TEST(Viewer, TrackFilesCarryOrientationsAndEyeOffsetsNeedThem) {
     const HeadTrack t = HeadTrack::load(dir / "pose.csv");
     ASSERT_TRUE(t.samples()[1].orientation);
     EXPECT_NEAR((*t.samples()[1].orientation * Vec3(1, 0, 0) - Vec3(0, 0, -1)).norm(), 0, 1e-12);
-    const HeadTrack moved = t.with_eye_offset(Vec3(0.05, 0, 0), "pose.csv", "/viewer/eye_offset");
+    const HeadTrack moved = t.with_eye_offset(Vec3(0.05, 0, 0), "display.json", "/viewer/eye_offset", "pose.csv");
     EXPECT_NEAR((moved.samples()[0].eye - Vec3(0.05, 1, 2)).norm(), 0, 1e-12);
     EXPECT_NEAR((moved.samples()[1].eye - Vec3(0, 1, 1.95)).norm(), 0, 1e-12);
     // JSON: objects with an optional orientation, and 8-number arrays.
@@ -163,10 +163,10 @@ TEST(Viewer, TrackFilesCarryOrientationsAndEyeOffsetsNeedThem) {
     EXPECT_TRUE(j.samples()[0].orientation);
     EXPECT_FALSE(j.samples()[1].orientation);
     try {
-        (void)j.with_eye_offset(Vec3(0, 0, -0.1), "pose.json", "/viewer/eye_offset");
+        (void)j.with_eye_offset(Vec3(0, 0, -0.1), "display.json", "/viewer/eye_offset", "pose.json");
         FAIL() << "an offset without the orientation accepted";
     } catch (const UserError& e) {
-        EXPECT_EQ(e.where().file, "pose.json");
+        EXPECT_EQ(e.where().file, "display.json");
         EXPECT_EQ(e.where().field, "/viewer/eye_offset");
         EXPECT_NE(e.where().found.find("sample 1"), std::string::npos) << e.where().found;
     }
