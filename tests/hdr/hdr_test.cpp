@@ -290,6 +290,17 @@ TEST(HdrLcd, PairTableGivesTheCodeAndItsTransmittance) {
     EXPECT_TRUE(LcdEncoder(sim2).has_pairs());
 }
 
+// The fused pass has an AVX-512 and an AVX2 form (and a portable one); on a CPU
+// with AVX-512 the tests below run the first two: COMPDISP_NO_AVX512 is read per frame.
+struct CompensationForm {
+    explicit CompensationForm(bool narrow) {
+        if (narrow) ::setenv("COMPDISP_NO_AVX512", "1", 1);
+    }
+    ~CompensationForm() { ::unsetenv("COMPDISP_NO_AVX512"); }
+    CompensationForm(const CompensationForm&) = delete;
+    CompensationForm& operator=(const CompensationForm&) = delete;
+};
+
 // Values whose LCD code in `r` differs from encode(clamp(Y / B, leak, 1)),
 // B the upsampled backlight: the fused pass against the scalar definition.
 int codes_unlike_the_encoder(const HdrDisplay& d, const DualModulation& dm, const Image& target, const FrameResult& r) {
@@ -316,14 +327,81 @@ TEST(HdrCompensate, CodesAreTheEncoderOfTheCompensation) {
     const HdrDisplay d = display_from(small_json("", R"("psf": {"type": "gaussian", "sigma_px": 9})", 10));
     const DualModulation dm(d);
     const Image target = hdr_sunlit_scene(96, 64);
-    for (Method m : {Method::seetzen2004, Method::zerman2016}) {
-        MethodParams p;
-        p.method = m;
-        LedFrame leds = dm.solve(target, p);
-        dm.finalize(leds);
-        const FrameResult r = dm.compensate(target, leds);
-        EXPECT_EQ(codes_unlike_the_encoder(d, dm, target, r), 0) << method_name(m);
+    for (const bool narrow : {false, true})
+        for (Method m : {Method::seetzen2004, Method::zerman2016}) {
+            const CompensationForm form(narrow);
+            MethodParams p;
+            p.method = m;
+            LedFrame leds = dm.solve(target, p);
+            dm.finalize(leds);
+            const FrameResult r = dm.compensate(target, leds);
+            EXPECT_EQ(codes_unlike_the_encoder(d, dm, target, r), 0) << method_name(m) << " narrow " << narrow;
+        }
+}
+
+// The fused pass's clipping counts (folded into the AVX-512 form, a pass of their
+// own elsewhere) against their definition, pixel by pixel: a pixel clips bright
+// when any channel's Y / B exceeds 1 (any light on B = 0 too), raises black when
+// any channel's falls below the leakage where B > 0, and is above the peak when
+// any channel is; on a width with a tail of every vector form (16, 8 and 1 pixel
+// steps), grey and RGB, with LEDs that the night scene leaves off (B = 0).
+TEST(HdrCompensate, ClippingCountsMatchTheirDefinition) {
+    const std::string json = R"({"type": "hdr", "lcd": {"width": 235, "height": 40, "bits": 10, "leakage": 0.005},
+        "backlight": {"peak_nits": 1000, "bits": 8, "layout": {"grid": "rect", "columns": 8, "rows": 2},
+                      "psf": {"type": "gaussian", "sigma_px": 6}}})";
+    const HdrDisplay d = display_from(json);
+    const DualModulation dm(d);
+    const float leak = float(d.lcd.leakage), peak = float(d.backlight.peak_nits), tol = 1e-3f;
+    std::size_t total_black = 0, total_bright = 0, total_off = 0, total_above = 0;
+    for (const Image& rgb : {hdr_sunlit_scene(235, 40), hdr_night_scene(235, 40)}) {
+        Image grey(235, 40, 1);
+        grey.set_nits_per_unit(1.0f);
+        for (std::size_t i = 0; i < grey.pixel_count(); ++i) grey.data()[i] = rgb.data()[3 * i + 1];
+        for (const Image* target : {static_cast<const Image*>(&grey), &rgb})
+            for (const auto& [m, narrow] : {std::pair{Method::seetzen2004, false}, {Method::zerman2016, false},
+                                            {Method::full_backlight, false}, {Method::seetzen2004, true},
+                                            {Method::zerman2016, true}, {Method::full_backlight, true}}) {
+                const CompensationForm form(narrow);
+                MethodParams p;
+                p.method = m;
+                LedFrame leds = dm.solve(*target, p);
+                dm.finalize(leds);
+                const FrameResult r = dm.compensate(*target, leds);
+                const Image B = dm.backlight_image(r.backlight_grid);
+                CompensationStats want;
+                for (int y = 0; y < target->height(); ++y)
+                    for (int x = 0; x < target->width(); ++x) {
+                        const float b = B.at(x, y, 0);
+                        bool bright = false, black = false, above = false;
+                        for (int c = 0; c < target->channels(); ++c) {
+                            const float Y = target->at(x, y, c);
+                            const float T = std::min(std::max(Y, 0.0f), peak) * (b > 0.0f ? 1.0f / b : 1e30f);
+                            bright |= T > 1.0f + tol;
+                            black |= b > 0.0f && T < leak * (1.0f - tol);
+                            above |= Y > peak * (1.0f + tol);
+                        }
+                        want.clipped_bright += bright;
+                        want.raised_black += black;
+                        want.clipped_any += bright || black;
+                        want.above_peak += above;
+                        total_off += b == 0.0f;
+                    }
+                const std::string what = method_name(m) + " channels " + std::to_string(target->channels()) + (narrow ? " AVX2" : "");
+                EXPECT_EQ(r.stats.pixels, target->pixel_count()) << what;
+                EXPECT_EQ(r.stats.clipped_bright, want.clipped_bright) << what;
+                EXPECT_EQ(r.stats.raised_black, want.raised_black) << what;
+                EXPECT_EQ(r.stats.clipped_any, want.clipped_any) << what;
+                EXPECT_EQ(r.stats.above_peak, want.above_peak) << what;
+                total_black += want.raised_black;
+                total_bright += want.clipped_bright;
+                total_above += want.above_peak;
+            }
     }
+    // The cases are all exercised.
+    EXPECT_GT(total_black, 0u);
+    EXPECT_GT(total_bright, 0u);
+    EXPECT_GT(total_above, 0u);
+    EXPECT_GT(total_off, 0u);
 }
 
 // The vectorized backlight row (8 pixels on at most two grid intervals: cells of
@@ -343,17 +421,19 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
         grey.set_nits_per_unit(1.0f);
         for (std::size_t i = 0; i < grey.pixel_count(); ++i) grey.data()[i] = rgb.data()[3 * i + 1];
         for (const Image* target : {static_cast<const Image*>(&grey), &rgb})
-            for (Method m : {Method::seetzen2004, Method::zerman2016, Method::global_dimming}) {
-                MethodParams p;
-                p.method = m;
-                LedFrame leds = dm.solve(*target, p);
-                dm.finalize(leds);
-                const FrameResult r = dm.compensate(*target, leds);
-                const Image again = dm.simulate(leds, r.lcd);
-                EXPECT_TRUE(std::equal(again.values().begin(), again.values().end(), r.perceived.values().begin()))
-                    << method_name(m) << " grid " << grid_px << " channels " << target->channels();
-                EXPECT_EQ(codes_unlike_the_encoder(d, dm, *target, r), 0) << method_name(m) << " grid " << grid_px;
-            }
+            for (Method m : {Method::seetzen2004, Method::zerman2016, Method::global_dimming})
+                for (const bool narrow : {false, true}) {
+                    const CompensationForm form(narrow);
+                    MethodParams p;
+                    p.method = m;
+                    LedFrame leds = dm.solve(*target, p);
+                    dm.finalize(leds);
+                    const FrameResult r = dm.compensate(*target, leds);
+                    const Image again = dm.simulate(leds, r.lcd);
+                    EXPECT_TRUE(std::equal(again.values().begin(), again.values().end(), r.perceived.values().begin()))
+                        << method_name(m) << " grid " << grid_px << " channels " << target->channels() << " narrow " << narrow;
+                    EXPECT_EQ(codes_unlike_the_encoder(d, dm, *target, r), 0) << method_name(m) << " grid " << grid_px;
+                }
     }
 }
 

@@ -775,28 +775,30 @@ struct RowJob {
     float* u;              // scratch, CH * W: relative LCD response wanted (portable path)
     float* ib;             // scratch, W: 1 / B
     float* bx;             // scratch, CH * W: B per value (portable path, CH = 3)
+    bool avx512 = false;   // the AVX-512 form (where the pair table exists)
 };
 
-// 1 / B per pixel and the clipping counts. The counts need only each pixel's
-// largest and smallest channel: T = clamp(Y) / B is monotonic in Y, and so is
-// its float rounding.
+// 1 / B per pixel and the clipping counts of pixels [from, W). The counts need
+// only each pixel's largest and smallest channel: T = clamp(Y) / B is monotonic
+// in Y, and so is its float rounding.
+constexpr float kClipTolerance = 1e-3f;  // relative slack before a pixel counts as clipped
+
 template <int CH>
-[[gnu::always_inline]] inline void row_stats(const RowJob& j, CompensationStats& s) {
-    constexpr float kTol = 1e-3f;  // relative slack before a pixel counts as clipped
+[[gnu::always_inline]] inline void row_stats(const RowJob& j, CompensationStats& s, int from = 0) {
     const int W = j.W;
     const float leak = j.leak, peak = j.peak;
-    const float hi = 1.0f + kTol, lo = leak * (1.0f - kTol), over = peak * (1.0f + kTol);
+    const float hi = 1.0f + kClipTolerance, lo = leak * (1.0f - kClipTolerance), over = peak * (1.0f + kClipTolerance);
     const float* __restrict in = j.in;
     const float* __restrict B = j.B;
     float* __restrict ib = j.ib;
     // With no backlight (B = 0) any light counts as clipped (1 / B taken as 1e30).
     // (The division is unconditional so that it vectorizes: a conditional one may trap.)
-    for (int x = 0; x < W; ++x) {
+    for (int x = from; x < W; ++x) {
         const float r = 1.0f / vmax(B[x], 1e-30f);
         ib[x] = B[x] > 0.0f ? r : 1e30f;
     }
     int bright = 0, black = 0, any = 0, above = 0;
-    for (int x = 0; x < W; ++x) {
+    for (int x = from; x < W; ++x) {
         float ymax = in[CH * x], ymin = in[CH * x];
         for (int c = 1; c < CH; ++c) {
             ymax = vmax(ymax, in[CH * x + c]);
@@ -931,8 +933,7 @@ template <bool Stream, bool Pairs>
 }
 
 template <int CH, bool Stream, bool Pairs>
-[[gnu::target("avx2")]] int pixels_avx2(const RowJob& j, const Avx2Consts& k) {
-    int x = 0;
+[[gnu::target("avx2")]] int pixels_avx2(const RowJob& j, const Avx2Consts& k, int x) {
     if constexpr (CH == 1) {
         for (; x + 8 <= j.W; x += 8)
             values8<Stream, Pairs>(k, j.in + x, _mm256_loadu_ps(j.B + x), _mm256_loadu_ps(j.ib + x), j.codes + x, j.out + x);
@@ -952,6 +953,167 @@ template <int CH, bool Stream, bool Pairs>
     return x;
 }
 
+// The AVX-512 form of the pair-table pass, 16 values per vector, with the
+// clipping counts folded in (the AVX2 form counts them in a pass of its own, a
+// quarter of its time on RGB rows): each value's T is compared where it is
+// computed and a pixel counts when any of its channels does, which is the
+// portable count of its largest and smallest channel (T is monotonic in Y).
+// 1 / B is computed here per 16 pixels. Same bits as the other forms.
+// A target region (not attributes): only the functions defined in it are AVX-512
+// code, the dispatcher is not.
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,avx512dq,avx512vl,avx2,bmi2,popcnt")
+// GCC 12's AVX-512 headers start some intrinsics from _mm512_undefined_ps(),
+// which -Wmaybe-uninitialized reports once they are inlined.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+struct Avx512Consts {
+    __m128i shift;
+    __m512i base, low16, mask, one;
+    __m512 zero, peak, leak, unit, inv_range, refl, hi, lo, over, tiny, none, ones;
+    const int* words;
+};
+
+// The 16-byte pair-table entries of values a, a + 4, a + 8, a + 12, one per 128-bit lane.
+[[gnu::always_inline]] inline __m128i pair_at(const int* w, std::uint32_t word) {
+    return _mm_loadu_si128(reinterpret_cast<const __m128i*>(w + word));
+}
+[[gnu::always_inline]] inline __m512i four_pairs_avx512(const int* w, const std::uint32_t* idx, int a) {
+    __m512i r = _mm512_castsi128_si512(pair_at(w, idx[a]));
+    r = _mm512_inserti32x4(r, pair_at(w, idx[a + 4]), 1);
+    r = _mm512_inserti32x4(r, pair_at(w, idx[a + 8]), 2);
+    return _mm512_inserti32x4(r, pair_at(w, idx[a + 12]), 3);
+}
+
+// A pixel's three channel bits of a 48-bit mask of 16 RGB pixels, folded onto its first.
+inline std::uint64_t per_pixel(std::uint64_t m) { return (m | m >> 1 | m >> 2) & 0x249249249249ull; }
+inline std::uint64_t join48(__mmask16 a, __mmask16 b, __mmask16 c) {
+    return std::uint64_t(a) | std::uint64_t(b) << 16 | std::uint64_t(c) << 32;
+}
+
+// Masks of the counts of 16 values.
+struct ClipMasks {
+    __mmask16 bright, black, above;
+};
+
+template <bool Stream>
+[[gnu::always_inline]] inline ClipMasks values16_avx512(const Avx512Consts& k, const float* in, __m512 b,
+                                                                                          __m512 ib, std::uint16_t* codes, float* out) {
+    const __m512 y = _mm512_loadu_ps(in);
+    const __m512 T = _mm512_mul_ps(_mm512_min_ps(_mm512_max_ps(y, k.zero), k.peak), ib);
+    const __m512 u = _mm512_mul_ps(_mm512_sub_ps(_mm512_min_ps(_mm512_max_ps(T, k.leak), k.unit), k.leak), k.inv_range);
+    const __m512i v = _mm512_castps_si512(u);
+    const ClipMasks m{_mm512_cmp_ps_mask(T, k.hi, _CMP_GT_OQ),
+                      _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(b, k.zero, _CMP_GT_OQ), T, k.lo, _CMP_LT_OQ),
+                      _mm512_cmp_ps_mask(y, k.over, _CMP_GT_OQ)};
+    // Word offsets of the bins' pairs (2 words per bin); the 16 loads, transposed
+    // per 128-bit lane as in the AVX2 form.
+    const __m512i at = _mm512_slli_epi32(_mm512_sub_epi32(_mm512_max_epu32(_mm512_srl_epi32(v, k.shift), k.base), k.base), 1);
+    alignas(64) std::uint32_t idx[16];
+    _mm512_store_si512(idx, at);
+    // Through memory: 16 scalar loads are cheaper than the 16 lane extractions GCC
+    // would otherwise make of the store (they compete with the shuffles below).
+    asm("" : "+m"(idx));
+    const __m512i A = four_pairs_avx512(k.words, idx, 0), B = four_pairs_avx512(k.words, idx, 1), C = four_pairs_avx512(k.words, idx, 2),
+                  D = four_pairs_avx512(k.words, idx, 3);
+    const __m512i ab = _mm512_unpacklo_epi32(A, B), cd = _mm512_unpacklo_epi32(C, D);
+    const __m512i ab_up = _mm512_unpackhi_epi32(A, B), cd_up = _mm512_unpackhi_epi32(C, D);
+    const __m512i e = _mm512_unpacklo_epi64(ab, cd);
+    const __m512 t_here = _mm512_castsi512_ps(_mm512_unpackhi_epi64(ab, cd));
+    const __m512 t_up = _mm512_castsi512_ps(_mm512_unpackhi_epi64(ab_up, cd_up));
+    const __mmask16 step = _mm512_cmpgt_epi32_mask(_mm512_and_si512(v, k.mask), _mm512_sub_epi32(_mm512_srli_epi32(e, 16), k.one));
+    const __m512i c0 = _mm512_and_si512(e, k.low16);
+    const __m512i c = _mm512_mask_add_epi32(c0, step, c0, k.one);
+    const __m512 o = _mm512_add_ps(_mm512_mul_ps(b, _mm512_mask_blend_ps(step, t_here, t_up)), k.refl);
+    const __m256i packed = _mm512_cvtepi32_epi16(c);
+    // The shaded values go straight to memory; the codes (half a line per store)
+    // measured as fast or a little faster with ordinary stores.
+    if constexpr (Stream) {
+        _mm512_stream_ps(out, o);
+        _mm256_store_si256(reinterpret_cast<__m256i*>(codes), packed);
+    } else {
+        _mm512_storeu_ps(out, o);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(codes), packed);
+    }
+    return m;
+}
+
+// Pixels [0, 16 n) of a row; returns 16 n. The counts of those pixels go to s.
+template <int CH, bool Stream>
+int pixels_avx512(const RowJob& j, const Avx512Consts& k, CompensationStats& s) {
+    std::uint64_t bright = 0, black = 0, any = 0, above = 0;
+    const __m512i q0 = _mm512_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4, 5),
+                  q1 = _mm512_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7, 8, 8, 8, 9, 9, 9, 10, 10),
+                  q2 = _mm512_setr_epi32(10, 11, 11, 11, 12, 12, 12, 13, 13, 13, 14, 14, 14, 15, 15, 15);
+    int x = 0;
+    for (; x + 16 <= j.W; x += 16) {
+        const __m512 b = _mm512_loadu_ps(j.B + x);
+        const __m512 r = _mm512_div_ps(k.ones, _mm512_max_ps(b, k.tiny));
+        const __m512 ib = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(b, k.zero, _CMP_GT_OQ), k.none, r);
+        if constexpr (CH == 1) {
+            const ClipMasks m = values16_avx512<Stream>(k, j.in + x, b, ib, j.codes + x, j.out + x);
+            bright += std::uint64_t(__builtin_popcount(m.bright));
+            black += std::uint64_t(__builtin_popcount(m.black));
+            any += std::uint64_t(__builtin_popcount(m.bright | m.black));
+            above += std::uint64_t(__builtin_popcount(m.above));
+        } else {
+            const std::size_t v = std::size_t(3 * x);
+            const ClipMasks m0 = values16_avx512<Stream>(k, j.in + v, _mm512_permutexvar_ps(q0, b), _mm512_permutexvar_ps(q0, ib),
+                                                         j.codes + v, j.out + v);
+            const ClipMasks m1 = values16_avx512<Stream>(k, j.in + v + 16, _mm512_permutexvar_ps(q1, b),
+                                                         _mm512_permutexvar_ps(q1, ib), j.codes + v + 16, j.out + v + 16);
+            const ClipMasks m2 = values16_avx512<Stream>(k, j.in + v + 32, _mm512_permutexvar_ps(q2, b),
+                                                         _mm512_permutexvar_ps(q2, ib), j.codes + v + 32, j.out + v + 32);
+            const std::uint64_t pb = per_pixel(join48(m0.bright, m1.bright, m2.bright)),
+                                pk = per_pixel(join48(m0.black, m1.black, m2.black));
+            bright += std::uint64_t(__builtin_popcountll(pb));
+            black += std::uint64_t(__builtin_popcountll(pk));
+            any += std::uint64_t(__builtin_popcountll(pb | pk));
+            above += std::uint64_t(__builtin_popcountll(per_pixel(join48(m0.above, m1.above, m2.above))));
+        }
+    }
+    if constexpr (Stream) _mm_sfence();
+    s.clipped_bright += bright;
+    s.raised_black += black;
+    s.clipped_any += any;
+    s.above_peak += above;
+    return x;
+}
+
+template <int CH>
+int row_avx512(const RowJob& j, const LcdEncoder::Pairs& p, CompensationStats& s) {
+    const Avx512Consts k{_mm_cvtsi32_si128(p.shift),
+                         _mm512_set1_epi32(int(p.base)),
+                         _mm512_set1_epi32(0xFFFF),
+                         _mm512_set1_epi32(int((1u << p.shift) - 1u)),
+                         _mm512_set1_epi32(1),
+                         _mm512_setzero_ps(),
+                         _mm512_set1_ps(j.peak),
+                         _mm512_set1_ps(j.leak),
+                         _mm512_set1_ps(1.0f),
+                         _mm512_set1_ps(1.0f / (1.0f - j.leak)),
+                         _mm512_set1_ps(j.reflected),
+                         _mm512_set1_ps(1.0f + kClipTolerance),
+                         _mm512_set1_ps(j.leak * (1.0f - kClipTolerance)),
+                         _mm512_set1_ps(j.peak * (1.0f + kClipTolerance)),
+                         _mm512_set1_ps(1e-30f),
+                         _mm512_set1_ps(1e30f),
+                         _mm512_set1_ps(1.0f),
+                         reinterpret_cast<const int*>(p.words)};
+    const bool stream = reinterpret_cast<std::uintptr_t>(j.out) % 64 == 0 && reinterpret_cast<std::uintptr_t>(j.codes) % 32 == 0;
+    return stream ? pixels_avx512<CH, true>(j, k, s) : pixels_avx512<CH, false>(j, k, s);
+}
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
+
+// The AVX-512 form where the CPU has it (and the pair table exists);
+// COMPDISP_NO_AVX512 (read once per frame, so tests can run both) keeps the AVX2 form.
+bool use_avx512() {
+    static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                            __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+    return cpu && std::getenv("COMPDISP_NO_AVX512") == nullptr;
+}
+
 // Which table the fused AVX2 pass reads: the pair table (one load per value) unless
 // COMPDISP_HDR_TWO_GATHERS is set (the single-step table and the transmittance, two
 // gathers: the previous form, kept for A/B measurements and panels without pairs).
@@ -967,9 +1129,10 @@ template <int CH>
         row_baseline<CH>(j, s);
         return;
     }
-    row_stats<CH>(j, s);
     const LcdEncoder::Fine f = j.enc->fine();
     const LcdEncoder::Pairs p = j.enc->pairs();
+    const int wide = pairs && j.avx512 ? row_avx512<CH>(j, p, s) : 0;
+    row_stats<CH>(j, s, wide);
     const int shift = pairs ? p.shift : f.shift;
     const Avx2Consts k{_mm_cvtsi32_si128(shift), _mm256_set1_epi32(int(pairs ? p.base : f.base)), _mm256_set1_epi32(0xFFFF),
                        _mm256_set1_epi32(int((1u << shift) - 1u)), _mm256_set1_epi32(1), _mm256_setzero_ps(),
@@ -977,8 +1140,8 @@ template <int CH>
                        _mm256_set1_ps(j.reflected), reinterpret_cast<const int*>(pairs ? p.words : f.entries),
                        j.enc->transmittance().data()};
     const bool stream = reinterpret_cast<std::uintptr_t>(j.out) % 32 == 0 && reinterpret_cast<std::uintptr_t>(j.codes) % 16 == 0;
-    const int done = pairs ? (stream ? pixels_avx2<CH, true, true>(j, k) : pixels_avx2<CH, false, true>(j, k))
-                           : (stream ? pixels_avx2<CH, true, false>(j, k) : pixels_avx2<CH, false, false>(j, k));
+    const int done = pairs ? (stream ? pixels_avx2<CH, true, true>(j, k, wide) : pixels_avx2<CH, false, true>(j, k, wide))
+                           : (stream ? pixels_avx2<CH, true, false>(j, k, wide) : pixels_avx2<CH, false, false>(j, k, wide));
     // The last pixels (fewer than 8), value by value.
     const float inv_range = 1.0f / (1.0f - j.leak);
     const float* tt = j.enc->transmittance().data();
@@ -1048,9 +1211,9 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     const float leak = float(display_.lcd.leakage), inv_range = 1.0f / (1.0f - leak);
     const float peak = float(display_.backlight.peak_nits), reflected = float(display_.viewing.reflected_nits());
     const float* tt = encoder_.transmittance().data();
-    constexpr float kTol = 1e-3f;  // relative slack before a pixel counts as clipped
+    constexpr float kTol = kClipTolerance;
     const int lc = leds.channels;
-    const bool avx2 = use_avx2();
+    const bool avx2 = use_avx2(), avx512 = avx2 && use_avx512();
     const int chunk_rows = 8;
     const int chunks = (H + chunk_rows - 1) / chunk_rows;
     std::vector<CompensationStats> partial(static_cast<std::size_t>(chunks));
@@ -1082,7 +1245,7 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                     const int i0 = cols.i0[std::size_t(x)];
                     brow_data[std::size_t(x)] = std::max(0.0f, br[i0] + (br[i0 + 1] - br[i0]) * cols.fx[std::size_t(x)]);
                 }
-                const RowJob job{in, brow_data, W, leak, peak, reflected, &encoder_, codes, out, ubuf, ibuf, bxbuf};
+                const RowJob job{in, brow_data, W, leak, peak, reflected, &encoder_, codes, out, ubuf, ibuf, bxbuf, avx512};
                 if (ch == 1) compensate_row<1>(job, s);
                 else compensate_row<3>(job, s);
                 continue;
