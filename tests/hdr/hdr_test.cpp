@@ -290,8 +290,9 @@ TEST(HdrLcd, PairTableGivesTheCodeAndItsTransmittance) {
     EXPECT_TRUE(LcdEncoder(sim2).has_pairs());
 }
 
-// The fused pass has an AVX-512 and an AVX2 form (and a portable one); on a CPU
-// with AVX-512 the tests below run the first two: COMPDISP_NO_AVX512 is read per frame.
+// The fused pass and the solve's pass over RGB rows have an AVX-512 and an AVX2
+// form (and a portable one); on a CPU with AVX-512 the tests below run the first
+// two: COMPDISP_NO_AVX512 is read per frame.
 struct CompensationForm {
     explicit CompensationForm(bool narrow) {
         if (narrow) ::setenv("COMPDISP_NO_AVX512", "1", 1);
@@ -337,6 +338,35 @@ TEST(HdrCompensate, CodesAreTheEncoderOfTheCompensation) {
             const FrameResult r = dm.compensate(target, leds);
             EXPECT_EQ(codes_unlike_the_encoder(d, dm, target, r), 0) << method_name(m) << " narrow " << narrow;
         }
+}
+
+// The solve's pass over RGB rows has an AVX-512 form (channels pulled apart by
+// permutes): the same LED drives and statistics as the AVX2 form, bit for bit,
+// for white LEDs (max of R, G, B) and RGB LEDs (one channel each), on a width
+// with a scalar tail.
+TEST(HdrSolve, VectorFormsOfThePassGiveTheSameLeds) {
+    for (const char* colour : {"white", "rgb"}) {
+        const std::string json = fmt::format(R"J({{"type": "hdr", "lcd": {{"width": 235, "height": 40, "bits": 10, "leakage": 0.005}},
+            "backlight": {{"peak_nits": 1000, "bits": 8, "colour": "{}", "layout": {{"grid": "rect", "columns": 8, "rows": 2}},
+                          "psf": {{"type": "gaussian", "sigma_px": 12}}}}}})J",
+                                             colour);
+        const HdrDisplay d = display_from(json);
+        const DualModulation dm(d);
+        const Image target = hdr_sunlit_scene(235, 40);
+        for (Method m : {Method::seetzen2004, Method::zerman2016, Method::global_dimming}) {
+            MethodParams p;
+            p.method = m;
+            std::vector<float> drive[2];
+            for (const bool narrow : {false, true}) {
+                const CompensationForm form(narrow);
+                drive[narrow] = dm.solve(target, p).drive;
+            }
+            EXPECT_EQ(drive[0].size(), d.backlight.layout.leds.size() * (std::string(colour) == "rgb" ? 3 : 1));
+            EXPECT_TRUE(std::equal(drive[0].begin(), drive[0].end(), drive[1].begin(), drive[1].end(),
+                                   [](float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }))
+                << colour << " " << method_name(m);
+        }
+    }
 }
 
 // The fused pass's clipping counts (folded into the AVX-512 form, a pass of their

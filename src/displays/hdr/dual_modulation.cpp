@@ -313,6 +313,39 @@ void drive_row_baseline(const float* row, int W, int ch, int led_channels, int l
     drive_row(row, W, ch, led_channels, lc, peak, out, cs, cm);
 }
 bool use_avx2();
+bool use_avx512();
+
+// The RGB rows' AVX-512 form: 16 pixels' channels pulled apart by two-register
+// permutes (GCC's AVX2 form of the stride-3 loads costs twice as much), then the
+// same per-column arithmetic in the same order: the same bits.
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,avx512dq,avx512vl,avx2")
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// Channel c of 16 RGB pixels from their 48 values a | b | e.
+[[gnu::always_inline]] inline __m512 channel16(__m512 a, __m512 b, __m512 e, int c) {
+    const __m512i idx = _mm512_add_epi32(_mm512_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21, 24, 27, 30, 33, 36, 39, 42, 45), _mm512_set1_epi32(c));
+    const __mmask16 from_e = _mm512_cmpgt_epi32_mask(idx, _mm512_set1_epi32(31));  // values 32..47 are e's
+    return _mm512_mask_permutexvar_ps(_mm512_permutex2var_ps(a, idx, b), from_e, idx, e);
+}
+void drive_row_rgb_avx512(const float* __restrict row, int W, int led_channels, int lc, float peak, float* __restrict out,
+                          float* __restrict cs, float* __restrict cm) {
+    const __m512 zero = _mm512_setzero_ps(), top = _mm512_set1_ps(peak);
+    int x = 0;
+    for (; x + 16 <= W; x += 16) {
+        const float* p = row + 3 * x;
+        const __m512 a = _mm512_loadu_ps(p), b = _mm512_loadu_ps(p + 16), e = _mm512_loadu_ps(p + 32);
+        const __m512 v = led_channels == 3 ? channel16(a, b, e, lc)
+                                           : _mm512_max_ps(channel16(a, b, e, 0), _mm512_max_ps(channel16(a, b, e, 1), channel16(a, b, e, 2)));
+        const __m512 d = _mm512_min_ps(_mm512_max_ps(v, zero), top);
+        _mm512_storeu_ps(out + x, d);
+        _mm512_storeu_ps(cs + x, _mm512_add_ps(_mm512_loadu_ps(cs + x), d));
+        _mm512_storeu_ps(cm + x, _mm512_max_ps(_mm512_loadu_ps(cm + x), d));
+    }
+    drive_row(row + 3 * x, W - x, 3, led_channels, lc, peak, out + x, cs + x, cm + x);
+}
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
 
 // The one pass over the frame for the solvers. Per band of cell rows the drive
 // luminance is summed and maximized per pixel column (vector work, no serial
@@ -339,7 +372,7 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     const std::size_t Wz = std::size_t(W);
-    const bool avx2 = use_avx2();
+    const bool avx2 = use_avx2(), avx512 = avx2 && ch == 3 && use_avx512();
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
         std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
@@ -349,7 +382,8 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
             for (int lc = 0; lc < led_channels; ++lc) {
                 float* cs = colsum.data() + std::size_t(lc) * Wz;
                 float* cm = colmax.data() + std::size_t(lc) * Wz;
-                (avx2 ? drive_row_avx2 : drive_row_baseline)(row, W, ch, led_channels, lc, peak, drive.data(), cs, cm);
+                if (avx512) drive_row_rgb_avx512(row, W, led_channels, lc, peak, drive.data(), cs, cm);
+                else (avx2 ? drive_row_avx2 : drive_row_baseline)(row, W, ch, led_channels, lc, peak, drive.data(), cs, cm);
                 const float* __restrict dv = drive.data();
                 if (!histograms || (y & 1) != 0) continue;
                 // The histogram from every other pixel of every other row: a quarter
