@@ -535,36 +535,51 @@ TEST(HdrMethods, ZermanRefinementSplitMatchesOneThread) {
     }
 }
 
-// The solve pass's vectorized histogram shortcut against its scalar loop: the
-// same answer, octave and sum bits, on cells of 8 to 64 values whose samples
-// share one octave, straddle two, sit at the clamped ends, or are zero.
-TEST(HdrSolvePass, HistogramShortcutMatchesScalarBitForBit) {
-    if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2";
-    int uniform = 0, mixed = 0;
-    std::vector<float> dv(64);
-    for (std::uint32_t trial = 0; trial < 4000; ++trial) {
-        const int n = 8 * (1 + int(trial % 8));
+// The solve pass's cell-row histogram: the AVX-512 form against the portable
+// one, bit for bit, and both against a direct count and a double-precision sum,
+// on rows that share one octave, straddle two or more, sit at the clamped ends
+// or are zero, for lengths that fill whole and partial 16-sample steps.
+TEST(HdrSolvePass, CellRowHistogramFormsAgreeBitForBit) {
+    const bool wide = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+    constexpr int kOctaves = 24;
+    std::vector<float> dv(200);
+    int multi = 0;
+    for (std::uint32_t trial = 0; trial < 3000; ++trial) {
+        const int n = 1 + int(trial % 131);
         const float base = std::ldexp(1.0f, int(trial % 40) - 14);  // octaves below, inside and above the histogram
+        const int spread = int(trial % 4);                            // 0: one octave; up to 3 more
         for (int i = 0; i < n; ++i) {
-            const float r = rnd(trial * 64u + std::uint32_t(i));
-            // Mostly inside one octave [base, 2 base); some trials spill one value per cell into the next octave.
-            dv[std::size_t(i)] = trial % 5 == 0 ? 0.0f : base * (1.0f + 0.999f * r) * (trial % 3 == 0 && i == n / 2 ? 2.0f : 1.0f);
+            const float r = rnd(trial * 256u + std::uint32_t(i));
+            const float octaves = std::ldexp(1.0f, int(rnd(trial * 256u + std::uint32_t(i) + 7777u) * float(spread + 1)));
+            dv[std::size_t(i)] = trial % 7 == 0 ? 0.0f : base * (1.0f + 0.999f * r) * octaves;
         }
-        int o1 = -1, o2 = -1;
-        float s1 = -1, s2 = -1;
-        const bool a = detail::uniform_cell_avx2(dv.data(), n, o1, s1), b = detail::uniform_cell_scalar(dv.data(), n, o2, s2);
-        ASSERT_EQ(a, b) << trial;
-        if (a) {
-            ++uniform;
-            EXPECT_EQ(o1, o2) << trial;
-            EXPECT_EQ(std::bit_cast<std::uint32_t>(s1), std::bit_cast<std::uint32_t>(s2)) << trial;
-        } else {
-            ++mixed;
+        std::vector<float> sum(kOctaves, 1.5f), sum_wide(kOctaves, 1.5f);  // added to: start from a non-zero sum
+        std::vector<std::uint32_t> count(kOctaves, 3u), count_wide(kOctaves, 3u);
+        detail::cell_row_histogram(dv.data(), n, sum.data(), count.data());
+        std::vector<double> want_sum(kOctaves, 1.5);
+        std::vector<std::uint32_t> want_count(kOctaves, 3u);
+        for (int i = 0; i < n; i += 2) {
+            want_sum[std::size_t(detail::octave_of(dv[std::size_t(i)]))] += dv[std::size_t(i)];
+            ++want_count[std::size_t(detail::octave_of(dv[std::size_t(i)]))];
+        }
+        int present = 0;
+        for (int b = 0; b < kOctaves; ++b) {
+            EXPECT_EQ(count[std::size_t(b)], want_count[std::size_t(b)]) << trial << " octave " << b;
+            EXPECT_NEAR(sum[std::size_t(b)], want_sum[std::size_t(b)], 1e-5 * want_sum[std::size_t(b)]) << trial << " octave " << b;
+            present += want_count[std::size_t(b)] > 3u;
+        }
+        multi += present > 1;
+        if (!wide) continue;
+        detail::cell_row_histogram_avx512(dv.data(), n, sum_wide.data(), count_wide.data());
+        for (int b = 0; b < kOctaves; ++b) {
+            EXPECT_EQ(count_wide[std::size_t(b)], count[std::size_t(b)]) << trial << " octave " << b;
+            EXPECT_EQ(std::bit_cast<std::uint32_t>(sum_wide[std::size_t(b)]), std::bit_cast<std::uint32_t>(sum[std::size_t(b)]))
+                << trial << " octave " << b;
         }
     }
-    // Both kinds of cell occur (the test exercises both answers).
-    EXPECT_GT(uniform, 1000);
-    EXPECT_GT(mixed, 100);
+    EXPECT_GT(multi, 1000);  // rows over several octaves are exercised
+    if (!wide) GTEST_SKIP() << "no AVX-512: the portable form was checked alone";
 }
 
 // The table PU21 used by the solver and the halo metric, against the formula.
@@ -650,6 +665,35 @@ TEST(HdrMethods, BaselinesPowerCapAndZermanBeatsSeetzen) {
         }
     }
     EXPECT_GT(psnr[1], psnr[0]);
+}
+
+// The demo's display (a SIM2-like grid of 2202 LEDs, 8-bit drive) at a quarter of
+// its size, night scene: the ground is lit by less than half an LED code's worth
+// of backlight. Zerman's refinement measures its error on the drive rounded to
+// LED codes; on float drives it settled those LEDs below half a code, the
+// rounding turned them off and the ground went black (PU21-PSNR 26 vs Seetzen's
+// 32 dB at the demo's size).
+TEST(HdrMethods, ZermanKeepsDimRegionsLitThroughLedQuantization) {
+    const HdrDisplay d = display_from(R"({"type": "hdr", "lcd": {"width": 480, "height": 270, "bits": 8, "leakage": 0.005},
+        "backlight": {"peak_nits": 4250, "bits": 8, "layout": {"grid": "hex", "columns": 60, "rows": 37, "short_odd_rows": true},
+                      "psf": {"type": "gaussian"}}})");
+    const DualModulation dm(d);
+    const Image night = hdr_night_scene(480, 270);
+    double psnr[2];
+    std::size_t dark[2];
+    for (int k = 0; k < 2; ++k) {
+        MethodParams p;
+        p.method = k == 0 ? Method::seetzen2004 : Method::zerman2016;
+        LedFrame leds = dm.solve(night, p);
+        dm.finalize(leds);
+        const FrameResult r = dm.compensate(night, leds);
+        psnr[k] = pu21_psnr(night, r.perceived);
+        // Pixels of visible content (above 0.01 cd/m²) shown at less than a tenth of it.
+        dark[k] = 0;
+        for (std::size_t i = 0; i < night.values().size(); ++i) dark[k] += night.values()[i] > 0.01f && r.perceived.values()[i] < 0.1f * night.values()[i];
+    }
+    EXPECT_GT(psnr[1], psnr[0]) << "zerman " << psnr[1] << " seetzen " << psnr[0];
+    EXPECT_LT(dark[1], night.values().size() / 1000) << dark[1];
 }
 
 TEST(HdrVideo, TemporalFilterTimeConstants) {

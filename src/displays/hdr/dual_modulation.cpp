@@ -107,59 +107,93 @@ namespace detail {
 constexpr int kOctaves = 24;      // bin b: [2^(b - 9), 2^(b - 8)) cd/m², open at both ends
 constexpr int kOctaveBias = 9;
 
-// The histogram's common case, 8 values (4 samples, the even ones) at a time: do
-// the samples of n values (n a multiple of 8) share one octave? If so, their sum.
-// Vector lanes 0, 2, 4, 6 accumulate samples k with k mod 4 = 0, 1, 2, 3, the
-// same partial sums in the same order as the scalar loop: the same bits.
-[[gnu::target("avx2")]] bool uniform_cell_avx2(const float* dv, int n, int& octave, float& sum) {
-    __m256i emin = _mm256_set1_epi32(255), emax = _mm256_setzero_si256();
-    __m256 acc = _mm256_setzero_ps();
-    for (int x = 0; x < n; x += 8) {
-        const __m256 v = _mm256_loadu_ps(dv + x);
-        // The even lanes' exponents, each copied into its odd neighbour.
-        const __m256i e = _mm256_srli_epi32(_mm256_castps_si256(_mm256_moveldup_ps(v)), 23);
-        emin = _mm256_min_epi32(emin, e);
-        emax = _mm256_max_epi32(emax, e);
-        acc = _mm256_add_ps(acc, v);
-    }
-    alignas(32) std::int32_t lo[8], hi[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(lo), emin);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(hi), emax);
-    int elo = lo[0], ehi = hi[0];
-    for (int k = 1; k < 8; ++k) {
-        elo = std::min(elo, lo[k]);
-        ehi = std::max(ehi, hi[k]);
-    }
-    // octave_of clamps the exponent, and clamping keeps the order.
-    const int olo = std::clamp(elo - 127 + kOctaveBias, 0, kOctaves - 1), ohi = std::clamp(ehi - 127 + kOctaveBias, 0, kOctaves - 1);
-    if (olo != ohi) return false;
-    alignas(32) float p[8];
-    _mm256_store_ps(p, acc);
-    octave = olo;
-    sum = (p[0] + p[2]) + (p[4] + p[6]);
-    return true;
+// The octave of a drive luminance v >= 0: [2^(b - 9), 2^(b - 8)) cd/m², clamped to the ends.
+int octave_of(float v) {
+    const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
+    return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
 }
 
-bool uniform_cell_scalar(const float* dv, int n, int& octave, float& sum) {
-    // The scalar loop of cell_stats on its own: four partial sums, sample k into k mod 4.
-    auto octave_of = [](float v) {
-        const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
-        return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
-    };
-    int lo = octave_of(dv[0]), hi = lo;
-    float part[4] = {0, 0, 0, 0};
-    std::uint32_t count = 0;
-    for (int x = 0; x < n; x += 2, ++count) {
-        const int b = octave_of(dv[x]);
-        lo = b < lo ? b : lo;
-        hi = b > hi ? b : hi;
-        part[count & 3] += dv[x];
-    }
-    if (lo != hi) return false;
-    octave = lo;
-    sum = (part[0] + part[1]) + (part[2] + part[3]);
-    return true;
+namespace {
+// The fixed sum of 16 lane partial sums: halves added lane by lane (the vector
+// form's order of reduction).
+float sum_of_lanes(const float* p) {
+    float t8[8], t4[4];
+    for (int k = 0; k < 8; ++k) t8[k] = p[k] + p[k + 8];
+    for (int k = 0; k < 4; ++k) t4[k] = t8[k] + t8[k + 4];
+    return (t4[0] + t4[2]) + (t4[1] + t4[3]);
 }
+}  // namespace
+
+void cell_row_histogram(const float* dv, int n, float* sum, std::uint32_t* count) {
+    float part[kOctaves][16];
+    std::uint32_t cnt[kOctaves];
+    std::uint32_t touched = 0;
+    for (int i = 0; 2 * i < n; ++i) {
+        const float v = dv[2 * i];
+        const int b = octave_of(v);
+        if (!(touched >> b & 1u)) {
+            std::fill(part[b], part[b] + 16, 0.0f);
+            cnt[b] = 0;
+            touched |= 1u << b;
+        }
+        part[b][i & 15] += v;
+        ++cnt[b];
+    }
+    for (; touched; touched &= touched - 1) {
+        const int b = std::countr_zero(touched);
+        sum[b] += sum_of_lanes(part[b]);
+        count[b] += cnt[b];
+    }
+}
+
+// 16 samples per step, pulled from 32 values by one permute; one masked add per
+// octave present in the step (mostly one: the samples of a cell row are alike).
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,avx512dq,avx512vl,avx2,popcnt,bmi")
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+void cell_row_histogram_avx512(const float* dv, int n, float* sum, std::uint32_t* count) {
+    __m512 part[kOctaves];
+    std::uint32_t cnt[kOctaves];
+    std::uint32_t touched = 0;
+    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    const __m512i bias = _mm512_set1_epi32(127 - kOctaveBias), zero = _mm512_setzero_si512(), top = _mm512_set1_epi32(kOctaves - 1);
+    const int samples = (n + 1) / 2;
+    for (int i = 0; i < samples; i += 16) {
+        const int values = std::min(32, n - 2 * i);
+        const auto first = [](int k) { return __mmask16(k >= 16 ? 0xFFFFu : (1u << k) - 1u); };
+        const __m512 a = _mm512_maskz_loadu_ps(first(values), dv + 2 * i);
+        const __m512 b = _mm512_maskz_loadu_ps(first(std::max(0, values - 16)), dv + 2 * i + 16);
+        const __m512 v = _mm512_permutex2var_ps(a, even, b);
+        const __m512i o = _mm512_min_epi32(_mm512_max_epi32(_mm512_sub_epi32(_mm512_srli_epi32(_mm512_castps_si512(v), 23), bias), zero), top);
+        alignas(64) std::int32_t oct[16];
+        _mm512_store_si512(oct, o);
+        std::uint32_t remaining = first(samples - i);
+        while (remaining) {
+            const int k = oct[std::countr_zero(remaining)];
+            const __mmask16 m = _mm512_mask_cmpeq_epi32_mask(__mmask16(remaining), o, _mm512_set1_epi32(k));
+            if (!(touched >> k & 1u)) {
+                part[k] = _mm512_setzero_ps();
+                cnt[k] = 0;
+                touched |= 1u << k;
+            }
+            part[k] = _mm512_mask_add_ps(part[k], m, part[k], v);
+            cnt[k] += std::uint32_t(std::popcount(std::uint32_t(m)));
+            remaining &= ~std::uint32_t(m);
+        }
+    }
+    for (; touched; touched &= touched - 1) {
+        const int k = std::countr_zero(touched);
+        const __m512 p = part[k];
+        const __m256 t8 = _mm256_add_ps(_mm512_castps512_ps256(p), _mm512_extractf32x8_ps(p, 1));
+        const __m128 t4 = _mm_add_ps(_mm256_castps256_ps128(t8), _mm256_extractf128_ps(t8, 1));
+        const __m128 t2 = _mm_add_ps(t4, _mm_movehl_ps(t4, t4));  // lanes 0, 1: t4[0] + t4[2], t4[1] + t4[3]
+        sum[k] += _mm_cvtss_f32(_mm_add_ss(t2, _mm_movehdup_ps(t2)));
+        count[k] += cnt[k];
+    }
+}
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
 
 }  // namespace detail
 
@@ -185,7 +219,7 @@ struct Grid {
 // the frame (Zerman's bound is per pixel).
 using detail::kOctaves;
 using detail::kOctaveBias;
-using detail::uniform_cell_avx2;
+using detail::octave_of;
 struct CellStats {
     std::vector<Grid> mean, max;  // one per LED channel
     std::vector<float> hist_sum;  // [((channel * gh + gy) * gw + gx) * kOctaves + b]
@@ -269,11 +303,6 @@ struct CellStats {
 inline float vmax(float a, float b) { return a > b ? a : b; }
 inline float vmin(float a, float b) { return a < b ? a : b; }
 
-// The histogram octave of a drive luminance v >= 0: [2^(b - 9), 2^(b - 8)) cd/m², clamped to the ends.
-inline int octave_of(float v) {
-    const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
-    return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
-}
 
 // One row's LED drive luminance of LED channel lc, clamped to [0, peak] (a
 // channel of RGB LEDs, max(R, G, B) for white LEDs under an RGB LCD), added to
@@ -372,7 +401,7 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     const std::size_t Wz = std::size_t(W);
-    const bool avx2 = use_avx2(), avx512 = avx2 && ch == 3 && use_avx512();
+    const bool avx2 = use_avx2(), wide = avx2 && use_avx512(), avx512 = wide && ch == 3;
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
         std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
@@ -391,58 +420,8 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
                 for (int gx = 0; gx < gw; ++gx) {
                     const int x0 = gx * cell, x1 = std::min(W, x0 + cell);
                     const std::size_t hb = ((std::size_t(lc) * std::size_t(gh) + std::size_t(gy)) * std::size_t(gw) + std::size_t(gx)) * kOctaves;
-                    float* hs = s.hist_sum.data() + hb;
-                    std::uint32_t* hc = s.hist_count.data() + hb;
-                    // Mostly a cell row's samples share one octave: then one sum (four
-                    // independent partial sums) and one update; otherwise runs of one
-                    // octave are summed in registers and added once each.
-                    // (The AVX2 test's "no" is the scalar test's: then straight to the runs.)
-                    bool mixed = false;
-                    if (avx2 && (x1 - x0) % 8 == 0) {
-                        int octave;
-                        float sum;
-                        if (uniform_cell_avx2(dv + x0, x1 - x0, octave, sum)) {
-                            hs[octave] += sum;
-                            hc[octave] += std::uint32_t((x1 - x0) / 2);
-                            if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0) / 2);
-                            continue;
-                        }
-                        mixed = true;
-                    }
-                    int lo = octave_of(dv[x0]), hi = lo;
-                    float part[4] = {0, 0, 0, 0};
-                    std::uint32_t count = 0;
-                    if (!mixed)
-                        for (int x = x0; x < x1; x += 2, ++count) {
-                            const int b = octave_of(dv[x]);
-                            lo = b < lo ? b : lo;
-                            hi = b > hi ? b : hi;
-                            part[count & 3] += dv[x];
-                        }
-                    if (!mixed && lo == hi) {
-                        hs[lo] += (part[0] + part[1]) + (part[2] + part[3]);
-                        hc[lo] += count;
-                    } else {
-                        // The first run starts at the first sample's octave (starting
-                        // it anywhere else would only add an empty run: 0 to a sum).
-                        int run_bin = octave_of(dv[x0]);
-                        float run_sum = 0;
-                        std::uint32_t run_count = 0;
-                        for (int x = x0; x < x1; x += 2) {
-                            const int b = octave_of(dv[x]);
-                            if (b != run_bin) {
-                                hs[run_bin] += run_sum;
-                                hc[run_bin] += run_count;
-                                run_bin = b;
-                                run_sum = 0;
-                                run_count = 0;
-                            }
-                            run_sum += dv[x];
-                            ++run_count;
-                        }
-                        hs[run_bin] += run_sum;
-                        hc[run_bin] += run_count;
-                    }
+                    (wide ? detail::cell_row_histogram_avx512 : detail::cell_row_histogram)(dv + x0, x1 - x0, s.hist_sum.data() + hb,
+                                                                                           s.hist_count.data() + hb);
                     if (lc == 0) sampled[std::size_t(gx)] += std::uint32_t((x1 - x0 + 1) / 2);
                 }
             }
@@ -690,7 +669,18 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             LedFrame one;
             one.channels = lc;
             std::vector<double> cell_change(grid.size());
-            const std::span<const float> drive(d, std::size_t(n));
+            // The error is measured on the drive the LEDs will show: rounded to their
+            // codes as finalize() rounds it. In float the refinement settles dim
+            // regions (a night scene's ground) on drives below half a code, which the
+            // rounding then turns off, leaving their pixels black; on the codes an
+            // LED that rounds to off sees its pixels clip and rises to one code.
+            const float max_code = float((1 << display_.backlight.bits) - 1);
+            std::vector<float> shown(static_cast<std::size_t>(n));
+            const auto round_to_codes = [&] {
+                for (int i = 0; i < n; ++i) shown[std::size_t(i)] = float(std::lround(std::clamp(d[i], 0.0f, 1.0f) * max_code)) / max_code;
+            };
+            round_to_codes();
+            const std::span<const float> drive(shown);
             // An iteration in two parts, each over a range (so that threads can split it):
             // the splat and PU21 error of grid rows [r0, r1), and the gather and update
             // of LEDs [i0, i1). Every value is computed as on one thread, and the change
@@ -754,6 +744,7 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
                 one.drive.assign(d, d + n);
                 apply_power_cap(display_.power, one);
                 std::copy(one.drive.begin(), one.drive.end(), d);
+                round_to_codes();
                 const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
                 if (trial_frame && it == 0) serial_s = seconds;
                 if (trial) {

@@ -210,12 +210,14 @@ private:
 void temporal_filter(const TemporalFilter& f, const std::vector<float>& previous, std::vector<float>& drive);
 
 namespace detail {
-// The solve pass's histogram shortcut, exposed for its test: do the samples (the
-// even values) of dv[0, n) share one octave, and if so, their sum? The AVX2 form
-// (n a multiple of 8; call only where the CPU has AVX2) gives the scalar form's
-// answer and sum, bit for bit.
-bool uniform_cell_avx2(const float* dv, int n, int& octave, float& sum);
-bool uniform_cell_scalar(const float* dv, int n, int& octave, float& sum);
+// The solve pass's histogram of one cell row, exposed for its test: the samples
+// (the even values of dv[0, n)) by octave of cd/m², added to sum[b] and count[b]
+// (b < 24). Per octave, sample i goes into partial sum i mod 16 and the 16 are
+// added by halves. The AVX-512 form (call only where the CPU has it) gives the
+// portable form's bits.
+void cell_row_histogram(const float* dv, int n, float* sum, std::uint32_t* count);
+void cell_row_histogram_avx512(const float* dv, int n, float* sum, std::uint32_t* count);
+int octave_of(float v);
 }  // namespace detail
 
 // Fast PU21 (banding_glare) of cd/m² through a table indexed by the float's bits, no logarithm (|error| < 0.01 PU).
