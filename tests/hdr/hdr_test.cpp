@@ -302,6 +302,28 @@ struct CompensationForm {
     CompensationForm& operator=(const CompensationForm&) = delete;
 };
 
+// One frame through the whole path: solve with method m, LED quantization, compensation.
+struct Shown {
+    LedFrame leds;
+    FrameResult r;
+};
+Shown show(const DualModulation& dm, const Image& target, Method m) {
+    MethodParams p;
+    p.method = m;
+    Shown out{dm.solve(target, p), {}};
+    dm.finalize(out.leds);
+    out.r = dm.compensate(target, out.leds);
+    return out;
+}
+
+// A grey target from an RGB one (its green channel), for the one-channel paths.
+Image green_of(const Image& rgb) {
+    Image grey(rgb.width(), rgb.height(), 1);
+    grey.set_nits_per_unit(1.0f);
+    for (std::size_t i = 0; i < grey.pixel_count(); ++i) grey.data()[i] = rgb.data()[3 * i + 1];
+    return grey;
+}
+
 // Values whose LCD code in `r` differs from encode(clamp(Y / B, leak, 1)),
 // B the upsampled backlight: the fused pass against the scalar definition.
 int codes_unlike_the_encoder(const HdrDisplay& d, const DualModulation& dm, const Image& target, const FrameResult& r) {
@@ -331,12 +353,7 @@ TEST(HdrCompensate, CodesAreTheEncoderOfTheCompensation) {
     for (const bool narrow : {false, true})
         for (Method m : {Method::seetzen2004, Method::zerman2016}) {
             const CompensationForm form(narrow);
-            MethodParams p;
-            p.method = m;
-            LedFrame leds = dm.solve(target, p);
-            dm.finalize(leds);
-            const FrameResult r = dm.compensate(target, leds);
-            EXPECT_EQ(codes_unlike_the_encoder(d, dm, target, r), 0) << method_name(m) << " narrow " << narrow;
+            EXPECT_EQ(codes_unlike_the_encoder(d, dm, target, show(dm, target, m).r), 0) << method_name(m) << " narrow " << narrow;
         }
 }
 
@@ -384,19 +401,13 @@ TEST(HdrCompensate, ClippingCountsMatchTheirDefinition) {
     const float leak = float(d.lcd.leakage), peak = float(d.backlight.peak_nits), tol = 1e-3f;
     std::size_t total_black = 0, total_bright = 0, total_off = 0, total_above = 0;
     for (const Image& rgb : {hdr_sunlit_scene(235, 40), hdr_night_scene(235, 40)}) {
-        Image grey(235, 40, 1);
-        grey.set_nits_per_unit(1.0f);
-        for (std::size_t i = 0; i < grey.pixel_count(); ++i) grey.data()[i] = rgb.data()[3 * i + 1];
+        const Image grey = green_of(rgb);
         for (const Image* target : {static_cast<const Image*>(&grey), &rgb})
             for (const auto& [m, narrow] : {std::pair{Method::seetzen2004, false}, {Method::zerman2016, false},
                                             {Method::full_backlight, false}, {Method::seetzen2004, true},
                                             {Method::zerman2016, true}, {Method::full_backlight, true}}) {
                 const CompensationForm form(narrow);
-                MethodParams p;
-                p.method = m;
-                LedFrame leds = dm.solve(*target, p);
-                dm.finalize(leds);
-                const FrameResult r = dm.compensate(*target, leds);
+                const FrameResult r = show(dm, *target, m).r;
                 const Image B = dm.backlight_image(r.backlight_grid);
                 CompensationStats want;
                 for (int y = 0; y < target->height(); ++y)
@@ -447,18 +458,12 @@ TEST(HdrCompensate, WideCellsMatchSimulateAndEncodeBitForBit) {
         const HdrDisplay d = display_from(json);
         const DualModulation dm(d);
         const Image rgb = hdr_sunlit_scene(203, 48);
-        Image grey(203, 48, 1);
-        grey.set_nits_per_unit(1.0f);
-        for (std::size_t i = 0; i < grey.pixel_count(); ++i) grey.data()[i] = rgb.data()[3 * i + 1];
+        const Image grey = green_of(rgb);
         for (const Image* target : {static_cast<const Image*>(&grey), &rgb})
             for (Method m : {Method::seetzen2004, Method::zerman2016, Method::global_dimming})
                 for (const bool narrow : {false, true}) {
                     const CompensationForm form(narrow);
-                    MethodParams p;
-                    p.method = m;
-                    LedFrame leds = dm.solve(*target, p);
-                    dm.finalize(leds);
-                    const FrameResult r = dm.compensate(*target, leds);
+                    const auto [leds, r] = show(dm, *target, m);
                     const Image again = dm.simulate(leds, r.lcd);
                     EXPECT_TRUE(std::equal(again.values().begin(), again.values().end(), r.perceived.values().begin()))
                         << method_name(m) << " grid " << grid_px << " channels " << target->channels() << " narrow " << narrow;
@@ -682,11 +687,7 @@ TEST(HdrMethods, ZermanKeepsDimRegionsLitThroughLedQuantization) {
     double psnr[2];
     std::size_t dark[2];
     for (int k = 0; k < 2; ++k) {
-        MethodParams p;
-        p.method = k == 0 ? Method::seetzen2004 : Method::zerman2016;
-        LedFrame leds = dm.solve(night, p);
-        dm.finalize(leds);
-        const FrameResult r = dm.compensate(night, leds);
+        const FrameResult r = show(dm, night, k == 0 ? Method::seetzen2004 : Method::zerman2016).r;
         psnr[k] = pu21_psnr(night, r.perceived);
         // Pixels of visible content (above 0.01 cd/m²) shown at less than a tenth of it.
         dark[k] = 0;
