@@ -587,6 +587,27 @@ TEST(HdrSolvePass, CellRowHistogramFormsAgreeBitForBit) {
     if (!wide) GTEST_SKIP() << "no AVX-512: the portable form was checked alone";
 }
 
+// The refinement's PU21 of a row of cells (scaled: its black, B * leak), in its
+// AVX-512 form, against pu21_fast value by value, bit for bit: below, inside and
+// above PU21's range, its ends exactly, zero, and a length with a scalar tail.
+TEST(HdrPu21Fast, RowFormsMatchTheScalarBitForBit) {
+    std::vector<float> in;
+    for (int k = 0; k <= 4000; ++k) in.push_back(float(std::pow(10.0, -4.0 + 9.0 * k / 4000.0)));  // 1e-4 ... 1e5 cd/m²
+    for (float v : {0.0f, 0.005f, 10000.0f, std::nextafter(0.005f, 1.0f), std::nextafter(10000.0f, 0.0f)}) in.push_back(v);
+    const bool wide = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+    for (const float scale : {1.0f, 0.005f})
+        for (const bool w : {false, wide}) {
+            std::vector<float> out(in.size(), -1.0f);
+            detail::pu21_fast_row(in.data(), int(in.size()), scale, out.data(), w);
+            int wrong = 0;
+            for (std::size_t i = 0; i < in.size(); ++i)
+                wrong += std::bit_cast<std::uint32_t>(out[i]) != std::bit_cast<std::uint32_t>(pu21_fast(in[i] * scale));
+            EXPECT_EQ(wrong, 0) << "scale " << scale << " wide " << w;
+        }
+    EXPECT_EQ(in.size() % 16, 6u);  // a scalar tail
+}
+
 // The table PU21 used by the solver and the halo metric, against the formula.
 TEST(HdrPu21Fast, WithinOneHundredthOfPu21) {
     double worst = 0;

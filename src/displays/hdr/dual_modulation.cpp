@@ -277,23 +277,16 @@ struct CellStats {
     // positive where the LCD clips (Y > B), negative where it cannot darken (Y < B leak);
     // each octave of the histogram stands for its pixels at their mean luminance.
     // Needs prepare_pu().
-    float pu_error(int channel, int gx, int gy, float B, float pu_b, float leak) const {
+    // pu_black is the PU21 value of B * leak.
+    float pu_error(int channel, int gx, int gy, float B, float pu_b, float leak, float pu_black) const {
         const std::size_t cell = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
         const std::size_t index = std::size_t(channel) * std::size_t(gh) * std::size_t(gw) + cell;
         double acc = 0;
         const float black = B * leak;
-        float pu_black = 0;
-        bool have_black = false;
         for (std::uint32_t o = octaves_begin[index]; o < octaves_begin[index + 1]; ++o) {
             const Octave& oc = octaves[o];
             if (oc.mean > B) acc += double(oc.count) * (oc.pu - pu_b);
-            else if (oc.mean < black) {
-                if (!have_black) {
-                    pu_black = pu21_fast(black);
-                    have_black = true;
-                }
-                acc += double(oc.count) * (oc.pu - pu_black);
-            }
+            else if (oc.mean < black) acc += double(oc.count) * (oc.pu - pu_black);
         }
         return pixels[cell] ? float(acc / pixels[cell]) : 0.0f;
     }
@@ -503,23 +496,25 @@ double pitch_of(const HdrDisplay& d) { return 0.5 * (d.backlight.layout.pitch_x 
 
 }  // namespace
 
-float pu21_fast(float nits) {
-    // PU21 on a table indexed by the float's bits: 256 bins per octave over PU21's
-    // clamped range [0.005, 10000] cd/m², each bin holding the value at its lower
-    // edge and the slope to the next edge (|error| < 0.01 PU, and no logarithm).
-    constexpr int kShift = 15;  // 8 mantissa bits kept
-    struct Table {
-        std::uint32_t first, last;  // bins of the range's ends
-        std::vector<float> value, slope;
-    };
-    static const Table t = [] {
-        Table tab;
-        tab.first = std::bit_cast<std::uint32_t>(float(kPu21MinNits)) >> kShift;
-        tab.last = std::bit_cast<std::uint32_t>(float(kPu21MaxNits)) >> kShift;
+namespace {
+// PU21 on a table indexed by the float's bits: 256 bins per octave over PU21's
+// clamped range [0.005, 10000] cd/m², each bin holding the value at its lower
+// edge and the slope to the next edge (|error| < 0.01 PU, and no logarithm).
+constexpr int kPu21Shift = 15;  // 8 mantissa bits kept
+struct Pu21Table {
+    std::uint32_t first, last;  // bins of the range's ends
+    std::vector<float> value, slope;
+    float lo, hi;  // PU21 at the range's ends
+};
+const Pu21Table& pu21_table() {
+    static const Pu21Table t = [] {
+        Pu21Table tab;
+        tab.first = std::bit_cast<std::uint32_t>(float(kPu21MinNits)) >> kPu21Shift;
+        tab.last = std::bit_cast<std::uint32_t>(float(kPu21MaxNits)) >> kPu21Shift;
         const std::size_t n = tab.last - tab.first + 1;
         tab.value.resize(n);
         tab.slope.resize(n);
-        auto edge = [&](std::size_t i) { return double(std::bit_cast<float>(std::uint32_t(tab.first + i) << kShift)); };
+        auto edge = [&](std::size_t i) { return double(std::bit_cast<float>(std::uint32_t(tab.first + i) << kPu21Shift)); };
         for (std::size_t i = 0; i < n; ++i) {
             // The line through the bin's part inside the range (the end bins straddle its ends).
             const double x0 = edge(i), a = std::max(x0, kPu21MinNits), b = std::min(edge(i + 1), kPu21MaxNits);
@@ -527,16 +522,59 @@ float pu21_fast(float nits) {
             tab.value[i] = float(pu21_encode(a) - slope * (a - x0));
             tab.slope[i] = float(slope);
         }
+        tab.lo = float(pu21_encode(kPu21MinNits));
+        tab.hi = float(pu21_encode(kPu21MaxNits));
         return tab;
     }();
-    static const float lo = float(pu21_encode(kPu21MinNits)), hi = float(pu21_encode(kPu21MaxNits));
-    if (!(nits > float(kPu21MinNits))) return lo;
-    if (nits >= float(kPu21MaxNits)) return hi;
+    return t;
+}
+
+[[gnu::always_inline]] inline float pu21_from(const Pu21Table& t, float nits) {
+    if (!(nits > float(kPu21MinNits))) return t.lo;
+    if (nits >= float(kPu21MaxNits)) return t.hi;
     const std::uint32_t bits = std::bit_cast<std::uint32_t>(nits);
-    const std::size_t i = (bits >> kShift) - t.first;
-    const float x0 = std::bit_cast<float>((bits >> kShift) << kShift);
+    const std::size_t i = (bits >> kPu21Shift) - t.first;
+    const float x0 = std::bit_cast<float>((bits >> kPu21Shift) << kPu21Shift);
     return t.value[i] + t.slope[i] * (nits - x0);
 }
+
+// The same for 16 values, the table read by two gathers (lanes outside the range masked off).
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,avx512dq,avx512vl,avx2")
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+int pu21_row_avx512(const Pu21Table& t, const float* in, int n, float scale, float* out) {
+    const __m512 lo_nits = _mm512_set1_ps(float(kPu21MinNits)), hi_nits = _mm512_set1_ps(float(kPu21MaxNits));
+    const __m512 lo = _mm512_set1_ps(t.lo), hi = _mm512_set1_ps(t.hi), k = _mm512_set1_ps(scale);
+    const __m512i first = _mm512_set1_epi32(int(t.first));
+    int i = 0;
+    for (; i + 16 <= n; i += 16) {
+        const __m512 v = _mm512_mul_ps(_mm512_loadu_ps(in + i), k);
+        const __mmask16 above_lo = _mm512_cmp_ps_mask(v, lo_nits, _CMP_GT_OQ), at_hi = _mm512_cmp_ps_mask(v, hi_nits, _CMP_GE_OQ);
+        const __mmask16 inside = above_lo & __mmask16(~at_hi);
+        const __m512i bin = _mm512_srli_epi32(_mm512_castps_si512(v), kPu21Shift);
+        const __m512i at = _mm512_sub_epi32(bin, first);
+        const __m512 x0 = _mm512_castsi512_ps(_mm512_slli_epi32(bin, kPu21Shift));
+        const __m512 value = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), inside, at, t.value.data(), 4);
+        const __m512 slope = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), inside, at, t.slope.data(), 4);
+        const __m512 r = _mm512_add_ps(value, _mm512_mul_ps(slope, _mm512_sub_ps(v, x0)));
+        _mm512_storeu_ps(out + i, _mm512_mask_blend_ps(above_lo, lo, _mm512_mask_blend_ps(at_hi, r, hi)));
+    }
+    return i;
+}
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
+}  // namespace
+
+float pu21_fast(float nits) { return pu21_from(pu21_table(), nits); }
+
+namespace detail {
+void pu21_fast_row(const float* in, int n, float scale, float* out, bool wide) {
+    const Pu21Table& t = pu21_table();
+    int i = wide ? pu21_row_avx512(t, in, n, scale, out) : 0;
+    for (; i < n; ++i) out[i] = pu21_from(t, in[i] * scale);
+}
+}  // namespace detail
 
 void temporal_filter(const TemporalFilter& f, const std::vector<float>& previous, std::vector<float>& drive) {
     CD_ASSERT(previous.size() == drive.size(), "temporal filter sizes");
@@ -685,15 +723,22 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             // the splat and PU21 error of grid rows [r0, r1), and the gather and update
             // of LEDs [i0, i1). Every value is computed as on one thread, and the change
             // is summed afterwards in cell order: the same bits however it is split.
+            // PU21 of every cell's backlight and of its black (B * leak), a row at a time.
+            std::vector<float> pu_cell(grid.size()), pu_black(grid.size());
+            const bool wide = use_avx512();
             auto error_rows = [&](int r0, int r1) {
                 solver_->splat_rows(drive, grid, r0, r1);
+                const std::size_t at = std::size_t(r0) * std::size_t(gw);
+                const int cells = (r1 - r0) * gw;
+                detail::pu21_fast_row(grid.data() + at, cells, 1.0f, pu_cell.data() + at, wide);
+                detail::pu21_fast_row(grid.data() + at, cells, leak, pu_black.data() + at, wide);
                 for (int gy = r0; gy < r1; ++gy)
                     for (int gx = 0; gx < gw; ++gx) {
                         const std::size_t k = std::size_t(gy) * std::size_t(gw) + std::size_t(gx);
-                        const float pu = pu21_fast(grid[k]);
+                        const float pu = pu_cell[k];
                         cell_change[k] = std::abs(pu - pu_prev[k]);
                         pu_prev[k] = pu;
-                        err[k] = stats.pu_error(c, gx, gy, grid[k], pu, leak);
+                        err[k] = stats.pu_error(c, gx, gy, grid[k], pu, leak, pu_black[k]);
                     }
             };
             auto update_leds = [&](int i0, int i1) {

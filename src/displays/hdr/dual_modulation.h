@@ -218,6 +218,9 @@ namespace detail {
 void cell_row_histogram(const float* dv, int n, float* sum, std::uint32_t* count);
 void cell_row_histogram_avx512(const float* dv, int n, float* sum, std::uint32_t* count);
 int octave_of(float v);
+// out[i] = pu21_fast(in[i] * scale) for i < n; wide: the AVX-512 form where it
+// applies (call only where the CPU has it), the same bits.
+void pu21_fast_row(const float* in, int n, float scale, float* out, bool wide);
 }  // namespace detail
 
 // Fast PU21 (banding_glare) of cd/m² through a table indexed by the float's bits, no logarithm (|error| < 0.01 PU).
