@@ -482,7 +482,7 @@ TEST(HdrBacklight, VectorizedSplatAndGatherMatchPortableBitForBit) {
                       "psf": {"type": "gaussian", "sigma_px": 13}}})");
     for (int cell : {8, 4}) {
         const BacklightModel m(sim2, cell);
-        if (__builtin_cpu_supports("avx2")) {
+        if (avx2_enabled()) {  // the AVX2 forms run here (not forced off by COMPDISP_NO_AVX2)
             EXPECT_EQ(m.gather_vectorized(), cell == 8) << cell;  // 4 px cells: footprints over 16 rows
         }
         std::vector<float> field(m.grid_size());
@@ -545,8 +545,7 @@ TEST(HdrMethods, ZermanRefinementSplitMatchesOneThread) {
 // on rows that share one octave, straddle two or more, sit at the clamped ends
 // or are zero, for lengths that fill whole and partial 16-sample steps.
 TEST(HdrSolvePass, CellRowHistogramFormsAgreeBitForBit) {
-    const bool wide = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+    const bool wide = detail::cpu_has_avx512();
     constexpr int kOctaves = 24;
     std::vector<float> dv(200);
     int multi = 0;
@@ -594,8 +593,7 @@ TEST(HdrPu21Fast, RowFormsMatchTheScalarBitForBit) {
     std::vector<float> in;
     for (int k = 0; k <= 4000; ++k) in.push_back(float(std::pow(10.0, -4.0 + 9.0 * k / 4000.0)));  // 1e-4 ... 1e5 cd/m²
     for (float v : {0.0f, 0.005f, 10000.0f, std::nextafter(0.005f, 1.0f), std::nextafter(10000.0f, 0.0f)}) in.push_back(v);
-    const bool wide = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+    const bool wide = detail::cpu_has_avx512();
     for (const float scale : {1.0f, 0.005f})
         for (const bool w : {false, wide}) {
             std::vector<float> out(in.size(), -1.0f);

@@ -108,6 +108,12 @@ constexpr int kOctaves = 24;      // bin b: [2^(b - 9), 2^(b - 8)) cd/m², open 
 constexpr int kOctaveBias = 9;
 
 // The octave of a drive luminance v >= 0: [2^(b - 9), 2^(b - 8)) cd/m², clamped to the ends.
+bool cpu_has_avx512() {
+    static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                            __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+    return cpu;
+}
+
 int octave_of(float v) {
     const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
     return b < 0 ? 0 : b > kOctaves - 1 ? kOctaves - 1 : b;
@@ -334,7 +340,6 @@ void drive_row_baseline(const float* row, int W, int ch, int led_channels, int l
                                             float* cm) {
     drive_row(row, W, ch, led_channels, lc, peak, out, cs, cm);
 }
-bool use_avx2();
 bool use_avx512();
 
 // The RGB rows' AVX-512 form: 16 pixels' channels pulled apart by two-register
@@ -394,7 +399,7 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     const std::size_t Wz = std::size_t(W);
-    const bool avx2 = use_avx2(), wide = avx2 && use_avx512(), avx512 = wide && ch == 3;
+    const bool avx2 = avx2_enabled(), wide = use_avx512(), avx512 = wide && ch == 3;
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
         std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
@@ -607,6 +612,12 @@ double DualModulation::power(const LedFrame& leds) const {
 }
 
 namespace {
+// The LED code of a drive value in [0, 1] (finalize() stores it; Zerman's
+// refinement measures its error on it).
+std::uint16_t led_code(float drive, int max_code) {
+    return std::uint16_t(std::lround(std::clamp(drive, 0.0f, 1.0f) * float(max_code)));
+}
+
 // Per-LED limits and the total cap; the part of each drive above the minimum is
 // scaled down uniformly when the total exceeds the cap.
 void apply_power_cap(const PowerModel& p, LedFrame& leds) {
@@ -628,7 +639,7 @@ void DualModulation::finalize(LedFrame& leds) const {
     const int max_code = (1 << display_.backlight.bits) - 1;
     leds.codes.resize(leds.drive.size());
     for (std::size_t i = 0; i < leds.drive.size(); ++i) {
-        const auto code = std::uint16_t(std::lround(std::clamp(leds.drive[i], 0.0f, 1.0f) * float(max_code)));
+        const std::uint16_t code = led_code(leds.drive[i], max_code);
         leds.codes[i] = code;
         leds.drive[i] = float(code) / float(max_code);
     }
@@ -712,20 +723,20 @@ LedFrame DualModulation::solve(const Image& target, const MethodParams& m) const
             // regions (a night scene's ground) on drives below half a code, which the
             // rounding then turns off, leaving their pixels black; on the codes an
             // LED that rounds to off sees its pixels clip and rises to one code.
-            const float max_code = float((1 << display_.backlight.bits) - 1);
+            const int max_code = (1 << display_.backlight.bits) - 1;
             std::vector<float> shown(static_cast<std::size_t>(n));
             const auto round_to_codes = [&] {
-                for (int i = 0; i < n; ++i) shown[std::size_t(i)] = float(std::lround(std::clamp(d[i], 0.0f, 1.0f) * max_code)) / max_code;
+                for (int i = 0; i < n; ++i) shown[std::size_t(i)] = float(led_code(d[i], max_code)) / float(max_code);
             };
             round_to_codes();
             const std::span<const float> drive(shown);
+            // PU21 of every cell's backlight and of its black (B * leak), a row at a time.
+            std::vector<float> pu_cell(grid.size()), pu_black(grid.size());
+            const bool wide = use_avx512();
             // An iteration in two parts, each over a range (so that threads can split it):
             // the splat and PU21 error of grid rows [r0, r1), and the gather and update
             // of LEDs [i0, i1). Every value is computed as on one thread, and the change
             // is summed afterwards in cell order: the same bits however it is split.
-            // PU21 of every cell's backlight and of its black (B * leak), a row at a time.
-            std::vector<float> pu_cell(grid.size()), pu_black(grid.size());
-            const bool wide = use_avx512();
             auto error_rows = [&](int r0, int r1) {
                 solver_->splat_rows(drive, grid, r0, r1);
                 const std::size_t at = std::size_t(r0) * std::size_t(gw);
@@ -1176,13 +1187,10 @@ int row_avx512(const RowJob& j, const LcdEncoder::Pairs& p, CompensationStats& s
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
 
-// The AVX-512 form where the CPU has it (and the pair table exists);
-// COMPDISP_NO_AVX512 (read once per frame, so tests can run both) keeps the AVX2 form.
-bool use_avx512() {
-    static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                            __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
-    return cpu && std::getenv("COMPDISP_NO_AVX512") == nullptr;
-}
+// The AVX-512 forms where the CPU has them (the fused pass: where the pair table
+// exists); COMPDISP_NO_AVX512 (read once per frame, so tests can run both) keeps
+// the AVX2 forms, and COMPDISP_NO_AVX2 the portable ones for every form.
+bool use_avx512() { return avx2_enabled() && detail::cpu_has_avx512() && std::getenv("COMPDISP_NO_AVX512") == nullptr; }
 
 // Which table the fused AVX2 pass reads: the pair table (one load per value) unless
 // COMPDISP_HDR_TWO_GATHERS is set (the single-step table and the transmittance, two
@@ -1224,12 +1232,6 @@ template <int CH>
         }
 }
 
-// The row pass for the baseline ISA or for AVX2, chosen once at run time;
-// COMPDISP_NO_AVX2 forces the baseline.
-bool use_avx2() {
-    static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
-    return yes;
-}
 // The bilinear backlight of a panel row from its vertically interpolated grid row
 // br (grid_width >= 2, so br[i0 + 2] is readable: i0 <= grid_width - 2 and the row
 // has one spare value), 8 pixels at a time where they fall on at most two grid
@@ -1253,7 +1255,7 @@ bool use_avx2() {
 
 template <int CH>
 void compensate_row(const RowJob& j, CompensationStats& s) {
-    if (use_avx2()) row_avx2<CH>(j, s);
+    if (avx2_enabled()) row_avx2<CH>(j, s);
     else row_baseline<CH>(j, s);
 }
 }  // namespace
@@ -1281,9 +1283,8 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     const float leak = float(display_.lcd.leakage), inv_range = 1.0f / (1.0f - leak);
     const float peak = float(display_.backlight.peak_nits), reflected = float(display_.viewing.reflected_nits());
     const float* tt = encoder_.transmittance().data();
-    constexpr float kTol = kClipTolerance;
     const int lc = leds.channels;
-    const bool avx2 = use_avx2(), avx512 = avx2 && use_avx512();
+    const bool avx2 = avx2_enabled(), avx512 = use_avx512();
     const int chunk_rows = 8;
     const int chunks = (H + chunk_rows - 1) / chunk_rows;
     std::vector<CompensationStats> partial(static_cast<std::size_t>(chunks));
@@ -1332,13 +1333,13 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
                     if (B > 0) {
                         const float Yd = std::min(Y, peak);
                         const float T = Yd / B;
-                        bright |= T > 1.0f + kTol;
-                        black |= T < leak * (1.0f - kTol);
+                        bright |= T > 1.0f + kClipTolerance;
+                        black |= T < leak * (1.0f - kClipTolerance);
                         code = encoder_.encode((std::clamp(T, leak, 1.0f) - leak) * inv_range);
                     } else {
                         bright |= Y > 0;
                     }
-                    above |= Y > peak * (1.0f + kTol);
+                    above |= Y > peak * (1.0f + kClipTolerance);
                     codes[std::size_t(x) * std::size_t(ch) + std::size_t(c)] = code;
                     out[std::size_t(x) * std::size_t(ch) + std::size_t(c)] = B * tt[code] + reflected;
                 }

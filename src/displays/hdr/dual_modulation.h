@@ -215,6 +215,8 @@ namespace detail {
 // (b < 24). Per octave, sample i goes into partial sum i mod 16 and the 16 are
 // added by halves. The AVX-512 form (call only where the CPU has it) gives the
 // portable form's bits.
+// Whether the CPU has the AVX-512 subsets the AVX-512 forms use (F, BW, DQ, VL).
+bool cpu_has_avx512();
 void cell_row_histogram(const float* dv, int n, float* sum, std::uint32_t* count);
 void cell_row_histogram_avx512(const float* dv, int n, float* sum, std::uint32_t* count);
 int octave_of(float v);
