@@ -10,7 +10,7 @@ target_link_libraries(bench_patterns PRIVATE compdisp::bitdepth benchmark::bench
 add_executable(bench_hdr bench_hdr.cpp)
 target_link_libraries(bench_hdr PRIVATE compdisp::hdr benchmark::benchmark compdisp::warnings)
 add_executable(bench_tonemap bench_tonemap.cpp)
-target_link_libraries(bench_tonemap PRIVATE compdisp::tonemap benchmark::benchmark compdisp::warnings)
+target_link_libraries(bench_tonemap PRIVATE compdisp::tonemap_family benchmark::benchmark compdisp::warnings)
 add_executable(bench_lightfield bench_lightfield.cpp)
 target_link_libraries(bench_lightfield PRIVATE compdisp::lightfield benchmark::benchmark compdisp::warnings)
 add_executable(bench_multiplanar bench_multiplanar.cpp)

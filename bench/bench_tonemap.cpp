@@ -18,7 +18,7 @@
 #include "core/error.h"
 #include "core/image_io.h"
 #include "perception/metrics.h"
-#include "tonemap/family.h"
+#include "displays/tonemap/family.h"
 #include "tonemap/tonemap.h"
 
 using namespace compdisp;

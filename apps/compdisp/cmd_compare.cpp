@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -26,7 +27,7 @@ void validate(const CompareArgs& a) {
         if (std::find(known.begin(), known.end(), m) == known.end()) {
             std::string list;
             for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-            throw_user_error("", "--metric", list, m, "unknown metric");
+            throw_user_error("", "--metrics", list, m, "unknown metric");
         }
     }
     if (!a.error_map.empty()) {
@@ -49,9 +50,14 @@ void add_compare_command(CLI::App& app, const GlobalOptions&) {
     auto* cmd = app.add_subcommand("compare", "Metrics between a reference and a test image");
     cmd->add_option("reference", a->reference, "Reference image")->required();
     cmd->add_option("test", a->test, "Test image")->required();
-    cmd->add_option("-m,--metric", a->metrics,
-                    "Metrics (repeat or comma-separate): psnr, ssim, flip, pu21-psnr, pu21-ssim, jnd; default psnr, ssim, flip")
-        ->delimiter(',');
+    cmd->add_option("--metrics,--metric", a->metrics,
+                    "Metrics (comma-separated; snake_case or kebab-case): psnr, ssim, flip, pu21_psnr, pu21_ssim, jnd; "
+                    "default psnr, ssim, flip")
+        ->delimiter(',')
+        ->transform([](std::string m) {  // the metrics' internal names are kebab-case
+            std::replace(m.begin(), m.end(), '_', '-');
+            return m;
+        });
     cmd->add_option("--ppd", a->ppd, "Viewer's pixels per degree for FLIP")->check(CLI::Range(1.0, 1000.0));
     cmd->add_option("--peak", a->peak, "Display peak luminance in cd/m2 for PU21/JND metrics (default: 100 for display-encoded images)")
         ->check(CLI::Range(0.1, 10000.0));

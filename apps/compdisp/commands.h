@@ -18,23 +18,15 @@ struct GlobalOptions {
     ProgressReporter::Style progress_style() const { return ProgressReporter::style_for(stderr, quiet); }
 };
 
-// The end of every command that fills an output directory: check that the
-// display description had no unknown keys (when there is one), write
-// report.json and report.html, move the directory into place, say where.
-void finish_output(const Config* display, const Report& report, OutputDir& out, ProgressReporter& progress,
-                   const GlobalOptions& global);
-
 void add_info_command(CLI::App& app, const GlobalOptions& global);
 void add_compare_command(CLI::App& app, const GlobalOptions& global);
 void add_run_command(CLI::App& app, const GlobalOptions& global);
 void add_demo_command(CLI::App& app, const GlobalOptions& global);
-void add_bitdepth_command(CLI::App& app, const GlobalOptions& global);
-void add_hdr_command(CLI::App& app, const GlobalOptions& global);
-void add_tonemap_command(CLI::App& app, const GlobalOptions& global);
-void add_lightfield_command(CLI::App& app, const GlobalOptions& global);
-void add_multiplanar_command(CLI::App& app, const GlobalOptions& global);
+void add_list_command(CLI::App& app, const GlobalOptions& global);
+// `compdisp FAMILY ...` for every registered family, one grammar (family_command.cpp).
+void add_family_commands(CLI::App& app, const GlobalOptions& global);
+void add_lightfield_synth_command(CLI::App& lightfield, const GlobalOptions& global);
 void add_track_send_command(CLI::App& app, const GlobalOptions& global);
 void add_view_command(CLI::App& app, const GlobalOptions& global);
-void add_curved_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace compdisp::cli

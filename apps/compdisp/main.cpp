@@ -1,11 +1,12 @@
-// compdisp: the command-line front end. Exit codes: 0 success, 1 usage error,
-// 2 bad input (a UserError: file, field, allowed range), 3 internal error.
+// compdisp: the command-line front end. Exit codes: 0 success, 2 bad input —
+// a usage error or a UserError (file, field, allowed range), one line either
+// way — 3 internal error.
 #include <cstdio>
 
 #include "apps/compdisp/commands.h"
 #include "core/error.h"
 #include "core/parallel.h"
-#include "displays/registry.h"
+#include "framework/registry.h"
 
 
 int main(int argc, char** argv) {
@@ -26,19 +27,19 @@ int main(int argc, char** argv) {
     cli::add_compare_command(app, global);
     cli::add_run_command(app, global);
     cli::add_demo_command(app, global);
-    cli::add_bitdepth_command(app, global);
-    cli::add_hdr_command(app, global);
-    cli::add_tonemap_command(app, global);
-    cli::add_lightfield_command(app, global);
-    cli::add_multiplanar_command(app, global);
+    cli::add_list_command(app, global);
+    cli::add_family_commands(app, global);
     cli::add_track_send_command(app, global);
     cli::add_view_command(app, global);
-    cli::add_curved_command(app, global);
 
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+        std::string what = e.what();
+        while (!what.empty() && (what.back() == '\n' || what.back() == ' ')) what.pop_back();
+        std::fprintf(stderr, "compdisp: error: usage: %s; see compdisp --help\n", what.c_str());
+        return 2;
     } catch (const UserError& e) {
         std::fprintf(stderr, "compdisp: error: %s\n", e.what());
         return 2;

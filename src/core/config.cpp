@@ -15,6 +15,7 @@ struct Config::State {
     fs::path directory;
     Json doc;
     std::set<std::string> known;  // JSON pointers that a reader asked for
+    std::set<std::string> overridden;  // JSON pointers set with --set
 };
 
 std::string Range::describe() const {
@@ -80,13 +81,71 @@ void find_unknown(const Json& node, const std::string& pointer, const std::set<s
 }
 }  // namespace
 
-void Config::require_all_keys_known() const { find_unknown(state_->doc, "", state_->known, state_->source); }
+void Config::apply_override(const std::string& assignment) {
+    const auto eq = assignment.find('=');
+    const std::string allowed = "PATH=VALUE with PATH a JSON pointer such as /panel/bits";
+    if (eq == std::string::npos || eq == 0 || assignment[0] != '/')
+        throw_user_error("", "--set", allowed, "\"" + assignment + "\"", "bad override");
+    const std::string pointer = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+    Json value;
+    try {
+        value = Json::parse(text);
+    } catch (const Json::parse_error&) {
+        value = text;  // a bare word: a string
+    }
+    Json::json_pointer ptr;
+    try {
+        ptr = Json::json_pointer(pointer);
+    } catch (const Json::exception&) {
+        throw_user_error("", "--set", allowed, "\"" + pointer + "\"", "bad JSON pointer");
+    }
+    // Objects on the way are created; arrays are entered by index; a scalar on
+    // the way is not replaced silently.
+    Json* node = &state_->doc;
+    std::string walked, rest = pointer.substr(1);
+    for (auto slash = rest.find('/'); slash != std::string::npos; slash = rest.find('/')) {
+        const std::string key = rest.substr(0, slash);
+        walked += "/" + key;
+        if (node->is_array()) {
+            const bool index = !key.empty() && key.find_first_not_of("0123456789") == std::string::npos &&
+                               std::stoull(key) < node->size();
+            if (!index)
+                throw_user_error(state_->source, walked, fmt::format("an index in [0, {}]", int(node->size()) - 1),
+                                 key, "--set: no such array element");
+            node = &(*node)[std::stoull(key)];
+        } else {
+            Json& next = (*node)[key];
+            if (next.is_null()) next = Json::object();
+            node = &next;
+        }
+        if (!node->is_object() && !node->is_array())
+            throw_user_error(state_->source, walked, "an object or array (to set " + pointer + " in)",
+                             describe_json_value(*node), "--set cannot descend here");
+        rest = rest.substr(slash + 1);
+    }
+    state_->doc[ptr] = value;
+    state_->overridden.insert(pointer);
+}
+
+void Config::require_all_keys_known() const {
+    try {
+        find_unknown(state_->doc, "", state_->known, state_->source);
+    } catch (const UserError& e) {
+        if (!state_->overridden.count(e.where().field)) throw;
+        UserError::Where w = e.where();
+        w.file += " (--set " + w.field + ")";
+        throw UserError(w, e.problem());
+    }
+}
 
 const std::string& ConfigNode::source() const { return state_->source; }
 
 void ConfigNode::fail(const std::string& key, const std::string& allowed, const std::string& found,
                       const std::string& problem) const {
-    throw_user_error(state_->source, key.empty() ? path() : path_of(key), allowed, found, problem);
+    const std::string field = key.empty() ? path() : path_of(key);
+    const bool from_flag = state_->overridden.count(field) > 0;
+    throw_user_error(from_flag ? state_->source + " (--set " + field + ")" : state_->source, field, allowed, found,
+                     problem);
 }
 
 bool ConfigNode::has(const std::string& key) const { return node_ && node_->contains(key); }

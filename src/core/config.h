@@ -41,6 +41,12 @@ public:
     const std::filesystem::path& directory() const;  // for resolving relative paths in the file
     const Json& json() const;
 
+    // Command-line overrides `--set PATH=VALUE`: PATH is a JSON pointer into the
+    // description ("/panel/bits"), VALUE a JSON value (`6`, `true`, `[1,2]`,
+    // `"x"`) or else a plain string. Missing objects on the way are created. An
+    // error about an overridden field names the --set flag beside the file.
+    void apply_override(const std::string& assignment);
+
     // Throws UserError for the first key that no reader asked for, listing the known keys beside it.
     void require_all_keys_known() const;
 

@@ -4,12 +4,14 @@
 #pragma once
 
 #include <filesystem>
+#include <vector>
 
 namespace compdisp {
 
 class OutputDir {
 public:
-    // Refuses a non-empty `target` unless `force`; checks that its parent is writable.
+    // Refuses a non-empty `target` unless `force`; creates missing parents
+    // (removed again when the run is abandoned) and checks they are writable.
     OutputDir(std::filesystem::path target, bool force);
     ~OutputDir();  // removes the staging folder unless committed
     OutputDir(const OutputDir&) = delete;
@@ -25,7 +27,10 @@ public:
     void commit();
 
 private:
+    void remove_created_parents() noexcept;
+
     std::filesystem::path target_, staging_;
+    std::vector<std::filesystem::path> created_parents_;  // innermost first
     bool force_;
     bool committed_ = false;
 };

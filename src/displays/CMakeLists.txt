@@ -1,12 +1,7 @@
-# The registry every family plugs into, and the family-independent metrics demo.
-add_library(compdisp_displays registry.cpp metrics_demo.cpp)
-add_library(compdisp::displays ALIAS compdisp_displays)
-target_link_libraries(compdisp_displays
-  PUBLIC compdisp::core compdisp::perception compdisp::report
-  PRIVATE compdisp::warnings)
-
 # One library per display family.
+add_subdirectory(common)
 add_subdirectory(bitdepth)
+add_subdirectory(tonemap)
 add_subdirectory(hdr)
 add_subdirectory(lightfield)
 add_subdirectory(multiplanar)
@@ -16,6 +11,6 @@ add_subdirectory(curved)
 add_library(compdisp_families builtin_families.cpp)
 add_library(compdisp::families ALIAS compdisp_families)
 target_link_libraries(compdisp_families
-  PUBLIC compdisp::displays
-  PRIVATE compdisp::bitdepth compdisp::hdr compdisp::tonemap compdisp::lightfield compdisp::multiplanar
+  PUBLIC compdisp::framework
+  PRIVATE compdisp::bitdepth compdisp::hdr compdisp::tonemap_family compdisp::lightfield compdisp::multiplanar
           compdisp::curved compdisp::warnings)

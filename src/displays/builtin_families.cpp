@@ -3,8 +3,9 @@
 #include "displays/curved/family.h"
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
-#include "displays/registry.h"
-#include "tonemap/family.h"
+#include "framework/registry.h"
+#include "displays/tonemap/family.h"
+#include "framework/runner.h"
 
 namespace compdisp {
 
@@ -15,7 +16,7 @@ void register_builtin_families() {
     // One line per display family (docs/architecture.md, "How a display family plugs in").
     bitdepth::register_family();
     hdr::register_family();
-    tonemap::register_family();
+    register_family<tonemap::Family>();
     lightfield::register_family();
     multiplanar::register_family();
     curved::register_family();

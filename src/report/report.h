@@ -54,6 +54,7 @@ public:
     explicit ReportSection(std::string title) : title_(std::move(title)) {}
 
     const std::string& title() const { return title_; }
+    void set_title(std::string title) { title_ = std::move(title); }
     void paragraph(std::string text) { blocks_.emplace_back(Paragraph{std::move(text)}); }
     void table(Table t) { blocks_.emplace_back(std::move(t)); }
     // A row of figures shown side by side.

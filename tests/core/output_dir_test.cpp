@@ -46,7 +46,24 @@ TEST(OutputDir, RefusesNonEmptyUnlessForced) {
         out.commit();
     }
     EXPECT_FALSE(fs::exists(dir / "run" / "old.txt"));
-    EXPECT_THROW(OutputDir(dir / "no" / "such" / "parent", false), UserError);
     compdisp::test_util::write_bytes(dir / "file", "x");
     EXPECT_THROW(OutputDir(dir / "file", true), UserError);
+    EXPECT_THROW(OutputDir(dir / "file" / "below", false), UserError);  // a parent that is a file
+}
+
+// `-o out/demo` on a fresh clone: missing parents are created, and removed
+// again when the run does not commit.
+TEST(OutputDir, CreatesMissingParentsAndRemovesThemWhenAbandoned) {
+    const auto dir = compdisp::test_util::fresh_temp_dir();
+    {
+        OutputDir out(dir / "no" / "such" / "run", false);
+        EXPECT_TRUE(fs::is_directory(out.signals()));
+        EXPECT_TRUE(fs::is_directory(dir / "no" / "such"));
+    }
+    EXPECT_FALSE(fs::exists(dir / "no"));
+    {
+        OutputDir out(dir / "a" / "b" / "run", false);
+        out.commit();
+    }
+    EXPECT_TRUE(fs::is_directory(dir / "a" / "b" / "run" / "signals"));
 }

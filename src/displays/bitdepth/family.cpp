@@ -5,7 +5,7 @@
 
 #include "displays/bitdepth/evaluate.h"
 #include "displays/bitdepth/params.h"
-#include "displays/registry.h"
+#include "framework/registry.h"
 
 namespace compdisp::bitdepth {
 
@@ -196,10 +196,34 @@ void demo(DemoContext& ctx) {
 }
 
 void register_family() {
+    FamilyInfo info;
+    info.type = "bitdepth";
+    info.summary = "more intensity levels on an M-bit panel by spatio-temporal mixing and its rivals";
+    info.input = "N-bit image, folder of frames or frame pattern; default: the built-in full ramp";
+    info.display = "display description (JSON, \"type\": \"bitdepth\"); default: a built-in 8-bit 240 Hz panel";
+    info.default_display = R"({"type": "bitdepth"})";
+    info.methods = {
+        {"rounding", "nearest panel code in linear light (the baseline)"},
+        {"temporal", "Harish 2012: K sub-frames per frame, round(K f) of them one code up"},
+        {"spatial", "Harish 2012: a w x w window, k of its sub-pixels one code up"},
+        {"spatio_temporal", "Harish 2012: both, the window's assignment rotated every display clock (default)"},
+        {"bayer", "ordered dither with a Bayer matrix"},
+        {"blue_noise", "void-and-cluster blue-noise threshold (Ulichney 1993)"},
+        {"error_diffusion", "error diffusion: Floyd-Steinberg, Sierra-lite, JJN, Stucki, Atkinson"},
+        {"white_noise", "white-noise temporal dither"},
+        {"frc", "panel frame-rate control (4-phase)"},
+        {"temporal_blue_noise", "blue-noise tile rotated per phase (libplacebo style, 8 phases)"},
+        {"spatiotemporal_blue_noise", "spatiotemporal blue noise"}};
+    info.flags = {{"--panel-bits", "Panel bit depth (shorthand for --set /panel/bits=N)", "/panel/bits"},
+                  {"--refresh", "Panel refresh rate, Hz (shorthand for --set /panel/refresh_hz=HZ)", "/panel/refresh_hz"}};
+    info.eval_none = false;
     FamilyRegistry::instance().add(
-        {"bitdepth", "more intensity levels on an M-bit panel by spatio-temporal mixing and its rivals",
+        {info,
          [](const RunContext& ctx) {
-             run(ctx.display, ctx.content, RunOptions{}, ctx.output, ctx.report, ctx.progress);
+             RunOptions o;
+             o.method = ctx.request.method;
+             o.compare_all = ctx.request.compare_all;
+             run(ctx.display, ctx.request.content.path, o, ctx.output, ctx.report, ctx.progress);
          },
          [](DemoContext& ctx) { demo(ctx); }});
 }

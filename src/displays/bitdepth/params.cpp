@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "displays/bitdepth/params.h"
 
 #include <cmath>
@@ -21,14 +22,14 @@ constexpr Named<Method> kMethods[] = {
     {Method::rounding, "rounding"},
     {Method::temporal, "temporal"},
     {Method::spatial, "spatial"},
-    {Method::spatio_temporal, "spatio-temporal"},
+    {Method::spatio_temporal, "spatio_temporal"},
     {Method::bayer, "bayer"},
-    {Method::blue_noise, "blue-noise"},
-    {Method::error_diffusion, "error-diffusion"},
-    {Method::white_noise, "white-noise"},
+    {Method::blue_noise, "blue_noise"},
+    {Method::error_diffusion, "error_diffusion"},
+    {Method::white_noise, "white_noise"},
     {Method::frc, "frc"},
-    {Method::temporal_blue_noise, "temporal-blue-noise"},
-    {Method::spatiotemporal_blue_noise, "spatiotemporal-blue-noise"},
+    {Method::temporal_blue_noise, "temporal_blue_noise"},
+    {Method::spatiotemporal_blue_noise, "spatiotemporal_blue_noise"},
 };
 }  // namespace
 
@@ -37,7 +38,10 @@ std::vector<std::string> method_names() { return names_of<Method>(kMethods); }
 std::string method_name(Method m) { return name_of<Method>(kMethods, m); }
 
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field) {
-    return value_of<Method>(kMethods, name, file, field, "unknown method");
+    // Method names are snake_case; the kebab-case of earlier descriptions is accepted.
+    std::string canonical = name;
+    std::replace(canonical.begin(), canonical.end(), '-', '_');
+    return value_of<Method>(kMethods, canonical, file, field, "unknown method");
 }
 
 int BitDepthDisplay::subframes_per_frame() const { return int(std::lround(refresh_hz / content_hz)); }

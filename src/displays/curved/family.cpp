@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/quantize.h"
+#include "displays/common/viewer_options.h"
 #include "displays/curved/generate.h"
 #include "displays/curved/simulate.h"
 #include "displays/multiplanar/evaluate.h"
@@ -288,9 +289,22 @@ void demo(DemoContext& ctx) {
 }
 
 void register_family() {
+    FamilyInfo info;
+    info.type = "curved";
+    info.summary = "view-dependent base textures for curved displays (per-vertex ray casting + tessellation)";
+    info.input = "scene: JSON description, OBJ mesh, or builtin:depths / builtin:checker_room; "
+                 "default: the display's \"scene\", else a built-in one sized to the display";
+    info.display = "display description (JSON, \"type\": \"curved\"), required";
+    info.methods = {{"per_vertex", "Harish & Narayanan 2011: per-vertex ray casting with tessellation shaders"}};
+    info.flags = viewer_flags();
+    info.eval_none = false;
     FamilyRegistry::instance().add(
-        {"curved", "view-dependent base textures for curved displays (per-vertex ray casting + tessellation)",
-         [](const RunContext& ctx) { run(ctx.display, ctx.content, {}, ctx.output, ctx.report, ctx.progress); },
+        {info,
+         [](const RunContext& ctx) {
+             RunOptions o;
+             o.viewer = viewer_override(ctx.request.extras);
+             run(ctx.display, ctx.request.content.path, o, ctx.output, ctx.report, ctx.progress);
+         },
          [](DemoContext& ctx) { demo(ctx); }});
 }
 

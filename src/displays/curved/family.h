@@ -10,7 +10,7 @@
 #include "core/output_dir.h"
 #include "core/progress.h"
 #include "displays/curved/params.h"
-#include "displays/registry.h"
+#include "framework/registry.h"
 #include "render/camera.h"
 #include "render/viewer.h"
 #include "render/scene.h"

@@ -1,7 +1,7 @@
 add_library(compdisp_hdr params.cpp backlight.cpp dual_modulation.cpp evaluate.cpp family.cpp)
 add_library(compdisp::hdr ALIAS compdisp_hdr)
 target_link_libraries(compdisp_hdr
-  PUBLIC compdisp::core compdisp::perception compdisp::report compdisp::displays compdisp::tonemap
+  PUBLIC compdisp::core compdisp::perception compdisp::report compdisp::framework compdisp::tonemap
   PRIVATE compdisp::warnings)
 # No FP exception traps are used; without this GCC will not if-convert the
 # per-pixel clamps and selects of the LCD compensation into vector code.

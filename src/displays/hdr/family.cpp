@@ -1,6 +1,8 @@
 #include "displays/hdr/family.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 
@@ -11,7 +13,7 @@
 #include "displays/hdr/dual_modulation.h"
 #include "displays/hdr/evaluate.h"
 #include "displays/hdr/params.h"
-#include "displays/registry.h"
+#include "framework/registry.h"
 #include "perception/metrics.h"
 #include "tonemap/tonemap.h"
 
@@ -450,11 +452,40 @@ void demo(DemoContext& ctx) {
 }
 
 void register_family() {
-    FamilyRegistry::instance().add({"hdr", "dual-modulation HDR display: LED backlight x LCD (Seetzen 2004, Zerman 2016, baselines)",
-                                    [](const RunContext& ctx) {
-                                        run(ctx.display, ctx.content, RunOptions{}, ctx.output, ctx.report, ctx.progress);
-                                    },
-                                    [](DemoContext& ctx) { demo(ctx); }});
+    FamilyInfo info;
+    info.type = "hdr";
+    info.summary = "dual-modulation HDR display: LED backlight x LCD (Seetzen 2004, Zerman 2016, baselines)";
+    info.input = "HDR image (EXR/HDR in cd/m²; PNG/TIFF are display-encoded), folder or frame pattern; "
+                 "default: a built-in scene (--scene)";
+    info.display = "display description (JSON, \"type\": \"hdr\"), required";
+    info.methods = {{"seetzen2004", "Seetzen et al. 2004: sqrt target, low-passed, LEDs refined against the PSFs"},
+                    {"zerman2016", "Zerman et al. 2016: dilated target, LED refinement in PU21 space (default)"},
+                    {"global_dimming", "one backlight level for the whole frame"},
+                    {"full_backlight", "every LED at full drive (a plain LCD)"}};
+    info.flags = {{"--scene", "Built-in content when no INPUT is given: " + join_names(scene_names())},
+                  {"--content-nits", "PNG etc.: peak cd/m² of the SDR display they were graded on; EXR: cd/m² per unit"},
+                  {"--no-flip", "Skip HDR-FLIP, the slowest metric (as --eval fast)", "", false}};
+    info.eval_none = false;
+    FamilyRegistry::instance().add(
+        {info,
+         [](const RunContext& ctx) {
+             const Json& x = ctx.request.extras;
+             RunOptions o;
+             o.method = ctx.request.method;
+             o.compare_all = ctx.request.compare_all;
+             if (x.contains("scene")) o.scene = x["scene"].get<std::string>();
+             if (x.contains("content_nits")) {
+                 const std::string text = x["content_nits"].get<std::string>();
+                 char* end = nullptr;
+                 const double v = std::strtod(text.c_str(), &end);
+                 if (end == text.c_str() || *end || !(v > 0) || !std::isfinite(v))
+                     throw_user_error("", "--content-nits", "a positive number of cd/m²", text, "bad luminance");
+                 o.content_nits = v;
+             }
+             o.hdr_flip = ctx.request.eval == EvalMode::full && !x.contains("no_flip");
+             run(ctx.display, ctx.request.content.path, o, ctx.output, ctx.report, ctx.progress);
+         },
+         [](DemoContext& ctx) { demo(ctx); }});
 }
 
 }  // namespace compdisp::hdr

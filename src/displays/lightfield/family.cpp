@@ -9,7 +9,7 @@
 #include "core/image_io.h"
 #include "displays/lightfield/methods.h"
 #include "displays/lightfield/synth.h"
-#include "displays/registry.h"
+#include "framework/registry.h"
 #include "perception/flip.h"
 #include "perception/metrics.h"
 
@@ -502,12 +502,29 @@ void demo(DemoContext& ctx) {
 }
 
 void register_family() {
-    FamilyRegistry::instance().add({"lightfield",
-                                    "glasses-free 3D on layered (compressive) light field displays and their baselines",
-                                    [](const RunContext& ctx) {
-                                        run(ctx.display, ctx.content, RunOptions{}, ctx.output, ctx.report, ctx.progress);
-                                    },
-                                    [](DemoContext& ctx) { demo(ctx); }});
+    FamilyInfo info;
+    info.type = "lightfield";
+    info.summary = "glasses-free 3D on layered (compressive) light field displays and their baselines";
+    info.input = "light field: a folder of views (view_RR_CC.png), one with lightfield.json, or a manifest; "
+                 "default: a built-in scene";
+    info.display = "display description (JSON, \"type\": \"lightfield\"); default: a built-in Layered 3D display";
+    info.default_display = R"({"type": "lightfield"})";
+    info.methods = {{"layered3d", "Layered 3D (Wetzstein 2011): attenuating layers, log-domain SART (default)"},
+                    {"polarization", "polarization fields (Lanman 2011): rotating layers, SART on angles"},
+                    {"hr3d", "content-adaptive parallax barriers (Lanman 2010): 2 layers x T frames, weighted NMF"},
+                    {"tensor", "tensor displays (Wetzstein 2012): N layers x M frames, weighted NTF"},
+                    {"parallax_barrier", "an 8-view parallax barrier (baseline)"},
+                    {"lenslet", "an 8-view lenslet sheet (baseline)"}};
+    info.method_path = "/method";
+    info.eval_none = false;
+    FamilyRegistry::instance().add(
+        {info,
+         [](const RunContext& ctx) {
+             RunOptions o;
+             o.compare_all = ctx.request.compare_all;
+             run(ctx.display, ctx.request.content.path, o, ctx.output, ctx.report, ctx.progress);
+         },
+         [](DemoContext& ctx) { demo(ctx); }});
 }
 
 }  // namespace compdisp::lightfield

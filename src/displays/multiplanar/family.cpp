@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/quantize.h"
+#include "displays/common/viewer_options.h"
 #include "displays/multiplanar/evaluate.h"
 #include "displays/multiplanar/generate.h"
 #include "displays/multiplanar/params.h"
@@ -320,9 +321,25 @@ void demo(DemoContext& ctx) {
 }
 
 void register_family() {
+    FamilyInfo info;
+    info.type = "multiplanar";
+    info.summary = "view-dependent images for displays of planar facets (single-pass quilt rendering)";
+    info.input = "scene: JSON description, OBJ mesh, or builtin:depths / builtin:checker_room; "
+                 "default: the display's \"scene\", else builtin:depths";
+    info.display = "display description (JSON, \"type\": \"multiplanar\"), required";
+    info.methods = {{"single_pass", "Harish & Narayanan: all facets in one pass into quilt images (default)"},
+                    {"multi_pass", "one off-axis pass per facet"}};
+    info.presets = preset_names();
+    info.flags = viewer_flags();
+    info.eval_none = false;
     FamilyRegistry::instance().add(
-        {"multiplanar", "view-dependent images for displays of planar facets (single-pass quilt rendering)",
-         [](const RunContext& ctx) { run(ctx.display, ctx.content, {}, ctx.output, ctx.report, ctx.progress); },
+        {info,
+         [](const RunContext& ctx) {
+             RunOptions o;
+             o.viewer = viewer_override(ctx.request.extras);
+             o.method = ctx.request.method;
+             run(ctx.display, ctx.request.content.path, o, ctx.output, ctx.report, ctx.progress);
+         },
          [](DemoContext& ctx) { demo(ctx); }});
 }
 

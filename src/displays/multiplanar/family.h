@@ -8,7 +8,7 @@
 #include "core/config.h"
 #include "core/output_dir.h"
 #include "core/progress.h"
-#include "displays/registry.h"
+#include "framework/registry.h"
 #include "render/camera.h"
 #include "render/viewer.h"
 #include "render/scene.h"

@@ -5,7 +5,7 @@
 #include "core/image_io.h"
 #include "core/quantize.h"
 #include "core/test_patterns.h"
-#include "displays/registry.h"
+#include "framework/registry.h"
 #include "perception/colormap.h"
 #include "perception/filter.h"
 #include "perception/metrics.h"

@@ -1,0 +1,74 @@
+// The `tonemap` display family: HDR content (cd/m²) mapped onto a
+// gain-gamma-offset display seen under ambient light (docs/tonemap.md).
+// The smallest family, and the worked example of the contract in
+// docs/architecture.md: the operators live in the tonemap library
+// (src/tonemap), this folder only says what the four verbs are.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/image.h"
+#include "core/quantize.h"
+#include "framework/family.h"
+#include "tonemap/display.h"
+#include "tonemap/operators.h"
+#include "tonemap/tonemap.h"
+
+namespace compdisp::tonemap {
+
+// A tone-mapping description: the display, the operator, how to read the content.
+struct TonemapJob {
+    TonemapDisplay display;
+    OperatorParams op;
+    std::optional<double> content_scale;  // cd/m² per unit of the input file ("content": {"scale"})
+    std::string source;
+};
+TonemapJob parse_job(const ConfigNode& root);
+
+struct Family {
+    using Params = TonemapJob;
+    struct Content {
+        Image scene;  // RGB, cd/m²
+        std::string label;
+    };
+    struct Signals {
+        PreparedOperator op;  // the operator with what it derived from the scene
+        CodeImage codes;      // what the display is driven with
+        double analysis_ms = 0, mapping_ms = 0;
+    };
+    struct Perceived {
+        Image appearance;  // emitted + reflected luminance, cd/m²
+    };
+    using DemoCase = DemoCaseOf<Params, Content>;
+
+    static const FamilyInfo& info();
+    static Params parse(const ConfigNode& root);
+    static void set_method(Params& p, const std::string& method);
+    static std::string label(const Params& p) { return p.op.label(); }
+    static std::vector<Params> comparison(const Params& p);
+    static void validate(const Params& p);
+    // A floating-point HDR file in cd/m² (times "content"/"scale" or the
+    // file's own scale), or the built-in HDR scene.
+    static Content load(const ContentRequest& request, const Params& p);
+
+    static Signals generate(const Content& content, const Params& p);
+    // The display model: each code's luminance plus the reflected ambient light.
+    static Perceived simulate(const Signals& s, const Params& p);
+    // fast: PU21-PSNR and clipping; full: also PU21-SSIM and the visible
+    // contrast distortion (the slow ones).
+    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
+
+    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
+    static Json details(const Signals& s, const Params& p);
+    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
+    static std::vector<DemoCase> demo_cases(bool quick);
+};
+
+// A procedural HDR scene in cd/m²: core's smooth scene stretched over
+// 10^-2 .. 10^3 cd/m² with a sun and specular highlights up to 10^4 cd/m².
+Image demo_scene(int width, int height);
+
+}  // namespace compdisp::tonemap

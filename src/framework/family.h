@@ -1,0 +1,174 @@
+// The family contract (docs/architecture.md, "The framework as code").
+//
+// Every computational display in compdisp has the shape of Harish's framework:
+//
+//   content + display description (+ viewer) --generate--> signals (what the hardware shows)
+//   signals --simulate--> perceived (what the viewer or a camera sees)
+//   perceived + intent --evaluate--> metrics
+//
+// A family is a struct of types and static functions that the compiler checks
+// against `DisplayFamily`. The four verbs are ordinary library functions with
+// typed inputs and outputs, so each can be called and tested on its own; the
+// runner (runner.h) does everything else once for every family: content
+// loading, --set overrides, -m, --compare-all, --eval, stage timing, the
+// output directory, the report, the demo.
+#pragma once
+
+#include <concepts>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "core/config.h"
+#include "report/report.h"
+
+namespace compdisp {
+
+// How much evaluation a run does. `none` is the production path: signals only,
+// at the speed of the kernels. `fast` skips the slowest metrics (each family
+// documents which); `full` computes everything.
+enum class EvalMode { none, fast, full };
+EvalMode parse_eval_mode(const std::string& text, const std::string& field = "--eval");
+const char* to_string(EvalMode mode);
+
+// Metrics are a flat JSON object: snake_case key -> number (docs/metrics.md).
+using Metrics = Json;
+
+struct MethodInfo {
+    std::string name;     // snake_case, as in display descriptions and -m
+    std::string summary;  // one line for --help and `compdisp list methods`
+};
+
+// A family's own command-line flag beyond the common grammar. With `set_path`
+// it is a shorthand for `--set set_path=VALUE` (--panel-bits 6 is --set
+// /panel/bits=6); without, its value lands in RunRequest::extras under `key`.
+struct FamilyFlag {
+    FamilyFlag(std::string name_, std::string help_, std::string set_path_ = "", bool takes_value_ = true)
+        : name(std::move(name_)), help(std::move(help_)), set_path(std::move(set_path_)), takes_value(takes_value_) {}
+    std::string name;      // "--panel-bits"
+    std::string help;
+    std::string set_path;  // "/panel/bits", or "" for an extra
+    bool takes_value = true;
+    std::string key() const;  // "panel_bits"
+};
+
+struct FamilyInfo {
+    std::string type;            // the display description's "type" and the CLI command
+    std::string summary;         // one line
+    std::string input;           // what INPUT is and what runs without one
+    std::string display;         // what -d takes and what runs without one
+    std::string default_display; // JSON text used without -d ("" : -d is required)
+    std::vector<MethodInfo> methods;
+    std::vector<std::string> presets;  // named built-in displays, if any (`compdisp list presets`)
+    std::vector<FamilyFlag> flags;     // the family's own flags (shorthands and extras)
+    bool eval_none = true;             // supports --eval none (signals only)
+    std::string method_path;           // families not yet on the contract: where -m goes ("/method")
+};
+
+// A label as a file or folder name: "reinhard (extended)" -> "reinhard_extended".
+std::string file_stem(std::string_view label);
+
+// Method and metric names are snake_case; kebab-case and upper case are
+// accepted too ("spatio-temporal" == "spatio_temporal").
+std::string canonical_name(std::string_view name);
+// The method of `info` called `name` (after canonical_name), or a UserError
+// naming `file` and `field` with the list of methods.
+const MethodInfo& find_method(const FamilyInfo& info, std::string_view name, const std::string& file,
+                              const std::string& field);
+
+// The content given on the command line (or in the demo): a path, or none for
+// the family's built-in content.
+struct ContentRequest {
+    std::optional<std::filesystem::path> path;
+};
+
+// Where one method of one run writes. The runner decides the folders
+// (`signals/` and `perceived/`, or `signals/<case>/<method>/` in comparisons);
+// a family only names its files.
+class RunFiles {
+public:
+    RunFiles(std::filesystem::path root, std::string subdir);
+    // root/signals/<subdir>/name (parent folders created).
+    std::filesystem::path signal(const std::string& name) const;
+    std::filesystem::path perceived(const std::string& name) const;
+    // The path of `file` relative to the output root (for report figures).
+    std::string relative(const std::filesystem::path& file) const;
+    const std::filesystem::path& root() const { return root_; }
+
+private:
+    std::filesystem::path under(const char* kind, const std::string& name) const;
+    std::filesystem::path root_;
+    std::string subdir_;
+};
+
+// Milliseconds per stage of one method's run, as report.json's "timing_ms".
+struct StageTimes {
+    double generate_ms = 0, simulate_ms = 0, write_ms = 0, evaluate_ms = 0;
+    Json to_json() const;
+};
+
+// One method's results, what a family's report() receives.
+struct MethodRun {
+    std::string method;
+    Metrics metrics = Json::object();  // empty with --eval none
+    Json details = Json::object();     // F::details(): what generate derived (for reports)
+    std::vector<Figure> figures;       // files written, for the report
+    StageTimes times;
+};
+
+// What the report of one run sees: the methods it ran, in order, and how.
+struct RunSummary {
+    std::vector<MethodRun> runs;
+    EvalMode eval = EvalMode::full;
+    bool comparison = false;  // --compare-all (or a demo comparison)
+    double load_ms = 0;       // reading and preparing the content
+};
+
+// One section of a family's demo: built-in content on a built-in display,
+// every method compared (or only params' own method when !compare_all).
+template <class Params, class Content>
+struct DemoCaseOf {
+    std::string title;   // the report section's title
+    std::string subdir;  // signals/<subdir>/<method>/, perceived/<subdir>/<method>/
+    Params params;
+    Content content;
+    bool compare_all = true;
+};
+
+template <class F>
+concept DisplayFamily =
+    requires(const ConfigNode& node, typename F::Params& params, const typename F::Params& cparams,
+             const ContentRequest& request, const typename F::Content& content, const typename F::Signals& signals,
+             const typename F::Perceived& perceived, const typename F::Perceived* maybe_perceived, EvalMode mode,
+             const RunFiles& files, const RunSummary& summary, ReportSection& section, bool quick,
+             const std::string& method) {
+        { F::info() } -> std::same_as<const FamilyInfo&>;
+        // display JSON -> params: every field named, ranged and documented.
+        { F::parse(node) } -> std::same_as<typename F::Params>;
+        // -m: choose a method (its parameters reset to their defaults unless it is the current one).
+        { F::set_method(params, method) } -> std::same_as<void>;
+        // The method's name with its variant ("reinhard (extended)"): table rows, folder names.
+        { F::label(cparams) } -> std::convertible_to<std::string>;
+        // --compare-all: the params of every method to compare, each with its own defaults.
+        { F::comparison(cparams) } -> std::same_as<std::vector<typename F::Params>>;
+        // Checks the whole params after overrides; throws UserError.
+        { F::validate(cparams) } -> std::same_as<void>;
+        { F::load(request, cparams) } -> std::same_as<typename F::Content>;
+        // The four verbs.
+        { F::generate(content, cparams) } -> std::same_as<typename F::Signals>;
+        { F::simulate(signals, cparams) } -> std::same_as<typename F::Perceived>;
+        { F::evaluate(perceived, content, cparams, mode) } -> std::same_as<Metrics>;
+        // Writes the signals (and the simulation, when there is one) through
+        // `files`; returns the figures for the report.
+        { F::write(signals, maybe_perceived, cparams, files) } -> std::same_as<std::vector<Figure>>;
+        { F::details(signals, cparams) } -> std::same_as<Json>;
+        // The report section of a run, single method or comparison.
+        { F::report(cparams, content, summary, section) } -> std::same_as<void>;
+        // Built-in content for the demo (`quick`: small, for tests and CI).
+        { F::demo_cases(quick) } -> std::same_as<std::vector<typename F::DemoCase>>;
+    };
+
+}  // namespace compdisp
