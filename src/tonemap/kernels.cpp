@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 
+#include "core/cpu_dispatch.h"
 #include "tonemap/fastmath.h"
 
 namespace compdisp::tonemap::kernels {
@@ -150,19 +151,9 @@ constexpr float kK0 = 0.05f, kK1 = 0.25f, kK2 = 0.4f;  // the pyramid kernel (di
 #endif
 }  // namespace
 
-bool use_avx2() {
-#if defined(__x86_64__)
-    static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-                            std::getenv("COMPDISP_NO_AVX2") == nullptr;
-    return yes;
-#else
-    return false;
-#endif
-}
-
 void log10_clamped(const float* in, float* out, std::size_t n, float lo, float hi) {
 #if defined(__x86_64__)
-    if (use_avx2()) return log10_avx2(in, out, n, lo, hi);
+    if (core::simd_enabled(core::SimdLevel::avx2)) return log10_avx2(in, out, n, lo, hi);
 #endif
     log10_body(in, out, n, lo, hi);
 }
@@ -170,42 +161,42 @@ void log10_clamped(const float* in, float* out, std::size_t n, float lo, float h
 void blur_column_row(const float* a, const float* b, const float* c, const float* d, const float* e, float* out,
                      std::size_t n) {
 #if defined(__x86_64__)
-    if (use_avx2()) return column_avx2(a, b, c, d, e, out, n);
+    if (core::simd_enabled(core::SimdLevel::avx2)) return column_avx2(a, b, c, d, e, out, n);
 #endif
     column_body(a, b, c, d, e, out, n);
 }
 
 void blur_row_interior(const float* in, float* out, int lo, int hi, int step) {
 #if defined(__x86_64__)
-    if (use_avx2()) return row_avx2(in, out, lo, hi, step);
+    if (core::simd_enabled(core::SimdLevel::avx2)) return row_avx2(in, out, lo, hi, step);
 #endif
     row_body(in, out, lo, hi, step);
 }
 
 ScanResult scan_rgb(const float* rgb, float* y, std::size_t pixels, float wr, float wg, float wb) {
 #if defined(__x86_64__)
-    if (use_avx2()) return scan_avx2(rgb, y, pixels, wr, wg, wb);
+    if (core::simd_enabled(core::SimdLevel::avx2)) return scan_avx2(rgb, y, pixels, wr, wg, wb);
 #endif
     return scan_body(rgb, y, pixels, wr, wg, wb);
 }
 
 void bin_contrasts(const BinParams& p, const float* high, const float* low, std::size_t n, std::uint32_t* hist) {
 #if defined(__x86_64__)
-    if (use_avx2()) return bin_avx2(p, high, low, n, hist);
+    if (core::simd_enabled(core::SimdLevel::avx2)) return bin_avx2(p, high, low, n, hist);
 #endif
     bin_body(p, high, low, n, hist);
 }
 
 void apply_curve(const CurveTables& t, const float* rgb, float* rel, std::size_t pixels) {
 #if defined(__x86_64__)
-    if (use_avx2()) return apply_avx2(t, rgb, rel, pixels);
+    if (core::simd_enabled(core::SimdLevel::avx2)) return apply_avx2(t, rgb, rel, pixels);
 #endif
     apply_body(t, rgb, rel, pixels);
 }
 
 void encode(const float* r, std::uint16_t* c, float* a, std::size_t n, float inv_gamma, float fmax, const float* shown) {
 #if defined(__x86_64__)
-    if (use_avx2()) return encode_avx2(r, c, a, n, inv_gamma, fmax, shown);
+    if (core::simd_enabled(core::SimdLevel::avx2)) return encode_avx2(r, c, a, n, inv_gamma, fmax, shown);
 #endif
     encode_body(r, c, a, n, inv_gamma, fmax, shown);
 }

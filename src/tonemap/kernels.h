@@ -1,6 +1,6 @@
 // The per-pixel loops of tone mapping, each compiled twice: for the x86-64-v2
-// baseline and for AVX2 + FMA (8 floats per instruction), chosen once at run
-// time (COMPDISP_NO_AVX2 set in the environment forces the baseline). They
+// baseline and for AVX2 + FMA (8 floats per instruction), chosen per call by
+// core::simd_level() (src/core/cpu_dispatch.h: COMPDISP_NO_AVX2 forces the baseline). They
 // work on ranges so that callers split them with parallel_for_chunks.
 #pragma once
 
@@ -8,8 +8,6 @@
 #include <cstdint>
 
 namespace compdisp::tonemap::kernels {
-
-bool use_avx2();
 
 // out[i] = log10(clamp(in[i], lo, hi)).
 void log10_clamped(const float* in, float* out, std::size_t n, float lo, float hi);

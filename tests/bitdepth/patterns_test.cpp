@@ -22,6 +22,7 @@
 
 #include <unistd.h>
 
+#include "core/cpu_dispatch.h"
 #include "core/error.h"
 #include "core/parallel.h"
 
@@ -674,9 +675,10 @@ TEST(ErrorDiffusion, VectorLanesMatchScalarChainsExactly) {
                 const Image img = test_image(w, h, c, static_cast<unsigned>(w + h + c));
                 for (const DiffusionKernel k : kAllKernels) {
                     const CodeImage lanes = diffuse(img, levels, k, false);
-                    setenv("COMPDISP_NO_AVX512", "1", 1);
-                    const CodeImage scalar = diffuse(img, levels, k, false);
-                    unsetenv("COMPDISP_NO_AVX512");
+                    const CodeImage scalar = [&] {
+                        const core::ScopedSimdLimit limit(core::SimdLevel::avx2);
+                        return diffuse(img, levels, k, false);
+                    }();
                     std::size_t differ = 0;
                     for (std::size_t i = 0; i < lanes.value_count(); ++i) differ += lanes.data()[i] != scalar.data()[i];
                     EXPECT_EQ(differ, 0u) << bits << " bits, gamma " << gamma << ", " << c << " channels, " << w << "x"

@@ -12,6 +12,7 @@
 #include <cstdio>
 
 #include "core/config.h"
+#include "core/cpu_dispatch.h"
 #include "core/error.h"
 #include "core/hdr_scenes.h"
 #include "core/parallel.h"
@@ -292,14 +293,11 @@ TEST(HdrLcd, PairTableGivesTheCodeAndItsTransmittance) {
 
 // The fused pass and the solve's pass over RGB rows have an AVX-512 and an AVX2
 // form (and a portable one); on a CPU with AVX-512 the tests below run the first
-// two: COMPDISP_NO_AVX512 is read per frame.
+// two in one process: narrow caps the vector level at AVX2 while the form lives
+// (under COMPDISP_NO_AVX2 both are the portable form).
 struct CompensationForm {
-    explicit CompensationForm(bool narrow) {
-        if (narrow) ::setenv("COMPDISP_NO_AVX512", "1", 1);
-    }
-    ~CompensationForm() { ::unsetenv("COMPDISP_NO_AVX512"); }
-    CompensationForm(const CompensationForm&) = delete;
-    CompensationForm& operator=(const CompensationForm&) = delete;
+    explicit CompensationForm(bool narrow) : limit(narrow ? core::SimdLevel::avx2 : core::SimdLevel::avx512) {}
+    core::ScopedSimdLimit limit;
 };
 
 // One frame through the whole path: solve with method m, LED quantization, compensation.
@@ -373,15 +371,16 @@ TEST(HdrSolve, VectorFormsOfThePassGiveTheSameLeds) {
         for (Method m : {Method::seetzen2004, Method::zerman2016, Method::global_dimming}) {
             MethodParams p;
             p.method = m;
-            std::vector<float> drive[2];
-            for (const bool narrow : {false, true}) {
-                const CompensationForm form(narrow);
-                drive[narrow] = dm.solve(target, p).drive;
+            std::vector<float> drive[3];  // AVX-512, AVX2, portable (each where the CPU has it)
+            for (const core::SimdLevel l : {core::SimdLevel::avx512, core::SimdLevel::avx2, core::SimdLevel::portable}) {
+                const core::ScopedSimdLimit limit(l);
+                drive[2 - int(l)] = dm.solve(target, p).drive;
             }
             EXPECT_EQ(drive[0].size(), d.backlight.layout.leds.size() * (std::string(colour) == "rgb" ? 3 : 1));
-            EXPECT_TRUE(std::equal(drive[0].begin(), drive[0].end(), drive[1].begin(), drive[1].end(),
-                                   [](float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }))
-                << colour << " " << method_name(m);
+            for (int f : {1, 2})
+                EXPECT_TRUE(std::equal(drive[0].begin(), drive[0].end(), drive[f].begin(), drive[f].end(),
+                                       [](float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }))
+                    << colour << " " << method_name(m) << " form " << f;
         }
     }
 }
@@ -482,7 +481,7 @@ TEST(HdrBacklight, VectorizedSplatAndGatherMatchPortableBitForBit) {
                       "psf": {"type": "gaussian", "sigma_px": 13}}})");
     for (int cell : {8, 4}) {
         const BacklightModel m(sim2, cell);
-        if (avx2_enabled()) {  // the AVX2 forms run here (not forced off by COMPDISP_NO_AVX2)
+        if (core::simd_enabled(core::SimdLevel::avx2)) {  // the AVX2 forms run here (not forced off by COMPDISP_NO_AVX2)
             EXPECT_EQ(m.gather_vectorized(), cell == 8) << cell;  // 4 px cells: footprints over 16 rows
         }
         std::vector<float> field(m.grid_size());
@@ -545,7 +544,7 @@ TEST(HdrMethods, ZermanRefinementSplitMatchesOneThread) {
 // on rows that share one octave, straddle two or more, sit at the clamped ends
 // or are zero, for lengths that fill whole and partial 16-sample steps.
 TEST(HdrSolvePass, CellRowHistogramFormsAgreeBitForBit) {
-    const bool wide = detail::cpu_has_avx512();
+    const bool wide = core::cpu_simd_level() >= core::SimdLevel::avx512;
     constexpr int kOctaves = 24;
     std::vector<float> dv(200);
     int multi = 0;
@@ -593,7 +592,7 @@ TEST(HdrPu21Fast, RowFormsMatchTheScalarBitForBit) {
     std::vector<float> in;
     for (int k = 0; k <= 4000; ++k) in.push_back(float(std::pow(10.0, -4.0 + 9.0 * k / 4000.0)));  // 1e-4 ... 1e5 cd/m²
     for (float v : {0.0f, 0.005f, 10000.0f, std::nextafter(0.005f, 1.0f), std::nextafter(10000.0f, 0.0f)}) in.push_back(v);
-    const bool wide = detail::cpu_has_avx512();
+    const bool wide = core::cpu_simd_level() >= core::SimdLevel::avx512;
     for (const float scale : {1.0f, 0.005f})
         for (const bool w : {false, wide}) {
             std::vector<float> out(in.size(), -1.0f);

@@ -34,6 +34,7 @@
 
 #include <fmt/format.h>
 
+#include "core/cpu_dispatch.h"
 #include "core/error.h"
 #include "core/parallel.h"
 
@@ -649,13 +650,10 @@ template <class K, int NC, int S>
 [[gnu::target("avx2,fma,bmi,bmi2")]] void serpentine_row_avx2(const EdImage& im, ErrorRing& ring, int y, int c0) {
     serpentine_row_impl<K, NC, S, true>(im, ring, y, c0);
 }
-// COMPDISP_NO_AVX2 (set before the first call) forces the baseline code, for testing.
+// The AVX2 forms where core::simd_level() allows them (its avx2 set includes the
+// BMI1/BMI2 and FMA these targets use); asked per call, so a test's limit applies.
 #ifndef COMPDISP_PATTERNS_LEAN
-bool use_avx2() {
-    static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-                            __builtin_cpu_supports("bmi2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
-    return yes;
-}
+bool use_avx2() { return core::simd_enabled(core::SimdLevel::avx2); }
 #endif
 #endif
 
@@ -791,14 +789,12 @@ constexpr int kHist = 64;     // steps of error history kept (a power of two)
 constexpr int kOctaves = 32;  // octaves of the value the code prediction covers
 constexpr int kMaxLevels = 256;
 
+// The lane kernel needs the avx512 level plus VBMI (its byte permutes).
 bool cpu_has_avx512() {
-    static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                            __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
-                            __builtin_cpu_supports("avx512vbmi");
-    return cpu;
+    return core::cpu_simd_level() >= core::SimdLevel::avx512 && core::cpu_has(core::CpuFeature::avx512vbmi);
 }
-// COMPDISP_NO_AVX512 (read at every call) selects the scalar AVX2 path instead.
-bool use_avx512() { return cpu_has_avx512() && std::getenv("COMPDISP_NO_AVX512") == nullptr; }
+// The level allows it now (COMPDISP_NO_AVX512 or a test's limit select the scalar AVX2 path).
+bool use_avx512() { return cpu_has_avx512() && core::simd_enabled(core::SimdLevel::avx512); }
 
 // The code prediction and the tables the vector quantizer looks up.
 struct FastQuantizer {

@@ -6,15 +6,11 @@
 
 #include <immintrin.h>
 
+#include "core/cpu_dispatch.h"
 #include "core/error.h"
 #include "core/parallel.h"
 
 namespace compdisp::hdr {
-
-bool avx2_enabled() {
-    static const bool yes = __builtin_cpu_supports("avx2") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
-    return yes;
-}
 
 int default_simulation_cell(const HdrDisplay& d) {
     if (d.simulation.grid_px > 0) return d.simulation.grid_px;
@@ -120,7 +116,7 @@ double BacklightModel::exact(double x, double y, std::span<const float> drive) c
 }
 
 void BacklightModel::splat_rows(std::span<const float> drive, std::span<float> grid, int r0, int r1) const {
-    splat_rows(drive, grid, r0, r1, avx2_enabled());
+    splat_rows(drive, grid, r0, r1, core::simd_enabled(core::SimdLevel::avx2));
 }
 
 void BacklightModel::splat_portable(std::span<const float> drive, std::span<float> grid) const { splat_rows(drive, grid, 0, gh_, false); }
@@ -202,7 +198,9 @@ void BacklightModel::gather_leds(std::span<const float> field, std::span<float> 
     else gather_leds_portable(field, out, begin, end);
 }
 
-bool BacklightModel::gather_vectorized() const { return separable_ && max_rows_ <= 16 && avx2_enabled(); }
+bool BacklightModel::gather_vectorized() const {
+    return separable_ && max_rows_ <= 16 && core::simd_enabled(core::SimdLevel::avx2);
+}
 
 void BacklightModel::gather_portable(std::span<const float> field, std::span<float> out) const {
     CD_ASSERT(out.size() == leds_.size() && field.size() == grid_size(), "gather sizes");

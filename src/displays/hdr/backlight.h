@@ -15,10 +15,6 @@
 
 namespace compdisp::hdr {
 
-// Whether the family's AVX2 forms run: the CPU has AVX2 and COMPDISP_NO_AVX2
-// (read once) is unset; otherwise the portable forms do.
-bool avx2_enabled();
-
 class BacklightModel {
 public:
     // cell: grid cell size in panel pixels (>= 1).

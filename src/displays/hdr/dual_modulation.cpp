@@ -12,6 +12,7 @@
 
 #include <immintrin.h>
 
+#include "core/cpu_dispatch.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "perception/filter.h"
@@ -108,11 +109,6 @@ constexpr int kOctaves = 24;      // bin b: [2^(b - 9), 2^(b - 8)) cd/m², open 
 constexpr int kOctaveBias = 9;
 
 // The octave of a drive luminance v >= 0: [2^(b - 9), 2^(b - 8)) cd/m², clamped to the ends.
-bool cpu_has_avx512() {
-    static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                            __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
-    return cpu;
-}
 
 int octave_of(float v) {
     const int b = int(std::bit_cast<std::uint32_t>(v) >> 23) - 127 + kOctaveBias;
@@ -399,7 +395,7 @@ CellStats& cell_stats(const Image& target, const BacklightModel& model, int led_
     s.hist_count.assign(s.hist_sum.size(), 0u);
     s.pixels.assign(std::size_t(gw) * std::size_t(gh), 0);
     const std::size_t Wz = std::size_t(W);
-    const bool avx2 = avx2_enabled(), wide = use_avx512(), avx512 = wide && ch == 3;
+    const bool avx2 = core::simd_enabled(core::SimdLevel::avx2), wide = use_avx512(), avx512 = wide && ch == 3;
     parallel_for(0, gh, [&](std::int64_t gy) {
         const int y0 = int(gy) * cell, y1 = std::min(H, y0 + cell);
         std::vector<float> drive(Wz), colsum(Wz * std::size_t(led_channels), 0.0f), colmax(colsum.size(), 0.0f);
@@ -1187,10 +1183,10 @@ int row_avx512(const RowJob& j, const LcdEncoder::Pairs& p, CompensationStats& s
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
 
-// The AVX-512 forms where the CPU has them (the fused pass: where the pair table
-// exists); COMPDISP_NO_AVX512 (read once per frame, so tests can run both) keeps
-// the AVX2 forms, and COMPDISP_NO_AVX2 the portable ones for every form.
-bool use_avx512() { return avx2_enabled() && detail::cpu_has_avx512() && std::getenv("COMPDISP_NO_AVX512") == nullptr; }
+// The AVX-512 forms where core::simd_level() allows them (the fused pass: where
+// the pair table exists), else the AVX2 ones, else the portable ones; asked once
+// per frame, so one frame never mixes forms.
+bool use_avx512() { return core::simd_enabled(core::SimdLevel::avx512); }
 
 // Which table the fused AVX2 pass reads: the pair table (one load per value) unless
 // COMPDISP_HDR_TWO_GATHERS is set (the single-step table and the transmittance, two
@@ -1255,7 +1251,7 @@ template <int CH>
 
 template <int CH>
 void compensate_row(const RowJob& j, CompensationStats& s) {
-    if (avx2_enabled()) row_avx2<CH>(j, s);
+    if (core::simd_enabled(core::SimdLevel::avx2)) row_avx2<CH>(j, s);
     else row_baseline<CH>(j, s);
 }
 }  // namespace
@@ -1284,7 +1280,7 @@ void DualModulation::compensate_into(const Image& target, const LedFrame& leds, 
     const float peak = float(display_.backlight.peak_nits), reflected = float(display_.viewing.reflected_nits());
     const float* tt = encoder_.transmittance().data();
     const int lc = leds.channels;
-    const bool avx2 = avx2_enabled(), avx512 = use_avx512();
+    const bool avx2 = core::simd_enabled(core::SimdLevel::avx2), avx512 = use_avx512();
     const int chunk_rows = 8;
     const int chunks = (H + chunk_rows - 1) / chunk_rows;
     std::vector<CompensationStats> partial(static_cast<std::size_t>(chunks));

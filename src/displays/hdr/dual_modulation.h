@@ -213,15 +213,13 @@ namespace detail {
 // The solve pass's histogram of one cell row, exposed for its test: the samples
 // (the even values of dv[0, n)) by octave of cd/m², added to sum[b] and count[b]
 // (b < 24). Per octave, sample i goes into partial sum i mod 16 and the 16 are
-// added by halves. The AVX-512 form (call only where the CPU has it) gives the
+// added by halves. The AVX-512 form (call only where core::cpu_simd_level() reaches avx512) gives the
 // portable form's bits.
-// Whether the CPU has the AVX-512 subsets the AVX-512 forms use (F, BW, DQ, VL).
-bool cpu_has_avx512();
 void cell_row_histogram(const float* dv, int n, float* sum, std::uint32_t* count);
 void cell_row_histogram_avx512(const float* dv, int n, float* sum, std::uint32_t* count);
 int octave_of(float v);
 // out[i] = pu21_fast(in[i] * scale) for i < n; wide: the AVX-512 form where it
-// applies (call only where the CPU has it), the same bits.
+// applies (call only where core::cpu_simd_level() reaches avx512), the same bits.
 void pu21_fast_row(const float* in, int n, float scale, float* out, bool wide);
 }  // namespace detail
 

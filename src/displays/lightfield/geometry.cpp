@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <numbers>
 
+#include "core/cpu_dispatch.h"
 #include "core/error.h"
 
 namespace compdisp::lightfield {
@@ -74,18 +75,21 @@ template <bool Set>
     blend2_body<Set>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
 }
 
-using Blend2 = void (*)(float*, int, int, const float*, const float*, int, int, int, float, float, float, float);
-bool use_avx2() {
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
+// The AVX2 form where core::simd_level() allows it, asked per call (one row), so
+// a test's ScopedSimdLimit applies.
+template <bool Set>
+void blend2(float* dst, int i0, int i1, const float* r0, const float* r1, int lo, int hi, int a, float a0, float a1,
+            float b0, float b1) {
+    if (core::simd_enabled(core::SimdLevel::avx2))
+        return blend2_avx2<Set>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
+    blend2_default<Set>(dst, i0, i1, r0, r1, lo, hi, a, a0, a1, b0, b1);
 }
-const Blend2 blend2 = use_avx2() ? &blend2_avx2<false> : &blend2_default<false>;
-const Blend2 blend2_set = use_avx2() ? &blend2_avx2<true> : &blend2_default<true>;
 
 }  // namespace
 
 void blend_row_add(float* dst, int i0, int i1, const float* src, int lo, int hi, int a, float w0, float w1) {
     if (i1 <= i0 || hi <= lo) return;
-    blend2(dst, i0, i1, src, src, lo, hi, a, w0, w1, 0.0f, 0.0f);
+    blend2<false>(dst, i0, i1, src, src, lo, hi, a, w0, w1, 0.0f, 0.0f);
 }
 
 void sample_row_add(float* dst, int i0, int i1, int j, const PlaneRef& src, const Shift& s) {
@@ -99,7 +103,7 @@ void sample_row_add(float* dst, int i0, int i1, int j, const PlaneRef& src, cons
     const float* p0 = top ? src.row(row) : src.row(row + 1);
     const float* p1 = bottom ? src.row(row + 1) : p0;
     const float t = top ? s.wy0 : 0.0f, b = bottom ? s.wy1 : 0.0f;
-    blend2(dst, i0, i1, p0, p1, lo, hi, s.ax, t * s.wx0, t * s.wx1, b * s.wx0, b * s.wx1);
+    blend2<false>(dst, i0, i1, p0, p1, lo, hi, s.ax, t * s.wx0, t * s.wx1, b * s.wx0, b * s.wx1);
 }
 
 void sample_row_set(float* dst, int i0, int i1, int j, const PlaneRef& src, const Shift& s) {
@@ -116,7 +120,7 @@ void sample_row_set(float* dst, int i0, int i1, int j, const PlaneRef& src, cons
     const float* p0 = top ? src.row(row) : src.row(row + 1);
     const float* p1 = bottom ? src.row(row + 1) : p0;
     const float t = top ? s.wy0 : 0.0f, b = bottom ? s.wy1 : 0.0f;
-    blend2_set(dst, i0, i1, p0, p1, lo, hi, s.ax, t * s.wx0, t * s.wx1, b * s.wx0, b * s.wx1);
+    blend2<true>(dst, i0, i1, p0, p1, lo, hi, s.ax, t * s.wx0, t * s.wx1, b * s.wx0, b * s.wx1);
 }
 
 std::vector<ViewDirection> RayGeometry::grid_views(int rows, int cols, double fov_x_deg, double fov_y_deg) {

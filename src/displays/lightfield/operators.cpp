@@ -6,6 +6,7 @@
 
 #include <immintrin.h>
 
+#include "core/cpu_dispatch.h"
 #include "core/error.h"
 #include "displays/lightfield/backlight.h"
 #include "core/parallel.h"
@@ -454,11 +455,6 @@ void fused_band_default(const FusedPass& p, int n0, int n1, FusedScratch& sc, do
                                                  double& count) {
     fused_band_body<1>(p, n0, n1, sc, ss, count);
 }
-bool fused_use_avx2() {
-    static const bool yes =
-        __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
-    return yes;
-}
 
 }  // namespace
 
@@ -493,7 +489,7 @@ ResidualNorm LayerStackOperator::residual_adjoint(std::span<const float> x, std:
     constexpr int band = 48;
     const int bands = (H + band - 1) / band;
     std::vector<double> sums(std::size_t(bands), 0.0), counts(std::size_t(bands), 0.0);
-    const bool avx2 = fused_use_avx2();
+    const bool avx2 = core::simd_enabled(core::SimdLevel::avx2);
     for_rows(bands, std::int64_t(W) * band * V * K, 1, [&](std::int64_t bb, std::int64_t be) {
         FusedScratch sc;
         for (std::int64_t bi = bb; bi < be; ++bi) {
@@ -652,16 +648,11 @@ double model_row_default(const RayGeometry& g, const solvers::Factors& f, int v,
                                                   int c1, int k, const float* target, float scale, RayRowScratch& s) {
     return model_row_body<1>(g, f, v, j, c0, c1, k, target, scale, s);
 }
-bool use_avx2() {
-    static const bool yes =
-        __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && std::getenv("COMPDISP_NO_AVX2") == nullptr;
-    return yes;
-}
 
 double model_row(const RayGeometry& g, const solvers::Factors& f, int v, int j, int c0, int c1, int k,
                  const float* target, float scale, RayRowScratch& s) {
-    return use_avx2() ? model_row_avx2(g, f, v, j, c0, c1, k, target, scale, s)
-                      : model_row_default(g, f, v, j, c0, c1, k, target, scale, s);
+    if (core::simd_enabled(core::SimdLevel::avx2)) return model_row_avx2(g, f, v, j, c0, c1, k, target, scale, s);
+    return model_row_default(g, f, v, j, c0, c1, k, target, scale, s);
 }
 
 }  // namespace
@@ -879,7 +870,7 @@ ResidualNorm LayerFactorModel::update_terms(int k, const solvers::Factors& f, fl
     constexpr int band = 32;
     const int bands = (H + band - 1) / band;
     std::vector<double> err(std::size_t(bands), 0.0);
-    const bool avx2 = fused_use_avx2();
+    const bool avx2 = core::simd_enabled(core::SimdLevel::avx2);
     for_rows(bands, std::int64_t(W) * band * g_.view_count() * K * M, 1, [&](std::int64_t bb, std::int64_t be) {
         TensorScratch sc;
         for (std::int64_t bi = bb; bi < be; ++bi) {
