@@ -13,6 +13,7 @@ endfunction()
 compdisp_test(core_tests
   SOURCES core/image_test.cpp core/color_test.cpp core/quantize_test.cpp core/image_io_test.cpp
           core/config_test.cpp core/lightfield_test.cpp core/parallel_test.cpp core/output_dir_test.cpp
+          core/cpu_dispatch_test.cpp
   LIBS compdisp::core)
 
 compdisp_test(perception_tests
@@ -22,7 +23,11 @@ compdisp_test(perception_tests
 
 compdisp_test(report_tests SOURCES report/report_test.cpp LIBS compdisp::report)
 
-compdisp_test(bitdepth_tests SOURCES bitdepth/patterns_test.cpp bitdepth/mixing_test.cpp LIBS compdisp::bitdepth)
+compdisp_test(bitdepth_tests SOURCES bitdepth/patterns_test.cpp bitdepth/mixing_test.cpp
+  bitdepth/error_diffusion_reference_test.cpp LIBS compdisp::bitdepth)
+# The reference error diffusion compares bits with the library's: no fusing of
+# multiply-adds behind the code's back (COMPDISP_NATIVE builds target FMA CPUs).
+set_source_files_properties(bitdepth/error_diffusion_reference_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # CLI tests run the real binary: bad input, messages, exit codes, no partial output.
 compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp cli/tonemap_cli_test.cpp
