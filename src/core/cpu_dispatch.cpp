@@ -11,8 +11,10 @@ namespace {
 #define COMPDISP_DISPATCH_X86 1
 #endif
 
+constexpr int kFeatures = static_cast<int>(CpuFeature::avx512vbmi) + 1;
+
 struct Cpu {
-    bool has[9] = {};
+    bool has[kFeatures] = {};
     SimdLevel level = SimdLevel::portable;
 };
 
@@ -23,7 +25,7 @@ const Cpu& cpu() {
         Cpu r;
 #ifdef COMPDISP_DISPATCH_X86
         __builtin_cpu_init();
-        const bool v[9] = {bool(__builtin_cpu_supports("avx2")),     bool(__builtin_cpu_supports("fma")),
+        const bool v[kFeatures] = {bool(__builtin_cpu_supports("avx2")),     bool(__builtin_cpu_supports("fma")),
                            bool(__builtin_cpu_supports("bmi")),      bool(__builtin_cpu_supports("bmi2")),
                            bool(__builtin_cpu_supports("avx512f")),  bool(__builtin_cpu_supports("avx512bw")),
                            bool(__builtin_cpu_supports("avx512vl")), bool(__builtin_cpu_supports("avx512dq")),

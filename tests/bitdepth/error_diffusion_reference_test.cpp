@@ -12,7 +12,9 @@
 // the reference adds in the library's order (target, then the taps onto later
 // rows in table order, then the same-row share w1·e[x-1] + w2·e[x-2]) and with a
 // fused multiply-add where the form has one (AVX2 and AVX-512; the portable form
-// has none). With that, the promise is the same codes, and equality is exact.
+// has none). With that, the promise is the same codes, and equality is exact
+// (on images this small another order would rarely move a code, but exactness
+// should not rest on that).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -137,12 +139,13 @@ TEST(ErrorDiffusionReference, EveryFormGivesTheReferenceCodes) {
     using core::SimdLevel;
     const std::vector<Image> imgs = images();
     std::vector<std::string> ran;
-    // 8-bit and 4-bit gamma 2.2 take the one-comparison lane kernel, 6-bit linear the two-comparison one (where AVX-512 runs).
+    // Panel depths 8, 4 and 6 bits; raster order takes the AVX-512 lane kernel where it runs.
     for (const std::vector<float>& lv : {gamma_levels(8, 2.2), gamma_levels(4, 2.2), gamma_levels(6, 1.0)})
         for (const bool serpentine : {false, true})
             for (const SimdLevel level : {SimdLevel::portable, SimdLevel::avx2, SimdLevel::avx512}) {
                 const core::ScopedSimdLimit limit(level);
-                if (core::simd_level() != level) continue;  // the CPU (or COMPDISP_NO_AVX*) lacks it
+                if (core::simd_level() != level) continue;           // the CPU (or COMPDISP_NO_AVX*) lacks it
+                if (serpentine && level == SimdLevel::avx512) continue;  // serpentine has no lane form: the AVX2 one ran
                 const std::string path = error_diffusion_path(lv, serpentine);
                 ran.push_back(path);
                 const bool fma = path != "baseline";  // AVX2 and the AVX-512 lanes fuse their multiply-adds

@@ -686,7 +686,7 @@ TEST(ErrorDiffusion, VectorLanesMatchScalarChainsExactly) {
                 }
             }
     }
-    if (paths.empty()) GTEST_SKIP() << "no AVX-512 on this machine: the lane kernel is not used";
+    if (paths.empty()) GTEST_SKIP() << "the lane kernel is not used here (no AVX-512 VBMI, or COMPDISP_NO_AVX2 / COMPDISP_NO_AVX512 set)";
     EXPECT_EQ(paths.size(), 2u) << "both lane variants (one and two comparisons) are exercised";
     // The common panels take the one-comparison kernel (its prediction verifies, index range included).
     for (const int bits : {8, 6, 4}) EXPECT_EQ(error_diffusion_path(gamma_levels(bits, 2.2), false), "avx512-lanes") << bits;

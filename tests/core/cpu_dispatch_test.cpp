@@ -53,7 +53,7 @@ TEST(CpuDispatch, ScopedLimitCapsAndRestores) {
     {
         const ScopedSimdLimit a(L::avx2);
         EXPECT_EQ(simd_level(), std::min(full, L::avx2));
-        EXPECT_EQ(simd_enabled(L::avx512), false);
+        EXPECT_FALSE(simd_enabled(L::avx512));
         {
             const ScopedSimdLimit b(L::portable);
             EXPECT_EQ(simd_level(), L::portable);
