@@ -78,7 +78,7 @@ const MethodInfo& find_method(const FamilyInfo& info, std::string_view name, con
         if (m.name == wanted) return m;
     std::vector<std::string> names;
     for (const auto& m : info.methods) names.push_back(m.name);
-    throw_user_error(file, field, "one of " + join_names(names), "\"" + std::string(name) + "\"",
+    throw_user_error(file, field, join_names(names), "\"" + std::string(name) + "\"",
                      "unknown " + info.type + " method");
 }
 

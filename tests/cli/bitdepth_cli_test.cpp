@@ -42,7 +42,7 @@ TEST(BitdepthCli, WritesSubframesPerceivedAndTiming) {
     const auto& s = doc["sections"][0]["data"];
     EXPECT_EQ(s["timing"]["subframes_per_frame"], 4);
     EXPECT_DOUBLE_EQ(s["timing"]["subframe_ms"].get<double>(), 1000.0 / 240);
-    EXPECT_EQ(s["method"]["name"], "spatio-temporal");
+    EXPECT_EQ(s["method"]["name"], "spatio_temporal");
     EXPECT_LE(s["metrics"]["ramp_error_lsb"].get<double>(), 0.5);
 }
 
@@ -74,8 +74,8 @@ TEST(BitdepthCli, CompareAllRanksEveryMethod) {
     ASSERT_EQ(r.code, 0) << r.out;
     const auto doc = report(dir / "c");
     const auto& data = doc["sections"][0]["data"]["compare"];
-    for (const char* m : {"rounding", "temporal", "spatial", "spatio-temporal", "bayer", "blue-noise", "error-diffusion",
-                          "white-noise", "frc", "temporal-blue-noise", "spatiotemporal-blue-noise"}) {
+    for (const char* m : {"rounding", "temporal", "spatial", "spatio_temporal", "bayer", "blue_noise", "error_diffusion",
+                          "white_noise", "frc", "temporal_blue_noise", "spatiotemporal_blue_noise"}) {
         EXPECT_TRUE(data["methods"].contains(m)) << m;
         EXPECT_TRUE(data["ranks"][m].contains("flicker")) << m;
         EXPECT_TRUE(fs::exists(dir / "c" / "signals" / "compare" / m / "subframe_00000.png")) << m;
@@ -110,7 +110,12 @@ TEST(BitdepthCli, BadInputIsOneErrorAndNoOutput) {
         {"bitdepth --display " + (dir / "slow.json").string(), "/panel/refresh_hz: refresh rate lower than the content frame rate"},
         {"bitdepth --refresh 100", "/panel/refresh_hz: sub-frames per content frame must be a whole number"},
         {"bitdepth --display " + (dir / "typo.json").string(), "typo.json: /panel/bitz: unknown key"},
-        {"bitdepth --method magic", "--method: unknown method; allowed: rounding, temporal"},
+        {"bitdepth --method magic", "-m/--method: unknown bitdepth method; allowed: rounding, temporal"},
+        {"bitdepth -m spatio-temporal --eval none", "--eval: not supported by this family yet"},
+        {"bitdepth --set panel/bits=6", "--set: bad override; allowed: PATH=VALUE"},
+        {"bitdepth --set /panel/bits=40", "(--set /panel/bits): /panel/bits: value out of range; allowed: an integer in [2, 12]"},
+        {"bitdepth --set /panel/bitz=6", "(--set /panel/bitz): /panel/bitz: unknown key"},
+        {"bitdepth --bogus-flag", "usage: The following argument was not expected: --bogus-flag"},
         {"bitdepth " + (dir / "mixed").string(), "b.png: size: image size or channel count differs"},
     };
     expect_bad_inputs(cases, dir / "out");

@@ -74,11 +74,11 @@ TEST(Cli, InfoDescribesImagesAndLightFields) {
 TEST(Cli, CompareReportsMetricsAndWritesErrorMap) {
     const auto dir = fresh_temp_dir();
     const auto a = write_scene_png(dir, "a.png"), b = write_scene_png(dir, "b.png", 0.05f);
-    const Result same = run("compare " + a.string() + " " + a.string() + " --metric psnr,ssim");
+    const Result same = run("compare " + a.string() + " " + a.string() + " --metrics psnr,ssim");
     EXPECT_EQ(same.code, 0) << same.out;
     EXPECT_TRUE(contains(same.out, "inf (identical)")) << same.out;
     const Result r = run("compare " + a.string() + " " + b.string() +
-                         " --metric psnr,ssim,flip,pu21-psnr,pu21-ssim,jnd --ppd 40 --peak 300 --json --error-map " +
+                         " --metrics psnr,ssim,flip,pu21_psnr,pu21-ssim,jnd --ppd 40 --peak 300 --json --error-map " +
                          (dir / "err.png").string());
     ASSERT_EQ(r.code, 0) << r.out;
     const auto doc = nlohmann::json::parse(r.out);
@@ -112,7 +112,7 @@ TEST(Cli, BadInputsGiveOneClearErrorAndExitTwo) {
         {"compare " + (dir / "nan.exr").string() + " " + (dir / "nan.exr").string(),
          "nan.exr: pixel (3, 4) channel 0: image contains a non-finite value; allowed: finite values; found: NaN"},
         {"compare " + a.string() + " " + (dir / "small.png").string(), "small.png: size: image size or channel count differs; allowed: 64x48x3"},
-        {"compare " + a.string() + " " + a.string() + " --metric bogus", "--metric: unknown metric; allowed: psnr, ssim, flip"},
+        {"compare " + a.string() + " " + a.string() + " --metrics bogus", "--metrics: unknown metric; allowed: psnr, ssim, flip"},
         {"compare " + a.string() + " " + a.string() + " --error-map " + (dir / "e.jpg").string(), "allowed: .png (colour map) or .exr"},
     };
     for (const auto& c : cases) {
@@ -151,7 +151,7 @@ TEST(Cli, OutputDirectoryRules) {
     write_bytes(dir / "a_file", "x");
     const Result under_file = run("demo --quick -o " + (dir / "a_file" / "out").string());
     EXPECT_EQ(under_file.code, 2) << under_file.out;
-    EXPECT_TRUE(contains(under_file.out, "does not exist")) << under_file.out;
+    EXPECT_TRUE(contains(under_file.out, "a_file is not a directory")) << under_file.out;
     const Result unwritable = run("demo --quick -o /proc/compdisp_cannot_write_here");
     EXPECT_EQ(unwritable.code, 2) << unwritable.out;
     EXPECT_TRUE(contains(unwritable.out, "cannot create output directory")) << unwritable.out;

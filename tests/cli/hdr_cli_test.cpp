@@ -198,7 +198,7 @@ TEST(HdrCli, BadInputIsOneErrorAndNoOutput) {
         {"hdr --display " + (dir / "gap.json").string(), "gap.json: /backlight/layout: the LED grid does not cover the panel"},
         {"hdr --display " + (dir / "psf.json").string(), "psf_even.png: size: PSF image has the wrong size; allowed: odd width and height"},
         {"hdr --display " + (dir / "power.json").string(), "power.json: /power/max_total_watts: power cap below what black needs; allowed: >= 43 W"},
-        {"hdr" + d + " --method magic", "--method: unknown method; allowed: seetzen2004, zerman2016, global_dimming, full_backlight"},
+        {"hdr" + d + " --method magic", "-m/--method: unknown hdr method; allowed: seetzen2004, zerman2016, global_dimming, full_backlight"},
         {"hdr" + d + " --scene noon", "--scene: unknown built-in scene"},
         {"run " + (dir / "gap.json").string(), "the LED grid does not cover the panel"},
         {"hdr --display " + (dir / "cm_op.json").string(), "/content_mapping/operator/name"},

@@ -1,3 +1,4 @@
+#include <algorithm>
 // The tonemap family through the real binary: outputs, overrides, the
 // examples through `compdisp run`, the demo section, and every bad input the
 // issue names (exit code 2, one message naming file and field, no output).
@@ -39,13 +40,14 @@ TEST(TonemapCli, WritesCodesAppearanceAndComparison) {
     const auto dir = fresh_temp_dir();
     const auto scene = write_scene(dir, "scene.exr");
     const auto out = dir / "o";
-    const Result r = run("tonemap " + scene.string() + " --preset lcd_office -o " + out.string());
+    const Result r = run("tonemap " + scene.string() + " --preset lcd_office --compare-all -o " + out.string());
     ASSERT_EQ(r.code, 0) << r.out;
-    const CodeImage codes = read_codes(out / "signals" / "tonemapped.png");
+    // --compare-all: every operator in signals/compare/<operator>/, the chosen one too.
+    const CodeImage codes = read_codes(out / "signals" / "compare" / "display_adaptive" / "tonemapped.png");
     EXPECT_EQ(codes.width(), 48);
     EXPECT_EQ(codes.bits(), 8);
-    EXPECT_TRUE(fs::exists(out / "perceived" / "appearance.png"));
-    const Image app = read_image(out / "perceived" / "appearance.exr");
+    EXPECT_TRUE(fs::exists(out / "perceived" / "compare" / "display_adaptive" / "appearance.png"));
+    const Image app = read_image(out / "perceived" / "compare" / "display_adaptive" / "appearance.exr");
     // What the viewer sees stays inside lcd_office's range: 0.8 + 4/π .. 100 + 4/π cd/m² (half-float file).
     const auto stats = compute_stats(app);
     EXPECT_GE(stats.min, (0.8 + 4.0 / M_PI) * 0.999);
@@ -58,7 +60,7 @@ TEST(TonemapCli, WritesCodesAppearanceAndComparison) {
     EXPECT_EQ(s["comparison"].size(), 9u);
     for (const auto& [name, v] : s["comparison"].items()) {
         EXPECT_GT(v["metrics"]["pu21_ssim"].get<double>(), 0.0) << name;
-        EXPECT_TRUE(fs::exists(out / "perceived" / "compare" / "agx.png"));
+        EXPECT_TRUE(fs::exists(out / "perceived" / "compare" / "agx" / "appearance.png"));
     }
     EXPECT_TRUE(contains(compdisp::test_util::read_bytes(out / "report.html"), "<svg"));  // the tone-curve plot
 }
@@ -67,17 +69,47 @@ TEST(TonemapCli, OperatorOverrideScaleAndRunDispatch) {
     const auto dir = fresh_temp_dir();
     // A relative file: values in units of 100 cd/m², told by --scale.
     const auto scene = write_scene(dir, "relative.exr", 0.01f);
-    const Result r = run("tonemap " + scene.string() + " --operator hable --scale 100 --no-compare -o " + (dir / "o").string());
+    const Result r = run("tonemap " + scene.string() + " -m hable --scale 100 -o " + (dir / "o").string());
     ASSERT_EQ(r.code, 0) << r.out;
     const auto s = report(dir / "o")["sections"][0]["data"];
     EXPECT_EQ(s["operator"]["name"], "hable");
     EXPECT_FALSE(s.contains("comparison"));
+    EXPECT_TRUE(fs::exists(dir / "o" / "signals" / "tonemapped.png"));
+    for (const char* stage : {"generate", "simulate", "write", "evaluate"})  // the runner times every stage
+        EXPECT_GE(s["timing_ms"]["hable"][stage].get<double>(), 0.0) << stage;
+    EXPECT_GT(s["metrics"]["contrast_distortion"].get<double>(), 0.0);  // --eval full by default
     EXPECT_NEAR(s["derived"]["scene"]["max_nits"].get<double>(), 9000.0 * 0.7152 + 0.0, 3000.0);  // the highlight, in cd/m²
     // Without a content file, `run` tone-maps the built-in HDR scene.
     write_bytes(dir / "d.json", R"({"type": "tonemap", "display": {"preset": "crt", "bits": 6}, "operator": {"name": "agx"}, "compare": false})");
     const Result d = run("run " + (dir / "d.json").string() + " " + scene.string() + " -o " + (dir / "r").string());
     ASSERT_EQ(d.code, 0) << d.out;
     EXPECT_EQ(read_codes(dir / "r" / "signals" / "tonemapped.png").bits(), 6);
+}
+
+// One grammar: --set reaches any field, --eval picks the metrics, none writes only the signals.
+TEST(TonemapCli, SetOverridesAndEvalModes) {
+    const auto dir = fresh_temp_dir();
+    const auto scene = write_scene(dir, "scene.exr");
+    const Result fast = run("tonemap " + scene.string() + " --set /display/bits=10 --set /operator/name=agx --eval fast -o " +
+                            (dir / "f").string());
+    ASSERT_EQ(fast.code, 0) << fast.out;
+    EXPECT_EQ(read_codes(dir / "f" / "signals" / "tonemapped.png").bits(), 10);
+    const auto f = report(dir / "f")["sections"][0]["data"];
+    EXPECT_EQ(f["operator"]["name"], "agx");
+    EXPECT_TRUE(f["metrics"].contains("pu21_psnr"));
+    EXPECT_FALSE(f["metrics"].contains("contrast_distortion"));  // the slow ones are skipped
+    const Result none = run("tonemap " + scene.string() + " --eval none -o " + (dir / "n").string());
+    ASSERT_EQ(none.code, 0) << none.out;
+    EXPECT_TRUE(fs::exists(dir / "n" / "signals" / "tonemapped.png"));
+    EXPECT_FALSE(fs::exists(dir / "n" / "perceived" / "appearance.exr"));  // no simulation
+    EXPECT_TRUE(report(dir / "n")["sections"][0]["data"]["metrics"].empty());
+    // The same codes whatever the evaluation.
+    const Result full = run("tonemap " + scene.string() + " -o " + (dir / "full").string());
+    ASSERT_EQ(full.code, 0) << full.out;
+    const CodeImage a = read_codes(dir / "n" / "signals" / "tonemapped.png");
+    const CodeImage b = read_codes(dir / "full" / "signals" / "tonemapped.png");
+    ASSERT_EQ(a.width() * a.height(), b.width() * b.height());
+    EXPECT_TRUE(std::equal(a.data(), a.data() + std::size_t(a.width() * a.height() * 3), b.data()));
 }
 
 TEST(TonemapCli, ExamplesRunThroughRun) {
@@ -101,7 +133,7 @@ TEST(TonemapCli, DemoSection) {
     const auto doc = report(dir / "d");
     ASSERT_EQ(doc["sections"].size(), 2u);  // the quick demo: lcd_office and lcd_bright
     EXPECT_TRUE(contains(doc["sections"][0]["title"].get<std::string>(), "lcd_office"));
-    EXPECT_TRUE(fs::exists(dir / "d" / "signals" / "tonemap" / "lcd_bright" / "tonemapped.png"));
+    EXPECT_TRUE(fs::exists(dir / "d" / "signals" / "tonemap" / "lcd_bright" / "display_adaptive" / "tonemapped.png"));
 }
 
 TEST(TonemapCli, BadInputIsOneErrorAndNoOutput) {
@@ -124,16 +156,19 @@ TEST(TonemapCli, BadInputIsOneErrorAndNoOutput) {
         {"tonemap " + negative.string(), "negative.exr: pixel (5, 7) channel 2: negative luminance; allowed: finite values >= 0"},
         {"tonemap " + nan.string(), "nan.exr"},
         {"tonemap " + inf.string(), "inf.exr"},
-        {"tonemap " + g + "--operator drago03", "--operator: unknown tone-mapping operator; allowed: display_adaptive, bt2390"},
+        {"tonemap " + g + "-m drago03", "-m/--method: unknown tonemap method; allowed: display_adaptive, bt2390"},
+        {"tonemap " + g + "--operator hable", "usage: The following argument"},
+        {"tonemap " + g + "--eval slow", "--eval: unknown evaluation mode; allowed: one of full, fast, none"},
+        {"tonemap " + g + "--set /display/bits=17", "(--set /display/bits): /display/bits: value out of range"},
         {"tonemap " + g + "--display " + (dir / "op.json").string(), "op.json: /operator/name: unknown tone-mapping operator"},
-        {"tonemap " + g + "--preset oled", "--preset: unknown display preset; allowed: lcd_office, lcd, lcd_bright, crt"},
+        {"tonemap " + g + "--preset oled", "/display/preset: unknown display preset; allowed: lcd_office, lcd, lcd_bright, crt"},
         {"tonemap " + g + "--display " + (dir / "preset.json").string(), "preset.json: /display/preset: unknown display preset"},
         {"tonemap " + g + "--display " + (dir / "black.json").string(), "black.json: /display/black_nits: the black level must be below the peak; allowed: below peak_nits (100 cd/m²)"},
         {"tonemap " + g + "--display " + (dir / "black2.json").string(), "/display/black_nits: the black level must be below the peak"},
         {"tonemap " + g + "--display " + (dir / "peak0.json").string(), "peak0.json: /display/peak_nits: value out of range"},
         {"tonemap " + g + "--display " + (dir / "peakneg.json").string(), "peakneg.json: /display/peak_nits: value out of range"},
         {"tonemap " + g + "--display " + (dir / "typo.json").string(), "typo.json: /operator/contrast_enhancement: unknown key"},
-        {"tonemap " + g + "--scale 0", "--scale: bad luminance scale; allowed: a positive number"},
+        {"tonemap " + g + "--scale 0", "(--set /content/scale): /content/scale: value out of range; allowed: (0, 1000000000]"},
         {"tonemap " + (dir / "ldr.png").string(), "ldr.png: pixel format: tone mapping needs scene-referred linear light"},
         {"run " + (dir / "black.json").string() + " " + good.string(), "/display/black_nits: the black level must be below the peak"},
         {"run " + (dir / "op.json").string(), "/operator/name: unknown tone-mapping operator"},
