@@ -1,6 +1,7 @@
 add_library(compdisp_core
   error.cpp memory.cpp image.cpp image_io.cpp quantize.cpp color.cpp config.cpp
-  parallel.cpp progress.cpp output_dir.cpp lightfield.cpp sequence.cpp test_patterns.cpp hdr_scenes.cpp)
+  parallel.cpp progress.cpp output_dir.cpp lightfield.cpp sequence.cpp test_patterns.cpp hdr_scenes.cpp
+  content_options.cpp)
 add_library(compdisp::core ALIAS compdisp_core)
 target_include_directories(compdisp_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(compdisp_core PUBLIC COMPDISP_VERSION="${PROJECT_VERSION}")

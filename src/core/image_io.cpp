@@ -221,6 +221,7 @@ Image read_image(const fs::path& path, ImageFileInfo* info_out, ReadOptions opts
     }
     in->close();
     if (!opts.allow_nonfinite) require_finite(img, path.string());
+    if (opts.encoding) apply_encoding(img, *opts.encoding);
     register_input(path);
     if (info_out) *info_out = info;
     return img;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 
+#include "core/content_options.h"
 #include "core/image.h"
 #include "core/quantize.h"
 
@@ -21,11 +22,15 @@ struct ImageFileInfo {
 
 struct ReadOptions {
     bool allow_nonfinite = false;  // NaN/Inf are a user error unless allowed
+    // How the stored values relate to light (apply_encoding), for any file; unset:
+    // integer files are sRGB, float files linear (docs/formats.md, "Encodings").
+    std::optional<TransferSpec> encoding;
 };
 
 // Reads any supported file into float. Integer files become [0, 1] values with
 // Encoding::srgb (PNG/JPEG/TIFF content is display-encoded by convention); float
-// files (EXR, HDR) are linear. Alpha is kept; 2-channel files are refused.
+// files (EXR, HDR) are linear, unless `opts.encoding` says otherwise. Alpha is
+// kept; 2-channel files are refused.
 Image read_image(const std::filesystem::path& path, ImageFileInfo* info = nullptr, ReadOptions opts = {});
 
 // Reads an integer file's exact code values. `bits` is the file's significant bits

@@ -41,7 +41,7 @@ std::optional<std::pair<int, int>> parse_view_name(const std::string& filename) 
 
 namespace {
 LightField assemble(const std::map<std::pair<int, int>, fs::path>& files, int rows, int cols,
-                    const LightFieldGeometry& geometry, const std::string& source) {
+                    const LightFieldGeometry& geometry, const std::string& source, const ReadOptions& read) {
     std::vector<Image> views;
     views.reserve(std::size_t(rows) * cols);
     fs::path first;
@@ -51,7 +51,7 @@ LightField assemble(const std::map<std::pair<int, int>, fs::path>& files, int ro
             if (it == files.end())
                 throw_user_error(source, fmt::format("view ({}, {})", r, c),
                                  fmt::format("a full {}x{} grid of views", rows, cols), "missing", "view is missing");
-            views.push_back(read_image(it->second));
+            views.push_back(read_image(it->second, nullptr, read));
             if (views.size() == 1) first = it->second;
             else require_same_shape(views.front(), views.back(), first.string(), it->second.string());
         }
@@ -59,7 +59,7 @@ LightField assemble(const std::map<std::pair<int, int>, fs::path>& files, int ro
 }
 }  // namespace
 
-LightField load_lightfield_folder(const fs::path& folder, LightFieldGeometry geometry) {
+LightField load_lightfield_folder(const fs::path& folder, LightFieldGeometry geometry, const ReadOptions& read) {
     std::error_code ec;
     if (!fs::is_directory(folder, ec)) throw_file_error(folder.string(), "not a folder of light field views");
     std::map<std::pair<int, int>, fs::path> files;
@@ -78,14 +78,45 @@ LightField load_lightfield_folder(const fs::path& folder, LightFieldGeometry geo
         cols = std::max(cols, rc->second + 1);
     }
     if (files.empty()) throw_file_error(folder.string(), "no view images found");
-    return assemble(files, rows, cols, geometry, folder.string());
+    return assemble(files, rows, cols, geometry, folder.string(), read);
 }
 
-LightField load_lightfield_manifest(const fs::path& manifest) {
+namespace {
+// Relative agreement of two lengths given in the same manifest (rounded sizes).
+constexpr double kGeometryAgreement = 0.01;
+bool agree(double a, double b) { return std::abs(a - b) <= kGeometryAgreement * std::max(std::abs(a), std::abs(b)); }
+
+// The manifest's pitch: "pitch_mm", or size_mm / the views' size; both must agree.
+void resolve_pitch(LightFieldGeometry& g, std::optional<double> pitch, const LightField& lf, const ConfigNode& root) {
+    g.pitch_mm = pitch;
+    if (!g.width_mm) return;
+    const double px = *g.width_mm / lf.width(), py = *g.height_mm / lf.height();
+    if (!agree(px, py))
+        root.fail("size_mm",
+                  fmt::format("square pixels: [w, h] in the views' aspect {}x{} (within 1 %), e.g. [{:.6g}, {:.6g}]", lf.width(),
+                              lf.height(), *g.width_mm, px * lf.height()),
+                  fmt::format("[{:.6g}, {:.6g}] ({:.6g} x {:.6g} mm pixels)", *g.width_mm, *g.height_mm, px, py),
+                  "size_mm does not match the views' aspect ratio");
+    if (pitch && !agree(*pitch, px))
+        root.fail("pitch_mm", fmt::format("{:.6g} (size_mm {:.6g} mm / {} pixels), within 1 %", px, *g.width_mm, lf.width()),
+                  fmt::format("{:.6g}", *pitch), "pitch_mm contradicts size_mm");
+    if (!pitch) g.pitch_mm = px;
+}
+}  // namespace
+
+LightField load_lightfield_manifest(const fs::path& manifest, const ReadOptions& read_in) {
     const Config cfg = Config::load(manifest);
     const ConfigNode root = cfg.root();
     root.string("type", "lightfield", {"lightfield"});
+    ReadOptions read = read_in;
+    if (root.has("encoding")) {
+        const TransferSpec e = parse_encoding(root.string("encoding", "srgb"), manifest.string(), root.path_of("encoding"));
+        if (!read.encoding) read.encoding = e;
+    }
+    std::optional<double> pitch;
+    if (root.has("pitch_mm")) pitch = root.number("pitch_mm", 0.25, Range::positive());
     LightFieldGeometry g;
+    g.fov_given = root.has("fov_deg");
     if (const Json* fov_value = root.raw("fov_deg"); fov_value && fov_value->is_number()) {
         g.fov_x_deg = g.fov_y_deg = root.number("fov_deg", 10.0, {0.0, 179.0, true});
     } else {
@@ -100,7 +131,7 @@ LightField load_lightfield_manifest(const fs::path& manifest) {
     }
     LightField lf;
     if (root.has("folder")) {
-        lf = load_lightfield_folder(root.file_path("folder"), g);
+        lf = load_lightfield_folder(root.file_path("folder"), g, read);
         if (root.has("rows") && root.integer("rows", 1, 1, 4096) != lf.rows())
             root.fail("rows", fmt::format("{} (the folder's grid)", lf.rows()), std::to_string(lf.rows()), "mismatch");
         if (root.has("cols") && root.integer("cols", 1, 1, 4096) != lf.cols())
@@ -120,15 +151,17 @@ LightField load_lightfield_manifest(const fs::path& manifest) {
             fs::path p = list[i].get<std::string>();
             files[{int(i) / cols, int(i) % cols}] = p.is_absolute() ? p : cfg.directory() / p;
         }
-        lf = assemble(files, rows, cols, g, manifest.string());
+        lf = assemble(files, rows, cols, g, manifest.string(), read);
     }
+    resolve_pitch(g, pitch, lf, root);
+    lf.set_geometry(g);
     cfg.require_all_keys_known();
     return lf;
 }
 
-LightField load_lightfield(const fs::path& source) {
-    if (source.extension() == ".json") return load_lightfield_manifest(source);
-    return load_lightfield_folder(source);
+LightField load_lightfield(const fs::path& source, const ReadOptions& read) {
+    if (source.extension() == ".json") return load_lightfield_manifest(source, read);
+    return load_lightfield_folder(source, {}, read);
 }
 
 }  // namespace compdisp

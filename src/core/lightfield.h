@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "core/image_io.h"
 
 namespace compdisp {
 
@@ -15,6 +16,8 @@ struct LightFieldGeometry {
     double fov_x_deg = 10.0;  // full horizontal field of view spanned by the view columns
     double fov_y_deg = 10.0;  // full vertical field of view spanned by the view rows
     std::optional<double> width_mm, height_mm;  // physical size of the display plane, when known
+    std::optional<double> pitch_mm;             // pixel pitch of the views at the display plane, when known
+    bool fov_given = false;                     // the fields of view came from the content (not the defaults)
 };
 
 class LightField {
@@ -56,14 +59,21 @@ private:
 std::optional<std::pair<int, int>> parse_view_name(const std::string& filename);
 
 // Loads every view image in `folder` (named as above); the views must form a
-// full grid and share size and channels. Geometry comes from `geometry`.
-LightField load_lightfield_folder(const std::filesystem::path& folder, LightFieldGeometry geometry = {});
+// full grid and share size and channels. Geometry comes from `geometry`; `read`
+// goes to read_image for every view (e.g. an encoding for integer views).
+LightField load_lightfield_folder(const std::filesystem::path& folder, LightFieldGeometry geometry = {},
+                                  const ReadOptions& read = {});
 
 // Loads a JSON manifest: {"rows", "cols", "views": [file, ...] row-major, or
-// "folder": "dir", "fov_deg": [x, y] or a number, "size_mm": [w, h]}.
-LightField load_lightfield_manifest(const std::filesystem::path& manifest);
+// "folder": "dir", "fov_deg": [x, y] or a number, "size_mm": [w, h],
+// "pitch_mm": p, "encoding": "srgb" | "gamma:2.2" | ...} (docs/formats.md).
+// The geometry records what the manifest gave: pitch_mm from "pitch_mm" or
+// size_mm / the views' size (the two must agree within 1 %, and size_mm must
+// give square pixels), fov_given when "fov_deg" is present. `read.encoding`,
+// when set, overrides the manifest's "encoding".
+LightField load_lightfield_manifest(const std::filesystem::path& manifest, const ReadOptions& read = {});
 
 // A folder or a .json manifest.
-LightField load_lightfield(const std::filesystem::path& source);
+LightField load_lightfield(const std::filesystem::path& source, const ReadOptions& read = {});
 
 }  // namespace compdisp

@@ -33,7 +33,7 @@ std::vector<fs::path> pattern_files(const std::string& pattern) {
 }
 }  // namespace
 
-ImageSequence load_sequence(const fs::path& source, double rate_hz) {
+ImageSequence load_sequence(const fs::path& source, double rate_hz, const ReadOptions& read) {
     if (!(rate_hz > 0.0))
         throw_user_error(source.string(), "rate", "(0, inf) Hz", fmt::format("{}", rate_hz), "frame rate must be positive");
     std::vector<fs::path> files;
@@ -55,7 +55,7 @@ ImageSequence load_sequence(const fs::path& source, double rate_hz) {
     ImageSequence seq;
     seq.rate_hz = rate_hz;
     for (const auto& f : files) {
-        seq.frames.push_back(read_image(f));
+        seq.frames.push_back(read_image(f, nullptr, read));
         if (seq.frames.size() > 1)
             require_same_shape(seq.frames.front(), seq.frames.back(), files.front().string(), f.string());
     }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "core/image_io.h"
 
 namespace compdisp {
 
@@ -19,8 +20,9 @@ struct ImageSequence {
 
 // Loads a sequence from a folder (every image file in it, in lexicographic order)
 // or a printf pattern such as "clip/frame_%04d.png" (consecutive numbers from the
-// first that exists). All frames must share size and channels.
-ImageSequence load_sequence(const std::filesystem::path& folder_or_pattern, double rate_hz);
+// first that exists). All frames must share size and channels. `read` is passed
+// to read_image for every frame (e.g. an encoding for integer frames).
+ImageSequence load_sequence(const std::filesystem::path& folder_or_pattern, double rate_hz, const ReadOptions& read = {});
 
 // True for the extensions read_image accepts.
 bool is_image_file(const std::filesystem::path& p);

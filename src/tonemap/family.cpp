@@ -218,22 +218,30 @@ void tonemap_section(const TonemapJob& job, const Image& scene, const std::strin
     data["tone_curve"] = curve;
 }
 
-Image load_scene(const fs::path& path, std::optional<double> scale, std::string& label) {
+}  // namespace
+
+LoadedScene load_scene(const fs::path& path, std::optional<double> scale, const ContentOptions& content) {
     ImageFileInfo info;
-    Image img = read_image(path, &info);
-    if (!info.is_float)
-        throw_user_error(path.string(), "pixel format", "a floating-point HDR file (OpenEXR, Radiance HDR, PFM) in cd/m²",
+    ReadOptions read;
+    read.encoding = content.encoding;
+    Image img = read_image(path, &info, read);
+    // An integer file is light only through an absolute encoding (PQ, cd/m²).
+    const bool absolute_codes = content.encoding && content.encoding->kind == TransferSpec::Kind::pq;
+    if (!info.is_float && !absolute_codes)
+        throw_user_error(path.string(), "pixel format", "a floating-point HDR file (OpenEXR, Radiance HDR, PFM) in cd/m², or an integer PQ file (encoding pq)",
                          fmt::format("{} with {}-bit integer samples", info.format, info.bits_per_sample),
                          "tone mapping needs scene-referred linear light");
+    if (img.encoding() != Encoding::linear) img = to_linear(img);
     const double s = scale ? *scale : img.nits_per_unit() ? double(*img.nits_per_unit()) : 1.0;
+    LoadedScene r;
+    r.clean = clean_hdr_values(img, content.negative, content.negative_tolerance, path.string());
     require_valid_scene(img, path.string());
     if (s != 1.0)
         for (float& v : img.values()) v = float(double(v) * s);
-    label = path.filename().string() + (s != 1.0 ? fmt::format(" × {} cd/m² per unit", s) : "");
-    return to_rgb(img);
+    r.label = path.filename().string() + (s != 1.0 ? fmt::format(" × {} cd/m² per unit", s) : "");
+    r.scene = to_rgb(img);
+    return r;
 }
-
-}  // namespace
 
 void run(const std::optional<Config>& description, const std::optional<fs::path>& content, const RunOptions& options,
          OutputDir& out, Report& report, const ProgressCallback& progress) {
@@ -259,10 +267,11 @@ void run(const std::optional<Config>& description, const std::optional<fs::path>
         scale = options.scale;
     }
     validate(job.display);
-    std::string label = "built-in HDR scene (procedural)";
-    const Image scene = content ? load_scene(*content, scale, label) : demo_scene(960, 540);
-    ReportSection& section = report.add_section("Tone mapping: " + job.op.label() + " on " + label);
-    tonemap_section(job, scene, label, out.root(), "", section, progress);
+    LoadedScene loaded{content ? Image() : demo_scene(960, 540), "built-in HDR scene (procedural)", {}};
+    if (content) loaded = load_scene(*content, scale, options.content);
+    ReportSection& section = report.add_section("Tone mapping: " + job.op.label() + " on " + loaded.label);
+    tonemap_section(job, loaded.scene, loaded.label, out.root(), "", section, progress);
+    if (loaded.clean.clamped > 0) section.data()["content_cleaning"] = loaded.clean.to_json();
 }
 
 void demo(DemoContext& ctx) {

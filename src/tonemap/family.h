@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "core/content_options.h"
 #include "core/image.h"
 #include "core/output_dir.h"
 #include "core/progress.h"
@@ -37,7 +38,19 @@ struct RunOptions {
     std::optional<std::string> preset;  // --preset (replaces the description's display)
     std::optional<double> scale;        // --scale
     std::optional<bool> compare;        // --no-compare
+    ContentOptions content;             // --encoding, --negative (fit does not apply: any size is mapped)
 };
+
+// An HDR file as a scene in cd/m² (RGB): a float file, or an integer one read
+// with `content.encoding` pq; `scale` (else the file's whiteLuminance, else 1)
+// cd/m² per unit. NaN/Inf are refused; negatives per content.negative and
+// content.negative_tolerance (clean_hdr_values), and `clean` says what was clamped.
+struct LoadedScene {
+    Image scene;
+    std::string label;
+    HdrCleanReport clean;
+};
+LoadedScene load_scene(const std::filesystem::path& path, std::optional<double> scale, const ContentOptions& content = {});
 
 // Loads the content (EXR / HDR / PFM in cd/m², times the scale; the built-in
 // HDR scene when none), tone-maps it, writes signals/tonemapped.png,

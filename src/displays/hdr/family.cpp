@@ -35,19 +35,23 @@ double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std
 struct Content {
     std::string label;
     std::vector<Image> frames;  // cd/m², 1 or 3 channels, panel size
+    HdrCleanReport clean;       // negatives clamped over all frames
 };
 
-// Content in absolute luminance, checked: non-negative, finite (read_image refuses
-// NaN/Inf), the panel's size; alpha dropped; grey expanded for RGB LEDs.
-Content load_content(const fs::path& source, const HdrDisplay& d, std::optional<double> content_nits) {
-    const ImageSequence seq = load_sequence(source, d.temporal.frame_rate_hz);
-    Content c{source.filename().string(), {}};
+// Content in absolute luminance, checked: finite (read_image refuses NaN/Inf),
+// negatives per `opts.negative` (clamped within the tolerance and counted in
+// `clean`), the panel's size (or fitted to it by `opts.fit`); alpha dropped;
+// grey expanded for RGB LEDs.
+Content load_content(const fs::path& source, const HdrDisplay& d, std::optional<double> content_nits,
+                     const ContentOptions& opts) {
+    ReadOptions read;
+    read.encoding = opts.encoding;
+    const ImageSequence seq = load_sequence(source, d.temporal.frame_rate_hz, read);
+    Content c{source.filename().string(), {}, {}};
     for (std::size_t f = 0; f < seq.frames.size(); ++f) {
-        const Image& raw = seq.frames[f];
         const std::string name = seq.frames.size() > 1 ? fmt::format("{} (frame {})", source.string(), f) : source.string();
-        if (raw.width() != d.lcd.width || raw.height() != d.lcd.height)
-            throw_user_error(name, "size", fmt::format("{}x{} (the LCD resolution, /lcd/width x /lcd/height)", d.lcd.width, d.lcd.height),
-                             fmt::format("{}x{}", raw.width(), raw.height()), "content size differs from the panel");
+        const Image raw = fit_image(seq.frames[f], d.lcd.width, d.lcd.height, opts.fit, name,
+                                    "the LCD resolution, /lcd/width x /lcd/height");
         Image img = to_absolute(raw.channels() == 4 ? Image(raw.view()) : raw, content_nits);
         if (raw.channels() == 4) {
             Image rgb(img.width(), img.height(), 3);
@@ -56,15 +60,11 @@ Content load_content(const fs::path& source, const HdrDisplay& d, std::optional<
             img = std::move(rgb);
         }
         if (img.channels() == 4) img = img.channel(0);
-        for (std::size_t i = 0; i < img.value_count(); ++i) {
-            const float v = img.data()[i];
-            if (v < 0 || !std::isfinite(v)) {
-                const std::size_t px = i / std::size_t(img.channels());
-                throw_user_error(name, fmt::format("pixel ({}, {})", px % std::size_t(img.width()), px / std::size_t(img.width())),
-                                 "finite luminance >= 0 cd/m²", fmt::format("{}", v),
-                                 v < 0 ? "negative luminance in the content" : "non-finite luminance in the content");
-            }
-        }
+        const HdrCleanReport r = clean_hdr_values(img, opts.negative, opts.negative_tolerance, name);
+        c.clean.clamped += r.clamped;
+        c.clean.most_negative = std::min(c.clean.most_negative, r.most_negative);
+        c.clean.peak = std::max(c.clean.peak, r.peak);
+        c.clean.tolerance_abs = std::max(c.clean.tolerance_abs, r.tolerance_abs);
         if (d.backlight.colour == LedBacklight::Colour::rgb && img.channels() == 1) {
             Image rgb(img.width(), img.height(), 3);
             for (std::size_t i = 0; i < img.pixel_count(); ++i)
@@ -126,7 +126,7 @@ Json map_content(Content& c, const HdrDisplay& d) {
 }
 
 Content scene_content(const std::string& scene, const HdrDisplay& d) {
-    return {"built-in " + scene + " scene", {builtin_scene(scene, d.lcd.width, d.lcd.height)}};
+    return {"built-in " + scene + " scene", {builtin_scene(scene, d.lcd.width, d.lcd.height)}, {}};
 }
 
 // led.png: one pixel per LED (column, row of the grid) at the LED bit depth.
@@ -374,7 +374,7 @@ void run(const Config& display_file, const std::optional<fs::path>& content_path
          Report& report, const ProgressCallback& progress) {
     HdrDisplay d = parse_display(display_file.root());
     if (options.method) d.method = with_method(d.method, method_from_name(*options.method, "", "--method"));
-    Content content = content_path ? load_content(*content_path, d, options.content_nits) : scene_content(options.scene, d);
+    Content content = content_path ? load_content(*content_path, d, options.content_nits, options.content) : scene_content(options.scene, d);
     const Json mapping = map_content(content, d);
     const DualModulation dm(d);
     ReportSection& section = report.add_section("HDR dual modulation (hdr): " + content.label);
@@ -382,6 +382,7 @@ void run(const Config& display_file, const std::optional<fs::path>& content_path
     describe_metrics(section);
     section.data()["display"] = to_json(d);
     section.data()["content"] = {{"label", content.label}, {"frames", content.frames.size()}};
+    if (content.clean.clamped > 0) section.data()["content"]["cleaning"] = content.clean.to_json();
     section.data()["content_mapping"] = mapping;
     if (mapping["applied"].get<bool>())
         section.paragraph(fmt::format("Content up to {:.0f} cd/m² mapped into the display's {:.3g}–{:.0f} cd/m² by {} before "

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "core/content_options.h"
 #include "core/image.h"
 #include "core/output_dir.h"
 #include "core/progress.h"
@@ -24,6 +25,7 @@ struct RunOptions {
     std::optional<std::string> method;
     std::string scene = "sunlit";            // built-in content when no file is given: sunlit | night
     std::optional<double> content_nits;      // PNG etc.: peak of the SDR display they are shown on; EXR: cd/m² per unit
+    ContentOptions content;                  // --encoding, --fit, --negative (core/content_options.h)
     bool compare_all = false;                // every method on the same content
     bool hdr_flip = true;                    // HDR-FLIP is the slowest metric
 };
