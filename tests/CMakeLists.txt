@@ -13,6 +13,7 @@ endfunction()
 compdisp_test(core_tests
   SOURCES core/image_test.cpp core/color_test.cpp core/quantize_test.cpp core/image_io_test.cpp
           core/config_test.cpp core/lightfield_test.cpp core/parallel_test.cpp core/output_dir_test.cpp
+          core/content_options_test.cpp
   LIBS compdisp::core)
 
 compdisp_test(perception_tests
@@ -34,14 +35,16 @@ add_dependencies(cli_tests compdisp)
 compdisp_test(hdr_tests SOURCES hdr/hdr_test.cpp hdr/hdr_flip_test.cpp LIBS compdisp::hdr)
 target_compile_definitions(hdr_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-compdisp_test(tonemap_tests SOURCES tonemap/operators_test.cpp tonemap/display_adaptive_test.cpp LIBS compdisp::tonemap)
+compdisp_test(tonemap_tests SOURCES tonemap/operators_test.cpp tonemap/display_adaptive_test.cpp tonemap/content_test.cpp
+  LIBS compdisp::tonemap)
+target_include_directories(tonemap_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(solvers_tests SOURCES solvers/solvers_test.cpp LIBS compdisp::lightfield compdisp::solvers)
 compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp LIBS compdisp::lightfield)
 target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(render_tests SOURCES render/camera_test.cpp render/raycaster_test.cpp render/gl_test.cpp
-  render/udp_track_test.cpp render/gltf_test.cpp render/viewer_test.cpp
+  render/udp_track_test.cpp render/gltf_test.cpp render/viewer_test.cpp render/content_fit_test.cpp
   LIBS compdisp::render compdisp::perception)
 target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
 

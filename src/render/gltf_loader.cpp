@@ -160,6 +160,7 @@ Scene load_gltf(const std::filesystem::path& path) {
             m.indices.insert(m.indices.end(), {face.mIndices[0], face.mIndices[1], face.mIndices[2]});
         }
         if (m.indices.empty()) continue;
+        validate_mesh(m, file, fmt::format("meshes/{} ({})", i, m.name));
         scene.meshes.push_back(std::move(m));
         mesh_index[i] = int(scene.meshes.size()) - 1;
     }

@@ -272,6 +272,12 @@ Scene load_obj(const std::filesystem::path& path) {
                          "mesh does not load: " + why);
     }
     const auto& attrib = reader.GetAttrib();
+    for (std::size_t i = 0; i < attrib.vertices.size(); ++i)
+        if (!std::isfinite(attrib.vertices[i]))
+            throw_user_error(path.string(), fmt::format("mesh: vertex {} (the file's v lines, from 1)", i / 3 + 1),
+                             "finite coordinates",
+                             fmt::format("{} = {}", "xyz"[i % 3], attrib.vertices[i]),
+                             "mesh does not load: a vertex position is not finite");
     Scene scene;
     scene.name = path.filename().string();
     for (const auto& mat : reader.GetMaterials()) {
@@ -448,6 +454,35 @@ std::string lower_extension(const std::filesystem::path& path) {
 }
 }  // namespace
 
+void validate_mesh(const Mesh& m, const std::string& file, const std::string& label) {
+    for (std::size_t v = 0; v < m.positions.size(); ++v)
+        if (!m.positions[v].allFinite())
+            throw_user_error(file, fmt::format("mesh: {} vertex {}", label, v), "finite coordinates",
+                             fmt::format("({}, {}, {})", m.positions[v].x(), m.positions[v].y(), m.positions[v].z()),
+                             "mesh does not load: a vertex position is not finite");
+    if (m.indices.size() % 3 != 0)
+        throw_user_error(file, fmt::format("mesh: {} indices", label), "a multiple of 3 (triangles)",
+                         std::to_string(m.indices.size()), "mesh does not load: incomplete triangle");
+    for (std::size_t i = 0; i < m.indices.size(); ++i)
+        if (m.indices[i] >= m.positions.size())
+            throw_user_error(file, fmt::format("mesh: {} index {} (triangle {})", label, i, i / 3),
+                             fmt::format("vertex indices 0..{}", m.positions.size() ? m.positions.size() - 1 : 0),
+                             std::to_string(m.indices[i]), "mesh does not load: an index refers to a vertex that does not exist");
+}
+
+SceneFitResult fit_scene_to_volume(Scene& scene, const Vec3& center, double radius, double fill) {
+    CD_ASSERT(radius > 0 && fill > 0, "fit_scene_to_volume: radius {} fill {}", radius, fill);
+    const WorldScene w = flatten(scene, 0.0);
+    SceneFitResult r;
+    if (w.positions.empty()) return r;
+    r.model_center = 0.5 * (w.bounds_min + w.bounds_max);
+    r.model_radius = 0.5 * (w.bounds_max - w.bounds_min).norm();
+    r.scale = r.model_radius > 0 ? fill * radius / r.model_radius : 1.0;
+    const Mat4 fit = translation(center) * scaling(Vec3::Constant(r.scale)) * translation(-r.model_center);
+    for (Object& o : scene.objects) o.transform = fit * o.transform;
+    return r;
+}
+
 Scene load_mesh(const std::filesystem::path& path) {
     const std::string ext = lower_extension(path);
     if (ext == ".obj") return load_obj(path);
@@ -456,9 +491,13 @@ Scene load_mesh(const std::filesystem::path& path) {
                      "unsupported mesh format");
 }
 
-Scene load_scene(const std::filesystem::path& path) {
+bool is_model_file(const std::filesystem::path& path) {
     const std::string ext = lower_extension(path);
-    if (ext == ".obj" || ext == ".gltf" || ext == ".glb") return load_mesh(path);
+    return ext == ".obj" || ext == ".gltf" || ext == ".glb";
+}
+
+Scene load_scene(const std::filesystem::path& path) {
+    if (is_model_file(path)) return load_mesh(path);
     const Config config = Config::load(path);
     Scene s = parse_scene(config.root());
     config.require_all_keys_known();

@@ -112,9 +112,31 @@ Texture make_checker_texture(int size, int squares, const Vec3& srgb_a, const Ve
 // object per shape. Throws UserError naming the file when it does not load.
 Scene load_obj(const std::filesystem::path& path);
 
+// Refuses a mesh whose vertex positions are not all finite or whose indices
+// point past its vertices: UserError naming `file`, `label` and the vertex /
+// index and its value (the loaders call it on every mesh they read).
+void validate_mesh(const Mesh& mesh, const std::string& file, const std::string& label);
+
+// Fits a user's model into a display's working volume (a sphere): a uniform
+// scale and a shift so that the bounding sphere of the model's world-space
+// bounding box at t = 0 (centre: the box's centre, radius: half its diagonal)
+// becomes the sphere of radius fill * radius around `center`. It multiplies
+// every object's transform from the left, so animations keep their shape
+// (translations scale with the model). A model of zero size is only moved.
+constexpr double kSceneFill = 0.8;
+struct SceneFitResult {
+    double scale = 1.0;           // applied uniform scale
+    Vec3 model_center{0, 0, 0};   // the bounds' centre before fitting
+    double model_radius = 0;      // half the bounds' diagonal before fitting
+};
+SceneFitResult fit_scene_to_volume(Scene& scene, const Vec3& center, double radius, double fill = kSceneFill);
+
 // A mesh file as a scene: OBJ (tinyobjloader) or glTF 2.0 .gltf/.glb (Assimp,
 // render/gltf_loader.h), chosen by the extension; another extension is a UserError.
 Scene load_mesh(const std::filesystem::path& path);
+
+// True for a model file (.obj, .gltf, .glb, any case): what load_mesh reads.
+bool is_model_file(const std::filesystem::path& path);
 
 // A scene description (JSON, see docs/render.md), an OBJ or a glTF file.
 Scene load_scene(const std::filesystem::path& path);

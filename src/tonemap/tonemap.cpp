@@ -75,7 +75,7 @@ void require_valid_scene(const Image& scene, const std::string& source) {
     const float value = v[bad];
     const char* what = std::isnan(value) ? "NaN luminance" : std::isinf(value) ? "infinite luminance" : "negative luminance";
     throw_user_error(source, fmt::format("pixel ({}, {}) channel {}", x, y, bad % std::size_t(ch)),
-                     "finite values >= 0 (linear light, cd/m²)", fmt::format("{}", value), what);
+                     "finite values >= 0 (linear light, cd/m²)", fmt::format("{:.6g}", value), what);
 }
 
 Image to_rgb(const Image& img) {

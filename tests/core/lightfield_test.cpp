@@ -64,12 +64,13 @@ TEST(LightField, LoadsAJsonManifest) {
     std::filesystem::create_directories(dir / "v");
     for (int i = 0; i < 4; ++i) write_view(dir / "v" / fmt::format("img{}.png", i), i / 2, i % 2);
     compdisp::test_util::write_bytes(dir / "lf.json", R"({
-        "type": "lightfield", "rows": 2, "cols": 2, "fov_deg": [12, 8], "size_mm": [100, 60],
+        "type": "lightfield", "rows": 2, "cols": 2, "fov_deg": [12, 8], "size_mm": [120, 80],
         "views": ["v/img0.png", "v/img1.png", "v/img2.png", "v/img3.png"] })");
     const LightField lf = load_lightfield(dir / "lf.json");
     EXPECT_EQ(lf.rows(), 2);
     EXPECT_DOUBLE_EQ(lf.geometry().fov_y_deg, 8);
-    EXPECT_DOUBLE_EQ(*lf.geometry().width_mm, 100);
+    EXPECT_DOUBLE_EQ(*lf.geometry().width_mm, 120);
+    EXPECT_DOUBLE_EQ(*lf.geometry().pitch_mm, 20);  // size_mm / the views' 6 pixels
     EXPECT_NEAR(lf.view(1, 0).at(0, 0, 0), 40 / 255.0f, 1e-6);
     compdisp::test_util::write_bytes(dir / "bad.json", R"({"rows": 2, "cols": 2, "views": ["v/img0.png"]})");
     EXPECT_THROW(load_lightfield(dir / "bad.json"), UserError);

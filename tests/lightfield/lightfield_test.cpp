@@ -488,3 +488,54 @@ TEST(Params, DirectionalBacklightIsATensorMode) {
         EXPECT_NE(what.find("2 to 10"), std::string::npos) << what;
     }
 }
+
+// The display takes the content's geometry where it has none, refuses a
+// contradiction naming both files, and says where each value came from.
+TEST(ContentGeometry, AdoptedWhereAbsentRefusedWhereContradicted) {
+    LightFieldGeometry content;
+    content.pitch_mm = 0.5;
+    content.fov_x_deg = 12, content.fov_y_deg = 8, content.fov_given = true;
+    LightFieldDisplay d;
+    d.source = "display.json";
+    adopt_content_geometry(d, content, "lf.json");
+    EXPECT_DOUBLE_EQ(d.pitch_mm, 0.5);
+    EXPECT_DOUBLE_EQ(d.fov_y_deg, 8);
+    EXPECT_EQ(d.pitch_from, "content");
+    EXPECT_EQ(d.fov_from, "content");
+    // Neither gives them: the documented defaults, recorded as such.
+    LightFieldDisplay none;
+    adopt_content_geometry(none, LightFieldGeometry{}, "views/");
+    EXPECT_DOUBLE_EQ(none.pitch_mm, 0.25);
+    EXPECT_EQ(none.pitch_from, "default");
+    EXPECT_EQ(none.fov_from, "default");
+    // Both agree (within 1 %): the display's value, from the display.
+    LightFieldDisplay both;
+    both.source = "display.json";
+    both.pitch_mm = 0.502, both.pitch_given = true;
+    both.fov_x_deg = 12, both.fov_y_deg = 8, both.fov_given = true;
+    adopt_content_geometry(both, content, "lf.json");
+    EXPECT_DOUBLE_EQ(both.pitch_mm, 0.502);
+    EXPECT_EQ(both.pitch_from, "display");
+    // Contradictions.
+    LightFieldDisplay bad = both;
+    bad.pitch_mm = 0.25;
+    try {
+        adopt_content_geometry(bad, content, "lf.json");
+        ADD_FAILURE() << "no error";
+    } catch (const UserError& e) {
+        EXPECT_EQ(e.where().file, "display.json and lf.json");
+        EXPECT_EQ(e.where().field, "/layers/pitch_mm");
+        EXPECT_NE(e.where().allowed.find("0.5 mm"), std::string::npos) << e.what();
+        EXPECT_EQ(e.where().found, "0.25 mm in display.json");
+    }
+    bad = both;
+    bad.fov_x_deg = 20;
+    try {
+        adopt_content_geometry(bad, content, "lf.json");
+        ADD_FAILURE() << "no error";
+    } catch (const UserError& e) {
+        EXPECT_EQ(e.where().field, "/fov_deg");
+        EXPECT_NE(e.where().allowed.find("[12, 8]"), std::string::npos) << e.what();
+        EXPECT_EQ(e.where().found, "[20, 8]° in display.json");
+    }
+}

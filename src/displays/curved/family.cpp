@@ -204,11 +204,26 @@ void shift_scene(Scene& s, const Vec3& offset) {
 
 }  // namespace
 
-Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& builtin) {
-    const ParametricSurface& s = *d.surface;
+namespace {
+// The radius of the largest ball around the surface's centre inside it.
+double inner_radius(const ParametricSurface& s) {
     double inner = s.bounding_radius();
     if (auto* c = dynamic_cast<const CylinderSurface*>(&s)) inner = std::min(c->radius(), c->height() / 2);
     if (auto* t = dynamic_cast<const TorusPatchSurface*>(&s)) inner = t->ring_radius() - t->tube_radius();
+    return inner;
+}
+}  // namespace
+
+Scene load_user_scene(const CurvedDisplay& d, const fs::path& path, SceneFit fit) {
+    Scene scene = load_scene(path);
+    if (fit == SceneFit::fit && d.side == ViewSide::outside && is_model_file(path))
+        fit_scene_to_volume(scene, d.surface->center(), inner_radius(*d.surface), 0.95);
+    return scene;
+}
+
+Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& builtin) {
+    const ParametricSurface& s = *d.surface;
+    const double inner = inner_radius(s);
     const std::string name = builtin.value_or(d.side == ViewSide::inside ? "checker_room" : "depths");
     // Outside: the scene fits inside the display (its corners within 0.95 of the inner radius);
     // inside: a room around the viewer, beyond the surface.
@@ -223,9 +238,9 @@ void run(const Config& display, const std::optional<fs::path>& scene_path, const
     d.viewer.apply(opts.viewer);
     Scene scene;
     if (scene_path && scene_path->string().rfind("builtin:", 0) == 0) scene = default_scene(d, scene_path->string().substr(8));
-    else if (scene_path) scene = load_scene(*scene_path);
+    else if (scene_path) scene = load_user_scene(d, *scene_path, opts.scene_fit);
     else if (d.scene_node) scene = parse_scene(*d.scene_node);
-    else if (d.scene && d.scene->is_string()) scene = load_scene(display.root().file_path("scene"));
+    else if (d.scene && d.scene->is_string()) scene = load_user_scene(d, display.root().file_path("scene"), opts.scene_fit);
     else scene = default_scene(d);
 
     auto gl = create_headless_context();

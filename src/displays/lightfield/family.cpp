@@ -400,6 +400,7 @@ void run_display(const LightFieldDisplay& d, const LightField& lf, const std::op
     section.table(view_table(lf, ev.view_psnr));
     Json& data = section.data();
     data["display"] = to_json(d);
+    data["geometry_from"] = {{"pitch_mm", d.pitch_from}, {"fov_deg", d.fov_from}};
     data["metrics"] = ev.metrics;
     data["novel_views"] = novel;
     data["view_psnr"] = ev.view_psnr;
@@ -431,18 +432,20 @@ std::optional<Scene> scene_beside(const std::optional<fs::path>& content) {
 
 }  // namespace
 
-LightField load_content(const std::optional<fs::path>& content, LightFieldDisplay& d) {
+LightField load_content(const std::optional<fs::path>& content, LightFieldDisplay& d, const ReadOptions& read) {
     LightField lf;
     if (!content) {
         Scene s = demo_scene(128, 96, 5, 5);
         s.pitch_mm = d.pitch_mm, s.fov_x_deg = d.fov_x_deg, s.fov_y_deg = d.fov_y_deg;
+        d.pitch_from = d.pitch_given ? "display" : "default", d.fov_from = d.fov_given ? "display" : "default";
         return render_scene(s);
     }
     std::error_code ec;
-    if (fs::is_directory(*content, ec) && fs::exists(*content / "lightfield.json")) lf = load_lightfield_manifest(*content / "lightfield.json");
-    else if (content->extension() == ".json") lf = load_lightfield_manifest(*content);
-    else lf = load_lightfield_folder(*content, LightFieldGeometry{d.fov_x_deg, d.fov_y_deg, {}, {}});
-    if (!d.fov_given) d.fov_x_deg = lf.geometry().fov_x_deg, d.fov_y_deg = lf.geometry().fov_y_deg;
+    fs::path source = *content;
+    if (fs::is_directory(*content, ec) && fs::exists(*content / "lightfield.json")) source = *content / "lightfield.json";
+    if (source.extension() == ".json") lf = load_lightfield_manifest(source, read);
+    else lf = load_lightfield_folder(source, LightFieldGeometry{d.fov_x_deg, d.fov_y_deg, {}, {}, {}, false}, read);
+    adopt_content_geometry(d, lf.geometry(), source.string());
     return lf;
 }
 

@@ -23,7 +23,10 @@ struct RunOptions {
 
 // Loads LF_DIR (a folder of views, or a folder with lightfield.json, or a
 // manifest); the built-in demo scene when none.
-LightField load_content(const std::optional<std::filesystem::path>& content, LightFieldDisplay& d);
+// The content (a manifest, a folder with lightfield.json, a folder of views, or
+// the built-in scene when none), with the display's geometry reconciled
+// (adopt_content_geometry); `read` goes to every view (e.g. an encoding).
+LightField load_content(const std::optional<std::filesystem::path>& content, LightFieldDisplay& d, const ReadOptions& read = {});
 
 void run(const Config& display_file, const std::optional<std::filesystem::path>& content, const RunOptions& options,
          OutputDir& out, Report& report, const ProgressCallback& progress);

@@ -75,6 +75,7 @@ LightFieldDisplay parse_display(const ConfigNode& root) {
         const double thickness = layers.number("thickness_mm", 16.7, {0.0, 1000.0, true});
         d.depths_mm = even_depths(count, thickness);
     }
+    d.pitch_given = layers.has("pitch_mm");
     d.pitch_mm = layers.number("pitch_mm", d.pitch_mm, Range::positive());
     if (layers.has("resolution")) {
         const auto r = layers.numbers("resolution", {}, 2, {1.0, 16384.0});
@@ -210,6 +211,37 @@ LightFieldDisplay default_display(Method m, int layers, int frames) {
     d.solver.iterations = m == Method::hr3d || m == Method::tensor ? 50 : 15;
     d.source = "built-in " + method_name(m);
     return d;
+}
+
+}  // namespace compdisp::lightfield
+
+namespace compdisp::lightfield {
+
+void adopt_content_geometry(LightFieldDisplay& d, const LightFieldGeometry& g, const std::string& content_file) {
+    const std::string both = fmt::format("{} and {}", d.source, content_file);
+    if (g.pitch_mm) {
+        if (d.pitch_given && std::abs(*g.pitch_mm - d.pitch_mm) > 0.01 * std::max(*g.pitch_mm, d.pitch_mm))
+            throw_user_error(both, "/layers/pitch_mm",
+                             fmt::format("the content's pitch {:.6g} mm (from {}'s size_mm / pitch_mm), within 1 %", *g.pitch_mm,
+                                         content_file),
+                             fmt::format("{:.6g} mm in {}", d.pitch_mm, d.source), "the display's pitch contradicts the content's");
+        if (!d.pitch_given) d.pitch_mm = *g.pitch_mm;
+        d.pitch_from = d.pitch_given ? "display" : "content";
+    } else {
+        d.pitch_from = d.pitch_given ? "display" : "default";
+    }
+    if (g.fov_given) {
+        if (d.fov_given && (std::abs(g.fov_x_deg - d.fov_x_deg) > 0.01 || std::abs(g.fov_y_deg - d.fov_y_deg) > 0.01))
+            throw_user_error(both, "/fov_deg",
+                             fmt::format("the content's field of view [{:.6g}, {:.6g}]° (from {}'s fov_deg), within 0.01°",
+                                         g.fov_x_deg, g.fov_y_deg, content_file),
+                             fmt::format("[{:.6g}, {:.6g}]° in {}", d.fov_x_deg, d.fov_y_deg, d.source),
+                             "the display's field of view contradicts the content's");
+        if (!d.fov_given) d.fov_x_deg = g.fov_x_deg, d.fov_y_deg = g.fov_y_deg;
+        d.fov_from = d.fov_given ? "display" : "content";
+    } else {
+        d.fov_from = d.fov_given ? "display" : "default";
+    }
 }
 
 }  // namespace compdisp::lightfield

@@ -37,7 +37,8 @@ struct LightFieldDisplay {
     std::string source;
     Method method = Method::layered3d;
     std::vector<double> depths_mm;     // layer depths, rear to front, positive towards the viewer
-    double pitch_mm = 0.25;            // layer pixel pitch
+    double pitch_mm = 0.25;            // layer pixel pitch (default only when neither display nor content gives one)
+    bool pitch_given = false;          // /layers/pitch_mm was in the description
     std::optional<std::pair<int, int>> resolution;  // layer width, height; default: the light field's views
     int frames = 1;                    // time-multiplexed frames (hr3d, tensor)
     bool directional_backlight = false;  // tensor: a directional backlight mode
@@ -48,6 +49,9 @@ struct LightFieldDisplay {
     double layer_gamma = 1.0;          // response: transmittance (or rotation / (π/2)) = code^gamma
     double fov_x_deg = 10.0, fov_y_deg = 10.0;  // field of view spanned by the views
     bool fov_given = false;
+    // Where pitch_mm and fov_*_deg came from, once content is loaded (adopt_content_geometry):
+    // "display", "content" or "default" — for the report.
+    std::string pitch_from = "default", fov_from = "default";
     std::optional<std::pair<int, int>> views;   // rows, cols the display is designed for (must match the light field)
     int barrier_views = 8;             // parallax barrier: views per slit; lenslet: pixels per lens (each axis)
     std::optional<double> peak_nits;   // backlight luminance; enables PU21-PSNR
@@ -64,6 +68,14 @@ Json to_json(const LightFieldDisplay& d);
 // Checks the display against a light field (view grid, resolution, how far the
 // outer views shift the outer layers); throws UserError naming the field.
 void validate(const LightFieldDisplay& d, const LightField& lf);
+
+// Reconciles the display's geometry with what the content (a manifest) gives:
+// a value only the content gives is used, one only the description gives is
+// kept, one that both give must agree (pitch within 1 %, fields of view within
+// 0.01°) or it is a UserError naming both files and both values; one that
+// neither gives keeps its documented default, and pitch_from / fov_from say
+// which happened.
+void adopt_content_geometry(LightFieldDisplay& d, const LightFieldGeometry& content, const std::string& content_file);
 
 // The defaults of a method (what the compare table runs).
 LightFieldDisplay default_display(Method m, int layers, int frames);

@@ -234,14 +234,16 @@ Table timing_table(const std::vector<std::vector<std::string>>& rows) {
 
 }  // namespace
 
-Scene load_content(const std::optional<fs::path>& path, const Vec3& center, double radius) {
+Scene load_content(const std::optional<fs::path>& path, const Vec3& center, double radius, SceneFit fit) {
     if (!path || path->string().rfind("builtin:", 0) == 0) {
         const std::string name = path ? path->string().substr(8) : "depths";
         Scene s = builtin_scene(name, 0.8 * radius);
         shift_scene(s, center);
         return s;
     }
-    return load_scene(*path);
+    Scene s = load_scene(*path);
+    if (fit == SceneFit::fit && is_model_file(*path)) fit_scene_to_volume(s, center, radius);
+    return s;
 }
 
 void run(const Config& display, const std::optional<fs::path>& scene_path, const RunOptions& opts, OutputDir& out,
@@ -254,9 +256,9 @@ void run(const Config& display, const std::optional<fs::path>& scene_path, const
     }
     d.viewer.apply(opts.viewer);
     Scene scene;
-    if (scene_path) scene = load_content(scene_path, d.center, d.radius);
+    if (scene_path) scene = load_content(scene_path, d.center, d.radius, opts.scene_fit);
     else if (d.scene_node) scene = parse_scene(*d.scene_node);
-    else if (d.scene && d.scene->is_string()) scene = load_content(display.root().file_path("scene"), d.center, d.radius);
+    else if (d.scene && d.scene->is_string()) scene = load_content(display.root().file_path("scene"), d.center, d.radius, opts.scene_fit);
     else scene = load_content(std::nullopt, d.center, d.radius);
 
     auto gl = create_headless_context();
