@@ -190,11 +190,11 @@ TEST(HdrCli, BadInputIsOneErrorAndNoOutput) {
     write_bytes(dir / "cm_black.json", small_display("", R"(, "content_mapping": {"apply": "always", "black_nits": 5000})"));
     const std::string d = " --display " + (dir / "d.json").string();
     const std::vector<BadInputCase> cases = {
-        {"hdr " + (dir / "negative.exr").string() + d, "negative.exr: pixel (7, 3): negative luminance in the content; allowed: finite luminance >= 0 cd/m²; found: -0.5"},
+        {"hdr " + (dir / "negative.exr").string() + d, "negative.exr: pixel (7, 3) channel 1: negative luminance; allowed: values >= -0.001 (0.001 x the peak 1;"},
         {"hdr " + (dir / "nan.exr").string() + d, "nan.exr"},
         {"hdr " + (dir / "nan.exr").string() + d, "NaN"},
         {"hdr " + (dir / "inf.exr").string() + d, "Inf"},
-        {"hdr " + (dir / "small.exr").string() + d, "content size differs from the panel; allowed: 160x96"},
+        {"hdr " + (dir / "small.exr").string() + d, "content size differs from the display; allowed: 160x96 (the LCD resolution, /lcd/width x /lcd/height), or --fit scale|crop|pad"},
         {"hdr --display " + (dir / "gap.json").string(), "gap.json: /backlight/layout: the LED grid does not cover the panel"},
         {"hdr --display " + (dir / "psf.json").string(), "psf_even.png: size: PSF image has the wrong size; allowed: odd width and height"},
         {"hdr --display " + (dir / "power.json").string(), "power.json: /power/max_total_watts: power cap below what black needs; allowed: >= 43 W"},

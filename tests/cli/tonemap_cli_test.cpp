@@ -107,7 +107,7 @@ TEST(TonemapCli, DemoSection) {
 TEST(TonemapCli, BadInputIsOneErrorAndNoOutput) {
     const auto dir = fresh_temp_dir();
     const auto good = write_scene(dir, "good.exr");
-    const auto negative = write_scene(dir, "negative.exr", 1.0f, -3.0f, true);
+    const auto negative = write_scene(dir, "negative.exr", 1.0f, -100.0f, true);  // beyond 1e-3 x the 9000 cd/m² peak
     const auto nan = write_scene(dir, "nan.exr", 1.0f, std::nanf(""), true);
     const auto inf = write_scene(dir, "inf.exr", 1.0f, INFINITY, true);
     write_bytes(dir / "op.json", R"({"type": "tonemap", "operator": {"name": "drago03"}})");
@@ -121,7 +121,7 @@ TEST(TonemapCli, BadInputIsOneErrorAndNoOutput) {
     write_png(dir / "ldr.png", png);
     const std::string g = good.string() + " ";
     const std::vector<BadInputCase> cases = {
-        {"tonemap " + negative.string(), "negative.exr: pixel (5, 7) channel 2: negative luminance; allowed: finite values >= 0"},
+        {"tonemap " + negative.string(), "negative.exr: pixel (5, 7) channel 2: negative luminance; allowed: values >= -9 "},
         {"tonemap " + nan.string(), "nan.exr"},
         {"tonemap " + inf.string(), "inf.exr"},
         {"tonemap " + g + "--operator drago03", "--operator: unknown tone-mapping operator; allowed: display_adaptive, bt2390"},
