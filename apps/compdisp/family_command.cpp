@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "apps/compdisp/commands.h"
+#include "core/content_options.h"
 #include "core/error.h"
 #include "framework/runner.h"
 
@@ -17,6 +18,7 @@ namespace {
 struct RequestArgs {
     std::string input, display, output, method, eval = "full";
     std::vector<std::string> set;
+    std::string encoding, fit = "refuse", negative = "clamp", scene_fit = "fit";
     bool compare_all = false, force = false, resume = false;
     std::vector<std::pair<FamilyFlag, std::shared_ptr<std::string>>> values;  // the family's flags
     std::vector<std::pair<FamilyFlag, std::shared_ptr<bool>>> switches;
@@ -36,6 +38,16 @@ void add_common_options(CLI::App& cmd, RequestArgs& a, const FamilyInfo* info) {
                                    "(--set /panel/bits=6); repeatable")
         ->allow_extra_args(false);  // one PATH=VALUE per --set, so INPUT is never swallowed
     cmd.add_option("--eval", a.eval, "Evaluation: full (every metric), fast (skips the slowest), none (signals only)")
+        ->capture_default_str();
+    cmd.add_option("--encoding", a.encoding, "How integer images (PNG, TIFF) encode light: linear, srgb, gamma:G, pq, "
+                                             "hlg (default: the family's, usually srgb)");
+    cmd.add_option("--fit", a.fit, "Content of another size than the display: refuse, scale, crop, pad (Lanczos)")
+        ->capture_default_str();
+    cmd.add_option("--negative", a.negative, "HDR values slightly below 0 (colour conversion): clamp (counted in the "
+                                             "report) or error")
+        ->capture_default_str();
+    cmd.add_option("--scene-fit", a.scene_fit, "OBJ/glTF models: fit (scaled and centred into the display's volume) or "
+                                               "none (the model's own units)")
         ->capture_default_str();
     cmd.add_flag("-f,--force", a.force, "Replace a non-empty output directory");
     cmd.add_flag("--resume", a.resume, "Continue an interrupted sequence run in the same output directory");
@@ -60,6 +72,10 @@ RunRequest to_request(const RequestArgs& a, const std::string& command, const Fa
     r.command = command;
     if (!a.display.empty()) r.display_file = a.display;
     if (!a.input.empty()) r.content.path = a.input;
+    if (!a.encoding.empty()) r.content.options.encoding = parse_encoding(a.encoding, "", "--encoding");
+    r.content.options.fit = parse_fit(a.fit, "", "--fit");
+    r.content.options.negative = parse_negative_policy(a.negative, "", "--negative");
+    r.content.options.scene_fit = parse_scene_fit(a.scene_fit, "", "--scene-fit");
     // Shorthand flags first, so an explicit --set of the same field wins.
     for (const auto& [flag, value] : a.values) {
         if (value->empty()) continue;

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/content_options.h"
 #include "report/report.h"
 
 namespace compdisp {
@@ -83,6 +84,7 @@ const MethodInfo& find_method(const FamilyInfo& info, std::string_view name, con
 // the family's built-in content.
 struct ContentRequest {
     std::optional<std::filesystem::path> path;
+    ContentOptions options;  // --encoding, --fit, --negative, --scene-fit (core/content_options.h)
 };
 
 // Where one method of one run writes. The runner decides the folders

@@ -104,21 +104,6 @@ std::string metric_cell(const Metrics& m, const char* key, int digits, bool perc
     return percent ? fmt::format("{:.2f}%", 100.0 * v) : format_number(v, digits);
 }
 
-Image load_scene(const fs::path& path, std::optional<double> scale, std::string& label) {
-    ImageFileInfo info;
-    Image img = read_image(path, &info);
-    if (!info.is_float)
-        throw_user_error(path.string(), "pixel format", "a floating-point HDR file (OpenEXR, Radiance HDR, PFM) in cd/m²",
-                         fmt::format("{} with {}-bit integer samples", info.format, info.bits_per_sample),
-                         "tone mapping needs scene-referred linear light");
-    const double s = scale ? *scale : img.nits_per_unit() ? double(*img.nits_per_unit()) : 1.0;
-    require_valid_scene(img, path.string());
-    if (s != 1.0)
-        for (float& v : img.values()) v = float(double(v) * s);
-    label = path.filename().string() + (s != 1.0 ? fmt::format(" × {} cd/m² per unit", s) : "");
-    return to_rgb(img);
-}
-
 // The tone curve is sampled over the scene's own range.
 std::pair<double, double> curve_range(const SceneStats& st) {
     const double lo = std::max(st.min_positive_nits, 1e-4);
@@ -126,6 +111,31 @@ std::pair<double, double> curve_range(const SceneStats& st) {
 }
 
 }  // namespace
+
+LoadedScene load_scene(const fs::path& path, std::optional<double> scale, const ContentOptions& content) {
+    ImageFileInfo info;
+    ReadOptions read;
+    read.encoding = content.encoding;
+    Image img = read_image(path, &info, read);
+    // An integer file is light only through an absolute encoding (PQ, cd/m²).
+    const bool absolute_codes = content.encoding && content.encoding->kind == TransferSpec::Kind::pq;
+    if (!info.is_float && !absolute_codes)
+        throw_user_error(path.string(), "pixel format",
+                         "a floating-point HDR file (OpenEXR, Radiance HDR, PFM) in cd/m², or an integer PQ file "
+                         "(--encoding pq)",
+                         fmt::format("{} with {}-bit integer samples", info.format, info.bits_per_sample),
+                         "tone mapping needs scene-referred linear light");
+    if (img.encoding() != Encoding::linear) img = to_linear(img);
+    const double s = scale ? *scale : img.nits_per_unit() ? double(*img.nits_per_unit()) : 1.0;
+    LoadedScene r;
+    r.clean = clean_hdr_values(img, content.negative, content.negative_tolerance, path.string());
+    require_valid_scene(img, path.string());
+    if (s != 1.0)
+        for (float& v : img.values()) v = float(double(v) * s);
+    r.label = path.filename().string() + (s != 1.0 ? fmt::format(" × {} cd/m² per unit", s) : "");
+    r.scene = to_rgb(img);
+    return r;
+}
 
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
@@ -187,7 +197,10 @@ Family::Content Family::load(const ContentRequest& request, const Params& p) {
         c.scene = demo_scene(960, 540);
         return c;
     }
-    c.scene = load_scene(*request.path, p.content_scale, c.label);
+    LoadedScene loaded = load_scene(*request.path, p.content_scale, request.options);
+    c.scene = std::move(loaded.scene);
+    c.label = std::move(loaded.label);
+    c.cleaning = loaded.clean;
     return c;
 }
 
@@ -336,6 +349,13 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     data["derived"] = own.details["derived"];
     data["tone_curve"] = own.details["tone_curve"];
     data["metrics"] = own.metrics;
+    if (content.cleaning.clamped > 0) {
+        data["content_cleaning"] = content.cleaning.to_json();
+        section.paragraph(fmt::format("{} slightly negative values (down to {:.6g} cd/m², within the tolerance of "
+                                      "{:.3g} cd/m²) were clamped to 0 (--negative error refuses them).",
+                                      content.cleaning.clamped, content.cleaning.most_negative,
+                                      content.cleaning.tolerance_abs));
+    }
     data["metrics_note"] = "scene (cd/m²) against the appearance (display + reflection, cd/m²): PU21-PSNR over RGB and "
                            "PU21-SSIM on luminance (peak 256), contrast distortion = RMS difference of Mantiuk'08 "
                            "contrast responses (CSF at each image's local background) over all pixels and bands; "

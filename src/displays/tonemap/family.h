@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/content_options.h"
 #include "core/image.h"
 #include "core/quantize.h"
 #include "framework/family.h"
@@ -33,6 +34,7 @@ struct Family {
     struct Content {
         Image scene;  // RGB, cd/m²
         std::string label;
+        HdrCleanReport cleaning;  // negatives clamped on loading
     };
     struct Signals {
         PreparedOperator op;  // the operator with what it derived from the scene
@@ -66,6 +68,18 @@ struct Family {
     static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
     static std::vector<DemoCase> demo_cases(bool quick);
 };
+
+// An HDR file as a scene in cd/m² (RGB): a float file, or an integer one read
+// with `content.encoding` pq; `scale` (else the file's whiteLuminance, else 1)
+// cd/m² per unit. NaN/Inf are refused; negatives per content.negative and
+// content.negative_tolerance (clean_hdr_values), and `clean` says what was clamped.
+struct LoadedScene {
+    Image scene;
+    std::string label;
+    HdrCleanReport clean;
+};
+LoadedScene load_scene(const std::filesystem::path& path, std::optional<double> scale,
+                       const ContentOptions& content = {});
 
 // A procedural HDR scene in cd/m²: core's smooth scene stretched over
 // 10^-2 .. 10^3 cd/m² with a sun and specular highlights up to 10^4 cd/m².
