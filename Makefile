@@ -1,13 +1,14 @@
 # The two entry points of the README. Both install what is missing first.
 #   make demo   set up, build, run `compdisp demo -o out/demo`
 #   make test   set up, build, run the whole test suite through CTest
-# Other targets: build, bench, sanitize (ASan+UBSan build and unit tests), clean.
+# Other targets: build, test-portable (the non-AVX kernel forms), bench, sanitize
+# (ASan+UBSan build and unit tests), clean.
 
 BUILD     ?= build
 JOBS      ?= $(shell nproc)
 CMAKE_GEN := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 
-.PHONY: deps configure build demo test bench sanitize clean
+.PHONY: deps configure build demo test test-portable bench sanitize clean
 
 deps:
 	@scripts/install-deps
@@ -20,12 +21,17 @@ configure: deps $(BUILD)/CMakeCache.txt
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
+# DEMO_FLAGS=--quick: the small built-in content (CI runs that).
 demo: build
-	$(BUILD)/apps/compdisp/compdisp demo --force -o out/demo
+	$(BUILD)/apps/compdisp/compdisp demo --force -o out/demo $(DEMO_FLAGS)
 	@echo "open out/demo/report.html"
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The portable (non-AVX) forms of every vectorized kernel, so they cannot rot.
+test-portable: build
+	scripts/test-portable $(BUILD)
 
 bench: build
 	@scripts/install-deps --bench
@@ -43,7 +49,10 @@ bench: build
 sanitize: deps
 	cmake -S . -B $(BUILD)-asan $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Debug -DCOMPDISP_SANITIZE=ON -DCOMPDISP_BUILD_BENCH=OFF
 	cmake --build $(BUILD)-asan -j $(JOBS)
-	cd $(BUILD)-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
+	# LP_NUM_THREADS=0: llvmpipe rasterizes in the calling thread, so no GL
+	# worker threads are alive when LeakSanitizer's exit-time tracer stops the
+	# process (with them it sometimes crashed with signal 11 after a passing test).
+	cd $(BUILD)-asan && LP_NUM_THREADS=0 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --output-on-failure -j $(JOBS)
 
