@@ -180,4 +180,22 @@ CompareResult compare_images(const Image& reference, const Image& test, const Co
     return r;
 }
 
+double masked_psnr(const Image& ref, const Image& test, const Image& mask) {
+    require_same_shape(ref, test, "reference", "test");
+    double mse = 0;
+    std::size_t n = 0;
+    for (int y = 0; y < ref.height(); ++y)
+        for (int x = 0; x < ref.width(); ++x) {
+            if (mask.at(x, y, 0) < 0.5f) continue;
+            for (int c = 0; c < 3; ++c) {
+                const double d = double(ref.at(x, y, c)) - test.at(x, y, c);
+                mse += d * d;
+            }
+            n += 3;
+        }
+    if (!n) return 0.0;
+    mse /= double(n);
+    return mse <= 0 ? 100.0 : std::min(100.0, 10 * std::log10(1.0 / mse));
+}
+
 }  // namespace compdisp

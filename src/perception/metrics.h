@@ -38,6 +38,9 @@ SsimResult ssim(const Image& reference, const Image& test, const SsimParams& par
 // pu21_metric: PSNR over all colour channels and SSIM on luminance, both with
 // a peak / dynamic range of 256 PU units (≈ the code range of an SDR display).
 constexpr double kPu21MetricPeak = 256.0;
+// PSNR (peak 1) over the pixels where mask > 0.5, RGB, capped at 100 dB (identical
+// pixels); 0 when the mask is empty.
+double masked_psnr(const Image& reference, const Image& test, const Image& mask);
 double pu21_psnr(const Image& reference_nits, const Image& test_nits, double peak = kPu21MetricPeak);
 double pu21_ssim(const Image& reference_nits, const Image& test_nits);
 

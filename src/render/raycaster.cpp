@@ -162,4 +162,24 @@ Image RayCaster::render_camera(const PinholeCamera& cam) const {
         [&](int x, int y) { return Vec3(cam.eye + cam.pixel_direction(x + 0.5, y + 0.5)); }, forward, cam.near_z);
 }
 
+Image RayCaster::render_masked_view(const PinholeCamera& cam, const Image& mask, int ss, double near_z) const {
+    Image out(cam.width, cam.height, 3, 0.0f);
+    const Vec3 forward = (cam.target - cam.eye).normalized();
+    parallel_for(0, cam.height, [&](std::int64_t y) {
+        for (int x = 0; x < cam.width; ++x) {
+            if (mask.at(x, int(y), 0) < 0.5f) continue;
+            Vec3 acc = Vec3::Zero();
+            for (int j = 0; j < ss; ++j)
+                for (int i = 0; i < ss; ++i) {
+                    const Vec3 d = cam.pixel_direction(x + (i + 0.5) / ss, double(y) + (j + 0.5) / ss);
+                    const double along = d.dot(forward);
+                    acc += trace(cam.eye, d, along > 0 ? near_z / along : 1e-9);
+                }
+            acc /= double(ss * ss);
+            for (int c = 0; c < 3; ++c) out.at(x, int(y), c) = float(acc[c]);
+        }
+    });
+    return out;
+}
+
 }  // namespace compdisp::render

@@ -41,6 +41,10 @@ public:
     // Through a physical screen's pixel grid (centres at ((x+½)/w, (y+½)/h)).
     Image render_screen(const Screen& screen, int width, int height, const Vec3& eye, double near_z = 0) const;
     Image render_camera(const PinholeCamera& cam) const;
+    // The ground truth of a simulated view: the scene through `cam`'s pixels
+    // where mask > 0.5 (black elsewhere), `supersample`² rays per pixel,
+    // skipping surfaces nearer than `near_z` along the camera's axis.
+    Image render_masked_view(const PinholeCamera& cam, const Image& mask, int supersample, double near_z) const;
 
     std::size_t node_count() const { return nodes_.size(); }
 

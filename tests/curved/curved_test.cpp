@@ -13,7 +13,7 @@
 #include "displays/curved/params.h"
 #include "displays/curved/simulate.h"
 #include "displays/curved/surface.h"
-#include "displays/multiplanar/evaluate.h"
+#include "perception/metrics.h"
 #include "render/context.h"
 #include "render/raycaster.h"
 
@@ -265,8 +265,8 @@ GlResult run_gl(render::GlContext& gl, const GlCase& c) {
     const render::RayCaster rc(world);
     r.reference = ray_cast_base_texture(rc, c.d, c.eye);
     r.mask = visibility_mask(c.d, c.eye);
-    r.psnr = multiplanar::masked_psnr(r.reference, r.tess, r.mask);
-    r.psnr_flat = multiplanar::masked_psnr(r.reference, flat, r.mask);
+    r.psnr = masked_psnr(r.reference, r.tess, r.mask);
+    r.psnr_flat = masked_psnr(r.reference, flat, r.mask);
     const Projector proj(c.d, c.eye);
     r.dev = measure_edge_deviation(patches, proj, c.d.threshold_px, c.d.max_level);
     r.dev_flat = measure_edge_deviation(flat_patches, proj, c.d.threshold_px, 1);
@@ -305,12 +305,12 @@ TEST(Tessellation, DomeInsideHandlesTheSeamAndThePole) {
         for (int y = 0; y < m.height(); ++y)
             for (int x = 0; x < m.width(); ++x)
                 if (x < x0 || x >= x1 || y < y0 || y >= y1) m.at(x, y, 0) = 0;
-        return multiplanar::masked_psnr(r.reference, r.tess, m);
+        return masked_psnr(r.reference, r.tess, m);
     };
     Image seam = r.mask;
     for (int y = 0; y < seam.height(); ++y)
         for (int x = 4; x < seam.width() - 4; ++x) seam.at(x, y, 0) = 0;
-    EXPECT_GT(multiplanar::masked_psnr(r.reference, r.tess, seam), 25.0);
+    EXPECT_GT(masked_psnr(r.reference, r.tess, seam), 25.0);
     EXPECT_GT(region_psnr(0, 256, 0, 12), 22.0);     // around the north pole
     EXPECT_GT(region_psnr(0, 256, 116, 128), 22.0);  // around the south pole
 }
@@ -429,10 +429,10 @@ TEST(Simulate, TheEyeSeesTheSceneThroughTheDisplay) {
     const render::PinholeCamera cam = viewer_camera(d, eye, world, 64);
     Image mask;
     const Image seen = simulate_view(*gl, d, reference, cam, 2, &mask);
-    const Image truth = multiplanar::ray_cast_view(rc, cam, mask, 2, d.near_z);
+    const Image truth = rc.render_masked_view(cam, mask, 2, d.near_z);
     std::size_t covered = 0;
     for (float v : mask.values()) covered += v > 0.5f;
     EXPECT_GT(covered, 64u * 64u / 4);
     // The display at 512 px around shows the scene to within its resampling.
-    EXPECT_GT(multiplanar::masked_psnr(truth, seen, mask), 22.0);
+    EXPECT_GT(masked_psnr(truth, seen, mask), 22.0);
 }

@@ -12,7 +12,7 @@
 #include "displays/common/viewer_options.h"
 #include "displays/curved/generate.h"
 #include "displays/curved/simulate.h"
-#include "displays/multiplanar/evaluate.h"
+#include "perception/metrics.h"
 #include "render/context.h"
 #include "render/raycaster.h"
 
@@ -110,12 +110,12 @@ Outcome process(GlContext& gl, const CurvedDisplay& d, const Scene& scene, Outpu
     const Image mask = visibility_mask(d, eye);
     Image tess = first_method;
     if (d.method == Method::ray_cast) generator.render(eye, d.threshold_px, d.max_level, &tess);
-    const double tess_psnr = multiplanar::masked_psnr(reference, tess, mask);
+    const double tess_psnr = masked_psnr(reference, tess, mask);
     // Without tessellation (level 1): straight edges between per-vertex ray-cast corners.
     Image flat;
     PatchList flat_patches;
     const auto flat_stats = generator.render(eye, d.threshold_px, 1, &flat, &flat_patches, 64);
-    const double flat_psnr = multiplanar::masked_psnr(reference, flat, mask);
+    const double flat_psnr = masked_psnr(reference, flat, mask);
     const Projector proj(d, eye);
     const EdgeDeviation dev = measure_edge_deviation(first_patches, proj, d.threshold_px, d.max_level);
     const EdgeDeviation flat_dev = measure_edge_deviation(flat_patches, proj, d.threshold_px, 1);
@@ -134,9 +134,9 @@ Outcome process(GlContext& gl, const CurvedDisplay& d, const Scene& scene, Outpu
     Image view_mask;
     const Image seen = simulate_view(gl, d, first_signal, cam, d.supersample, &view_mask);
     const Image seen_ideal = simulate_view(gl, d, decode_signal(encode_signal(reference, d.panel_bits)), cam, d.supersample);
-    const Image seen_truth = multiplanar::ray_cast_view(rc, cam, view_mask, d.supersample, d.near_z);
-    const double view_psnr = multiplanar::masked_psnr(seen_ideal, seen, view_mask);
-    const double scene_psnr = multiplanar::masked_psnr(seen_truth, seen, view_mask);
+    const Image seen_truth = rc.render_masked_view(cam, view_mask, d.supersample, d.near_z);
+    const double view_psnr = masked_psnr(seen_ideal, seen, view_mask);
+    const double scene_psnr = masked_psnr(seen_truth, seen, view_mask);
     write_exr(perceived / "viewer.exr", seen);
     write_png(perceived / "viewer.png", preview(seen));
     write_png(perceived / "ground_truth.png", preview(seen_truth));
@@ -170,7 +170,7 @@ Outcome process(GlContext& gl, const CurvedDisplay& d, const Scene& scene, Outpu
         {"triangles_untessellated", flat_stats.primitives_generated},
         {"viewer_psnr_db", view_psnr},
         {"viewer_psnr_vs_scene_db", scene_psnr},
-        {"viewer_psnr_ideal_vs_scene_db", multiplanar::masked_psnr(seen_truth, seen_ideal, view_mask)},
+        {"viewer_psnr_ideal_vs_scene_db", masked_psnr(seen_truth, seen_ideal, view_mask)},
         {"tessellation_wall_ms", first_stats.wall_ms},
         {"tessellation_gpu_ms", first_stats.gpu_ms},
         {"tessellation_prepass_ms", first_stats.prepass_ms},

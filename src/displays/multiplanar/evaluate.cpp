@@ -461,39 +461,4 @@ void main() { o_color = vec4(u_lit * texture(u_panel, v_uv).rgb, u_lit); }
     return out;
 }
 
-Image ray_cast_view(const RayCaster& rc, const PinholeCamera& cam, const Image& mask, int ss, double near_z) {
-    Image out(cam.width, cam.height, 3, 0.0f);
-    const Vec3 forward = (cam.target - cam.eye).normalized();
-    parallel_for(0, cam.height, [&](std::int64_t y) {
-        for (int x = 0; x < cam.width; ++x) {
-            if (mask.at(x, int(y), 0) < 0.5f) continue;
-            Vec3 acc = Vec3::Zero();
-            for (int j = 0; j < ss; ++j)
-                for (int i = 0; i < ss; ++i) {
-                    const Vec3 d = cam.pixel_direction(x + (i + 0.5) / ss, double(y) + (j + 0.5) / ss);
-                    const double along = d.dot(forward);
-                    acc += rc.trace(cam.eye, d, along > 0 ? near_z / along : 1e-9);
-                }
-            acc /= double(ss * ss);
-            for (int c = 0; c < 3; ++c) out.at(x, int(y), c) = float(acc[c]);
-        }
-    });
-    return out;
-}
-
-double masked_psnr(const Image& ref, const Image& test, const Image& mask) {
-    double mse = 0;
-    std::size_t n = 0;
-    for (int y = 0; y < ref.height(); ++y)
-        for (int x = 0; x < ref.width(); ++x) {
-            if (mask.at(x, y, 0) < 0.5f) continue;
-            for (int c = 0; c < 3; ++c) {
-                const double d = double(ref.at(x, y, c)) - test.at(x, y, c);
-                mse += d * d;
-            }
-            n += 3;
-        }
-    return n ? psnr_from_mse(mse / double(n)) : 0.0;
-}
-
 }  // namespace compdisp::multiplanar

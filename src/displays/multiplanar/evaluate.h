@@ -90,11 +90,4 @@ Image simulate_view(render::GlContext& gl, const std::vector<Facet>& facets, con
 render::PinholeCamera viewer_camera(const std::vector<Facet>& facets, const std::vector<bool>& lit, const Vec3& eye,
                                     int image_size);
 
-// The ground truth of simulate_view: the scene itself through the camera's pixels where a lit facet is seen.
-Image ray_cast_view(const render::RayCaster& rc, const render::PinholeCamera& camera, const Image& mask,
-                    int supersample, double near_z);
-
-// PSNR over the pixels where mask > 0.5.
-double masked_psnr(const Image& reference, const Image& test, const Image& mask);
-
 }  // namespace compdisp::multiplanar

@@ -14,6 +14,7 @@
 #include "displays/multiplanar/generate.h"
 #include "displays/multiplanar/params.h"
 #include "perception/colormap.h"
+#include "perception/metrics.h"
 #include "render/raycaster.h"
 
 namespace compdisp::multiplanar {
@@ -167,7 +168,7 @@ Outcome process(GlContext& gl, const MultiplanarDisplay& d, const Scene& scene, 
     const PinholeCamera cam = viewer_camera(d.facets, lit[0], eye, d.simulate.image_size);
     Image mask;
     const Image seen = simulate_view(gl, d.facets, lit[0], method_images, cam, d.simulate.supersample, &mask);
-    const Image seen_truth = ray_cast_view(rc, cam, mask, d.simulate.supersample, d.near_z);
+    const Image seen_truth = rc.render_masked_view(cam, mask, d.simulate.supersample, d.near_z);
     // Two references for what the eye sees: the scene itself (includes the
     // panels' finite resolution), and ideal panels (ray-cast facet images at the
     // same resolution), which isolates the error of the generation method.
