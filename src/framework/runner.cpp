@@ -144,6 +144,9 @@ Config load_display(const FamilyEntry& family, const RunRequest& request) {
 }
 
 void execute(const FamilyEntry& family, const RunRequest& request, ProgressReporter& progress, bool quiet) {
+    if (request.eval == EvalMode::none && !family.info.eval_none)
+        throw_user_error("", "--eval", "full or fast (compdisp " + family.info.type + " always simulates)", "none",
+                         "not supported by this family yet");
     const Config display = load_display(family, request);
     OutputDir out(request.output, request.force);
     Report report(family.info.type + ": " +
@@ -154,9 +157,6 @@ void execute(const FamilyEntry& family, const RunRequest& request, ProgressRepor
     if (!request.set.empty()) report.meta()["overrides"] = request.set;
     report.meta()["eval"] = to_string(request.eval);
     report.meta()["threads"] = thread_count();
-    if (request.eval == EvalMode::none && !family.info.eval_none)
-        throw_user_error("", "--eval", "full or fast (compdisp " + family.info.type + " always simulates)", "none",
-                         "not supported by this family yet");
     RunContext ctx{display, request, out, report, progress.callback()};
     family.run(ctx);
     display.require_all_keys_known();

@@ -101,6 +101,8 @@ void run_family(const RunContext& ctx) {
         F::set_method(params, m.name);
     }
     F::validate(params);
+    // parse reads every key of the description, so a typo is refused before any work.
+    ctx.display.require_all_keys_known();
     const auto t0 = std::chrono::steady_clock::now();
     const typename F::Content content = F::load(ctx.request.content, params);
     const double load_ms = detail::ms_since(t0);
