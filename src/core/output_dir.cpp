@@ -8,7 +8,10 @@ namespace compdisp {
 
 namespace fs = std::filesystem;
 
-OutputDir::OutputDir(fs::path target, bool force) : target_(std::move(target)), force_(force) {
+OutputDir::OutputDir(fs::path target, bool force) : OutputDir(std::move(target), force, Mode::staged, false) {}
+
+OutputDir::OutputDir(fs::path target, bool force, Mode mode, bool resume)
+    : target_(std::move(target)), force_(force), mode_(mode) {
     if (target_.empty()) throw_user_error("", "-o/--output", "a directory path", "\"\"", "no output directory given");
     target_ = fs::absolute(target_).lexically_normal();
     if (target_.filename().empty()) target_ = target_.parent_path();
@@ -16,8 +19,10 @@ OutputDir::OutputDir(fs::path target, bool force) : target_(std::move(target)), 
     if (fs::exists(target_, ec)) {
         if (!fs::is_directory(target_, ec))
             throw_file_error(target_.string(), "output path exists and is not a directory");
-        if (!fs::is_empty(target_, ec) && !force_)
-            throw_user_error(target_.string(), "-o/--output", "an empty or new directory (or pass --force)",
+        if (!fs::is_empty(target_, ec) && !force_ && !(resume && mode_ == Mode::in_place))
+            throw_user_error(target_.string(), "-o/--output",
+                             mode_ == Mode::in_place ? "an empty or new directory (or pass --force, or --resume)"
+                                                     : "an empty or new directory (or pass --force)",
                              "a non-empty directory", "refusing to write into a non-empty output directory");
     }
     // Missing parents are created (`-o out/demo` on a fresh clone), and removed
@@ -39,6 +44,22 @@ OutputDir::OutputDir(fs::path target, bool force) : target_(std::move(target)), 
         remove_created_parents();
         throw_file_error(target_.string(), "cannot create output directory: " + parent.string() + " is not writable");
     }
+    if (mode_ == Mode::in_place) {
+        staging_ = target_;
+        if (fs::exists(target_, ec)) {
+            if (force_ && !resume)
+                for (const auto& e : fs::directory_iterator(target_)) fs::remove_all(e.path(), ec);
+        } else {
+            created_target_ = true;
+        }
+        fs::create_directories(signals(), ec);
+        if (!ec) fs::create_directories(perceived(), ec);
+        if (ec) {
+            remove_created_parents();
+            throw_file_error(target_.string(), "cannot create output directory: " + ec.message());
+        }
+        return;
+    }
     staging_ = parent / ("." + target_.filename().string() + ".partial-" + std::to_string(::getpid()));
     fs::remove_all(staging_, ec);
     fs::create_directories(signals(), ec);
@@ -57,6 +78,19 @@ void OutputDir::remove_created_parents() noexcept {
 }
 
 OutputDir::~OutputDir() {
+    if (!committed_ && mode_ == Mode::in_place) {
+        // Complete frames stay (for --resume); a target this run created and
+        // left without any file goes again.
+        if (created_target_) {
+            std::error_code ec;
+            bool empty = true;
+            for (const auto& e : fs::recursive_directory_iterator(target_, ec))
+                if (!e.is_directory()) { empty = false; break; }
+            if (empty && !ec) fs::remove_all(target_, ec);
+            remove_created_parents();
+        }
+        return;
+    }
     if (!committed_) {
         std::error_code ec;
         fs::remove_all(staging_, ec);
@@ -66,6 +100,10 @@ OutputDir::~OutputDir() {
 
 void OutputDir::commit() {
     CD_ASSERT(!committed_, "output directory committed twice");
+    if (mode_ == Mode::in_place) {
+        committed_ = true;
+        return;
+    }
     std::error_code ec;
     if (fs::exists(target_, ec)) {
         // Either empty, or non-empty with --force (checked at construction).

@@ -33,9 +33,12 @@ std::vector<fs::path> pattern_files(const std::string& pattern) {
 }
 }  // namespace
 
-ImageSequence load_sequence(const fs::path& source, double rate_hz) {
-    if (!(rate_hz > 0.0))
-        throw_user_error(source.string(), "rate", "(0, inf) Hz", fmt::format("{}", rate_hz), "frame rate must be positive");
+bool is_sequence_path(const fs::path& path) {
+    std::error_code ec;
+    return path.string().find('%') != std::string::npos || fs::is_directory(path, ec);
+}
+
+std::vector<fs::path> sequence_files(const fs::path& source) {
     std::vector<fs::path> files;
     std::error_code ec;
     const std::string s = source.string();
@@ -52,6 +55,13 @@ ImageSequence load_sequence(const fs::path& source, double rate_hz) {
         throw_file_error(s, "no such file, folder or frame pattern");
     }
     if (files.empty()) throw_file_error(s, "no image frames found");
+    return files;
+}
+
+ImageSequence load_sequence(const fs::path& source, double rate_hz) {
+    if (!(rate_hz > 0.0))
+        throw_user_error(source.string(), "rate", "(0, inf) Hz", fmt::format("{}", rate_hz), "frame rate must be positive");
+    const std::vector<fs::path> files = sequence_files(source);
     ImageSequence seq;
     seq.rate_hz = rate_hz;
     for (const auto& f : files) {

@@ -22,6 +22,15 @@ struct ImageSequence {
 // first that exists). All frames must share size and channels.
 ImageSequence load_sequence(const std::filesystem::path& folder_or_pattern, double rate_hz);
 
+// The frame files of a folder (every image file in it, lexicographic order,
+// hidden files skipped) or of a printf pattern (consecutive numbers from 0 or
+// 1), without reading them. A UserError when there are none.
+std::vector<std::filesystem::path> sequence_files(const std::filesystem::path& folder_or_pattern);
+
+// True when `path` names a sequence rather than one image: a folder, or a
+// path containing '%' (a printf pattern).
+bool is_sequence_path(const std::filesystem::path& path);
+
 // True for the extensions read_image accepts.
 bool is_image_file(const std::filesystem::path& p);
 

@@ -66,6 +66,9 @@ struct FamilyInfo {
     std::vector<FamilyFlag> flags;     // the family's own flags (shorthands and extras)
     bool eval_none = true;             // supports --eval none (signals only)
     std::string method_path;           // families not yet on the contract: where -m goes ("/method")
+    // Streams image sequences (a folder or a %0Nd pattern as INPUT): set by
+    // register_family<F>() for a StreamingFamily, never by hand.
+    bool streams_sequences = false;
 };
 
 // A label as a file or folder name: "reinhard (extended)" -> "reinhard_extended".
@@ -80,10 +83,16 @@ const MethodInfo& find_method(const FamilyInfo& info, std::string_view name, con
                               const std::string& field);
 
 // The content given on the command line (or in the demo): a path, or none for
-// the family's built-in content.
+// the family's built-in content. A folder or a path with '%' is a sequence
+// (core/sequence.h); a StreamingFamily streams it frame by frame.
 struct ContentRequest {
     std::optional<std::filesystem::path> path;
+    bool is_sequence() const;
 };
+
+// The folder name of frame `index` of a streamed sequence: "frame_00000"
+// (signals/frame_00000/, perceived/frame_00000/).
+std::string frame_name(std::size_t index);
 
 // Where one method of one run writes. The runner decides the folders
 // (`signals/` and `perceived/`, or `signals/<case>/<method>/` in comparisons);
@@ -169,6 +178,22 @@ concept DisplayFamily =
         { F::report(cparams, content, summary, section) } -> std::same_as<void>;
         // Built-in content for the demo (`quick`: small, for tests and CI).
         { F::demo_cases(quick) } -> std::same_as<std::vector<typename F::DemoCase>>;
+    };
+
+// The optional part of the contract for the production path: a family that
+// can read one frame of a sequence (one image file) into its Content. With it,
+// run_family<F> streams a sequence INPUT (runner.h, run_sequence): frames are
+// read one ahead on a background thread, generated, and written one behind on
+// another, each frame's files written by F::write into signals/frame_NNNNN/
+// (and perceived/frame_NNNNN/) of the final output directory. load_frame is
+// called on the reader thread; F::write on the writer thread, concurrently
+// with F::generate of the next frame, so neither may touch shared state.
+// A streaming family must read its whole display description in F::parse
+// (unknown keys are reported before the first frame).
+template <class F>
+concept StreamingFamily =
+    DisplayFamily<F> && requires(const std::filesystem::path& file, const typename F::Params& cparams) {
+        { F::load_frame(file, cparams) } -> std::same_as<typename F::Content>;
     };
 
 }  // namespace compdisp

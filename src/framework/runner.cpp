@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <map>
 
 #include <fmt/format.h>
 
 #include "core/output_dir.h"
 #include "core/parallel.h"
+#include "core/image_io.h"
+#include "core/sequence.h"
 
 namespace compdisp {
 
@@ -98,6 +101,10 @@ const char* to_string(EvalMode mode) {
     return "full";
 }
 
+bool ContentRequest::is_sequence() const { return path && is_sequence_path(*path); }
+
+std::string frame_name(std::size_t index) { return fmt::format("frame_{:05d}", index); }
+
 // --- files and times ------------------------------------------------------------
 
 RunFiles::RunFiles(fs::path root, std::string subdir) : root_(std::move(root)), subdir_(std::move(subdir)) {}
@@ -123,6 +130,149 @@ namespace detail {
 double ms_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
+// --- sequences (run_sequence) ----------------------------------------------------
+
+std::string partial_frame_dir(std::size_t index) { return "." + frame_name(index) + ".partial"; }
+
+SequencePlan plan_sequence(const fs::path& input, const fs::path& root, bool resume) {
+    SequencePlan plan;
+    const std::vector<fs::path> files = sequence_files(input);
+    // Unfinished frames of an interrupted run: written again.
+    std::error_code ec;
+    for (const char* kind : {"signals", "perceived"})
+        if (fs::is_directory(root / kind, ec))
+            for (const auto& e : fs::directory_iterator(root / kind)) {
+                const std::string name = e.path().filename().string();
+                if (name.starts_with(".frame_") && name.ends_with(".partial")) fs::remove_all(e.path(), ec);
+            }
+    for (std::size_t i = 0; i < files.size(); ++i) {
+        FrameRecord r;
+        r.index = i;
+        r.input = files[i];
+        r.resumed = resume && fs::is_directory(root / "signals" / frame_name(i), ec);
+        if (!r.resumed) plan.todo.push_back(i);
+        plan.frames.push_back(std::move(r));
+    }
+    const ImageFileInfo first = probe_image(files.front());
+    plan.width = first.width;
+    plan.height = first.height;
+    plan.channels = first.channels;
+    return plan;
+}
+
+void check_frame_shape(const SequencePlan& plan, const fs::path& file) {
+    const ImageFileInfo info = probe_image(file);
+    if (info.width != plan.width || info.height != plan.height || info.channels != plan.channels)
+        throw_user_error(file.string(), "frame size",
+                         fmt::format("{}x{} with {} channels, as the first frame {}", plan.width, plan.height,
+                                     plan.channels, plan.frames.front().input.filename().string()),
+                         fmt::format("{}x{} with {} channels", info.width, info.height, info.channels),
+                         "every frame of a sequence must have the same size");
+}
+
+void commit_frame(const fs::path& root, std::size_t index) {
+    const std::string partial = partial_frame_dir(index), final_name = frame_name(index);
+    std::error_code ec;
+    // perceived/ first: a frame counts as done when signals/frame_NNNNN/ exists.
+    for (const char* kind : {"perceived", "signals"}) {
+        const fs::path from = root / kind / partial, to = root / kind / final_name;
+        if (!fs::exists(from, ec)) continue;
+        fs::remove_all(to, ec);
+        fs::rename(from, to, ec);
+        if (ec) throw_file_error(to.string(), "cannot move the frame into place: " + ec.message());
+    }
+}
+
+void discard_frame(const fs::path& root, std::size_t index) noexcept {
+    std::error_code ec;
+    for (const char* kind : {"signals", "perceived"}) fs::remove_all(root / kind / partial_frame_dir(index), ec);
+}
+
+std::vector<Figure> committed_figures(std::vector<Figure> figures, std::size_t index) {
+    const std::string partial = partial_frame_dir(index), final_name = frame_name(index);
+    for (auto& f : figures)
+        if (auto at = f.file.find(partial); at != std::string::npos) f.file.replace(at, partial.size(), final_name);
+    return figures;
+}
+
+void finish_sequence(const RunContext& ctx, const SequencePlan& plan, double wall_ms) {
+    const fs::path root = ctx.output.root();
+    StageTimes sum;
+    double read_ms = 0;
+    Json frames = Json::array(), mean = Json::object();
+    std::map<std::string, std::pair<double, int>> sums;
+    for (const auto& f : plan.frames) {
+        Json j = {{"index", f.index}, {"name", frame_name(f.index)}, {"input", f.input.string()},
+                  {"signals", "signals/" + frame_name(f.index)}, {"resumed", f.resumed}};
+        if (!f.resumed) {
+            j["timing_ms"] = {{"read", f.read_ms},           {"generate", f.generate_ms}, {"simulate", f.simulate_ms},
+                              {"evaluate", f.evaluate_ms}, {"write", f.write_ms}};
+            if (!f.metrics.empty()) j["metrics"] = f.metrics;
+            read_ms += f.read_ms;
+            sum.generate_ms += f.generate_ms;
+            sum.simulate_ms += f.simulate_ms;
+            sum.evaluate_ms += f.evaluate_ms;
+            sum.write_ms += f.write_ms;
+            for (const auto& [k, v] : f.metrics.items())
+                if (v.is_number()) {
+                    sums[k].first += v.get<double>();
+                    sums[k].second += 1;
+                }
+        }
+        frames.push_back(std::move(j));
+    }
+    for (const auto& [k, v] : sums) mean[k] = v.first / v.second;
+    const std::size_t processed = plan.todo.size();
+    const double fps = processed && wall_ms > 0 ? double(processed) / (wall_ms / 1000.0) : 0.0;
+    Json manifest = {{"input", ctx.request.content.path->string()},
+                     {"width", plan.width},
+                     {"height", plan.height},
+                     {"count", plan.frames.size()},
+                     {"frames", frames}};
+    write_text_file(root / "signals" / "frames.json", manifest.dump(2) + "\n");
+
+    const std::string& type = ctx.request.command;
+    ReportSection& section = ctx.report.add_section(fmt::format("Sequence: {} frames of {}", plan.frames.size(),
+                                                                ctx.request.content.path->string()));
+    auto per_frame = [&](double ms) { return processed ? ms / double(processed) : 0.0; };
+    section.paragraph(fmt::format(
+        "{} frames ({}x{}), {} generated in this run{}, streamed: frame i+1 read while frame i is generated and "
+        "frame i-1 written. {:.1f} s wall, {:.2f} frames/s. Per frame: read {:.1f} ms, generate {:.1f} ms{}, "
+        "write {:.1f} ms (read and write overlap generation). Manifest: signals/frames.json.",
+        plan.frames.size(), plan.width, plan.height, processed,
+        processed < plan.frames.size() ? fmt::format(" ({} resumed)", plan.frames.size() - processed) : "",
+        wall_ms / 1000.0, fps, per_frame(read_ms), per_frame(sum.generate_ms),
+        ctx.request.eval == EvalMode::none
+            ? std::string()
+            : fmt::format(", simulate {:.1f} ms, evaluate {:.1f} ms", per_frame(sum.simulate_ms),
+                          per_frame(sum.evaluate_ms)),
+        per_frame(sum.write_ms)));
+    Table table;
+    table.header = {"stage", "total (ms)", "per frame (ms)"};
+    const std::vector<std::pair<const char*, double>> stages = {{"read", read_ms},
+                                                                {"generate", sum.generate_ms},
+                                                                {"simulate", sum.simulate_ms},
+                                                                {"evaluate", sum.evaluate_ms},
+                                                                {"write", sum.write_ms},
+                                                                {"wall (overlapped)", wall_ms}};
+    for (const auto& [name, ms] : stages)
+        table.rows.push_back({name, format_number(ms, 4), format_number(per_frame(ms), 4)});
+    section.table(std::move(table));
+    Json& data = section.data();
+    data["family"] = type;
+    data["frames"] = plan.frames.size();
+    data["generated"] = processed;
+    data["resumed"] = plan.frames.size() - processed;
+    data["width"] = plan.width;
+    data["height"] = plan.height;
+    data["manifest"] = "signals/frames.json";
+    data["timing_ms"] = {{"read", read_ms},          {"generate", sum.generate_ms}, {"simulate", sum.simulate_ms},
+                         {"evaluate", sum.evaluate_ms}, {"write", sum.write_ms},       {"wall", wall_ms}};
+    data["frames_per_second"] = fps;
+    data["eval"] = to_string(ctx.request.eval);
+    if (!mean.empty()) data["mean_metrics"] = mean;
+}
+
 }  // namespace detail
 
 // --- execution --------------------------------------------------------------------
@@ -145,7 +295,23 @@ Config load_display(const FamilyEntry& family, const RunRequest& request) {
 
 void execute(const FamilyEntry& family, const RunRequest& request, ProgressReporter& progress, bool quiet) {
     const Config display = load_display(family, request);
-    OutputDir out(request.output, request.force);
+    if (request.eval == EvalMode::none && !family.info.eval_none)
+        throw_user_error("", "--eval", "full or fast (compdisp " + family.info.type + " always simulates)", "none",
+                         "not supported by this family yet");
+    // A sequence INPUT of a streaming family: written in place, resumable (run_sequence).
+    const bool sequence = family.info.streams_sequences && request.content.is_sequence();
+    if (request.resume && !sequence)
+        throw_user_error("", "--resume",
+                         family.info.streams_sequences ? "a sequence INPUT (a folder or a %0Nd pattern)"
+                                                       : "no --resume (compdisp " + family.info.type +
+                                                             " does not stream sequences yet)",
+                         request.content.path ? request.content.path->string() : "built-in content",
+                         "--resume continues an interrupted sequence run");
+    if (sequence && request.compare_all)
+        throw_user_error("", "--compare-all", "one method per sequence run (-m)", "--compare-all",
+                         "a sequence is streamed with one method");
+    OutputDir out(request.output, request.force, sequence ? OutputDir::Mode::in_place : OutputDir::Mode::staged,
+                  request.resume);
     Report report(family.info.type + ": " +
                   (request.content.path ? request.content.path->string() : std::string("built-in content")));
     report.meta()["command"] = request.command;
@@ -154,9 +320,7 @@ void execute(const FamilyEntry& family, const RunRequest& request, ProgressRepor
     if (!request.set.empty()) report.meta()["overrides"] = request.set;
     report.meta()["eval"] = to_string(request.eval);
     report.meta()["threads"] = thread_count();
-    if (request.eval == EvalMode::none && !family.info.eval_none)
-        throw_user_error("", "--eval", "full or fast (compdisp " + family.info.type + " always simulates)", "none",
-                         "not supported by this family yet");
+    if (sequence) report.meta()["sequence"] = true;
     RunContext ctx{display, request, out, report, progress.callback()};
     family.run(ctx);
     display.require_all_keys_known();

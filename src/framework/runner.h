@@ -4,11 +4,15 @@
 //                      directory; report.json/html; unknown-key check; commit
 //   run_methods<F>()   generate -> write -> simulate -> evaluate for each
 //                      method, each stage timed (report.json "timing_ms")
+//   run_sequence<F>()  the production path: a sequence INPUT streamed frame by
+//                      frame into the final output directory (resumable)
 //   register_family<F>() the type-erased entry: `compdisp F`, `run`, `list`, `demo`
 #pragma once
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <future>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,6 +21,8 @@
 #include "core/error.h"
 #include "framework/family.h"
 #include "framework/registry.h"
+
+#include <fmt/format.h>
 
 namespace compdisp {
 
@@ -39,7 +45,39 @@ std::vector<std::string> demo_sections();
 
 namespace detail {
 double ms_since(std::chrono::steady_clock::time_point t0);
-}
+
+// One frame of a streamed sequence, as signals/frames.json and report.json list it.
+struct FrameRecord {
+    std::size_t index = 0;
+    std::filesystem::path input;
+    bool resumed = false;  // its outputs were already there (--resume): not read, not written
+    double read_ms = 0, generate_ms = 0, simulate_ms = 0, evaluate_ms = 0, write_ms = 0;
+    Metrics metrics = Json::object();
+};
+
+// The frames of a sequence run: every input file, and the indices still to do.
+struct SequencePlan {
+    std::vector<FrameRecord> frames;
+    std::vector<std::size_t> todo;
+    int width = 0, height = 0, channels = 0;  // of the first frame; every frame must match
+};
+
+// Lists the frames of `input`, removes unfinished frame folders left in
+// `root` by an interrupted run, and marks the frames whose signals/frame_NNNNN/
+// exists as resumed (with `resume`; without, the directory is empty anyway).
+SequencePlan plan_sequence(const std::filesystem::path& input, const std::filesystem::path& root, bool resume);
+// A UserError naming `file` when its size or channels differ from the first frame's.
+void check_frame_shape(const SequencePlan& plan, const std::filesystem::path& file);
+// Where a frame is written while it is incomplete (".frame_00000.partial"),
+// and the move into signals/frame_NNNNN/ (perceived/ first) once it is.
+std::string partial_frame_dir(std::size_t index);
+void commit_frame(const std::filesystem::path& root, std::size_t index);
+void discard_frame(const std::filesystem::path& root, std::size_t index) noexcept;
+// Figures of a committed frame: the partial folder's name replaced by the final one.
+std::vector<Figure> committed_figures(std::vector<Figure> figures, std::size_t index);
+// signals/frames.json and the report section with per-stage timings and frames/s.
+void finish_sequence(const RunContext& ctx, const SequencePlan& plan, double wall_ms);
+}  // namespace detail
 
 // The params a run executes: every method's for --compare-all, else its own.
 template <DisplayFamily F>
@@ -90,6 +128,123 @@ RunSummary run_methods(const std::vector<typename F::Params>& variants, const ty
     return summary;
 }
 
+// The production path (docs/architecture.md, "Sequences"): INPUT is a folder
+// or a %0Nd pattern. Frames are streamed, never all loaded: frame i+1 is read
+// (and checked against the first frame's size) on a background thread while
+// frame i is generated (and, with --eval fast/full, simulated and evaluated)
+// here and frame i-1 is written on another, so at most three frames are in
+// flight. Each frame's files go into signals/.frame_NNNNN.partial/ and the
+// folder is renamed to signals/frame_NNNNN/ when complete, directly in the
+// final output directory: an interrupted run leaves only complete frames, and
+// --resume skips them. A progress line per frame; at the end
+// signals/frames.json (the manifest) and the report: a sequence section
+// (per-stage timings, frames per second, mean metrics) and F::report on the
+// last frame generated.
+template <StreamingFamily F>
+void run_sequence(const RunContext& ctx, const typename F::Params& params) {
+    using clock = std::chrono::steady_clock;
+    const std::filesystem::path root = ctx.output.root();
+    const EvalMode eval = ctx.request.eval;
+    detail::SequencePlan plan = detail::plan_sequence(*ctx.request.content.path, root, ctx.request.resume);
+    ctx.display.require_all_keys_known();  // before the first frame is written
+
+    struct Loaded {
+        typename F::Content content;
+        double ms = 0;
+    };
+    struct Written {
+        double ms = 0;
+        std::vector<Figure> figures;
+    };
+    auto read = [&plan, &params](std::size_t index) {
+        return std::async(std::launch::async, [&plan, &params, index] {
+            const auto t0 = clock::now();
+            const std::filesystem::path& file = plan.frames[index].input;
+            detail::check_frame_shape(plan, file);
+            Loaded l{F::load_frame(file, params), 0};
+            l.ms = detail::ms_since(t0);
+            return l;
+        });
+    };
+    const std::size_t total = plan.frames.size(), todo = plan.todo.size();
+    std::size_t done = total - todo;
+    auto frame_done = [&](std::size_t index, Written w) {
+        plan.frames[index].write_ms = w.ms;
+        ++done;
+        if (ctx.progress)
+            ctx.progress(fmt::format("{} frame {} of {} ({})", F::info().type, done, total, frame_name(index)),
+                         1.0);
+        return w;
+    };
+
+    std::optional<typename F::Content> last_content;
+    MethodRun last;
+    last.method = F::label(params);
+    const auto start = clock::now();
+    std::future<Written> writing;  // frame writing_index, one behind
+    std::size_t writing_index = 0;
+    std::future<Loaded> next;  // one ahead (declared last: joined first when unwinding)
+    if (todo > 0) next = read(plan.todo[0]);
+    for (std::size_t k = 0; k < todo; ++k) {
+        const std::size_t index = plan.todo[k];
+        Loaded cur = next.get();
+        if (k + 1 < todo) next = read(plan.todo[k + 1]);
+        detail::FrameRecord& rec = plan.frames[index];
+        rec.read_ms = cur.ms;
+        auto t0 = clock::now();
+        typename F::Signals signals = F::generate(cur.content, params);
+        rec.generate_ms = detail::ms_since(t0);
+        std::optional<typename F::Perceived> perceived;
+        if (eval != EvalMode::none) {
+            t0 = clock::now();
+            perceived.emplace(F::simulate(signals, params));
+            rec.simulate_ms = detail::ms_since(t0);
+            t0 = clock::now();
+            rec.metrics = F::evaluate(*perceived, cur.content, params, eval);
+            rec.evaluate_ms = detail::ms_since(t0);
+        }
+        const bool is_last = k + 1 == todo;
+        if (is_last) {
+            last.details = F::details(signals, params);
+            last.metrics = rec.metrics;
+            last.times = {rec.generate_ms, rec.simulate_ms, 0, rec.evaluate_ms};
+        }
+        if (writing.valid()) frame_done(writing_index, writing.get());
+        writing_index = index;
+        writing = std::async(std::launch::async, [&root, &params, index, s = std::move(signals),
+                                                  q = std::move(perceived)]() {
+            const auto w0 = clock::now();
+            Written w;
+            try {
+                w.figures = F::write(s, q ? &*q : nullptr, params, RunFiles(root, detail::partial_frame_dir(index)));
+                detail::commit_frame(root, index);
+            } catch (...) {
+                detail::discard_frame(root, index);
+                throw;
+            }
+            w.figures = detail::committed_figures(std::move(w.figures), index);
+            w.ms = detail::ms_since(w0);
+            return w;
+        });
+        if (is_last) last_content.emplace(std::move(cur.content));
+    }
+    if (writing.valid()) {
+        Written w = frame_done(writing_index, writing.get());
+        last.figures = std::move(w.figures);
+        last.times.write_ms = w.ms;
+    }
+    detail::finish_sequence(ctx, plan, detail::ms_since(start));
+    if (last_content) {
+        RunSummary summary;
+        summary.eval = eval;
+        summary.load_ms = plan.frames[plan.todo.back()].read_ms;
+        summary.runs.push_back(std::move(last));
+        ReportSection& section = ctx.report.add_section(F::info().type);
+        F::report(params, *last_content, summary, section);
+        section.data()["frame"] = frame_name(plan.todo.back());
+    }
+}
+
 // A run of F as the CLI asks for it: parse, -m, validate, load, the methods,
 // the report section. The stage timings go into the section's data.
 template <DisplayFamily F>
@@ -101,6 +256,9 @@ void run_family(const RunContext& ctx) {
         F::set_method(params, m.name);
     }
     F::validate(params);
+    if constexpr (StreamingFamily<F>) {
+        if (ctx.request.content.is_sequence()) return run_sequence<F>(ctx, params);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const typename F::Content content = F::load(ctx.request.content, params);
     const double load_ms = detail::ms_since(t0);
@@ -130,7 +288,9 @@ void run_family_demo(DemoContext& ctx) {
 
 template <DisplayFamily F>
 void register_family() {
-    FamilyRegistry::instance().add({F::info(), &run_family<F>, &run_family_demo<F>});
+    FamilyEntry entry{F::info(), &run_family<F>, &run_family_demo<F>};
+    entry.info.streams_sequences = StreamingFamily<F>;
+    FamilyRegistry::instance().add(std::move(entry));
 }
 
 }  // namespace compdisp

@@ -191,6 +191,12 @@ Family::Content Family::load(const ContentRequest& request, const Params& p) {
     return c;
 }
 
+Family::Content Family::load_frame(const fs::path& file, const Params& p) {
+    Content c;
+    c.scene = load_scene(file, p.content_scale, c.label);
+    return c;
+}
+
 Family::Signals Family::generate(const Content& content, const Params& p) {
     TonemapResult r = tonemap(content.scene, p.op, p.display);
     return {std::move(r.op), std::move(r.codes), r.analysis_ms, r.mapping_ms};

@@ -53,6 +53,9 @@ struct Family {
     // A floating-point HDR file in cd/m² (times "content"/"scale" or the
     // file's own scale), or the built-in HDR scene.
     static Content load(const ContentRequest& request, const Params& p);
+    // One frame of a sequence (the production path, runner.h run_sequence):
+    // the same rules as one file.
+    static Content load_frame(const std::filesystem::path& file, const Params& p);
 
     static Signals generate(const Content& content, const Params& p);
     // The display model: each code's luminance plus the reflected ambient light.
