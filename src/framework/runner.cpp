@@ -190,8 +190,11 @@ void discard_frame(const fs::path& root, std::size_t index) noexcept {
 
 std::vector<Figure> committed_figures(std::vector<Figure> figures, std::size_t index) {
     const std::string partial = partial_frame_dir(index), final_name = frame_name(index);
-    for (auto& f : figures)
-        if (auto at = f.file.find(partial); at != std::string::npos) f.file.replace(at, partial.size(), final_name);
+    for (auto& f : figures) {
+        std::string file = f.file;
+        if (auto at = file.find(partial); at != std::string::npos) file.replace(at, partial.size(), final_name);
+        f.file = file;
+    }
     return figures;
 }
 

@@ -128,7 +128,7 @@ RunSummary run_methods(const std::vector<typename F::Params>& variants, const ty
     return summary;
 }
 
-// The production path (docs/architecture.md, "Sequences"): INPUT is a folder
+// The production path (docs/architecture.md, "Sequences: the production path"): INPUT is a folder
 // or a %0Nd pattern. Frames are streamed, never all loaded: frame i+1 is read
 // (and checked against the first frame's size) on a background thread while
 // frame i is generated (and, with --eval fast/full, simulated and evaluated)

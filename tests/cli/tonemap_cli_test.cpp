@@ -3,7 +3,10 @@
 // issue names (exit code 2, one message naming file and field, no output).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+
+#include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
 
@@ -139,4 +142,94 @@ TEST(TonemapCli, BadInputIsOneErrorAndNoOutput) {
         {"run " + (dir / "op.json").string(), "/operator/name: unknown tone-mapping operator"},
     };
     expect_bad_inputs(cases, dir / "out");
+}
+
+// The production path: a sequence INPUT is streamed into signals/frame_NNNNN/.
+namespace {
+fs::path write_sequence(const fs::path& dir, int frames) {
+    const fs::path seq = dir / "seq";
+    fs::create_directories(seq);
+    for (int i = 0; i < frames; ++i) write_scene(seq, fmt::format("f_{:03d}.exr", i), 1.0f + 0.5f * float(i));
+    return seq;
+}
+fs::file_time_type mtime(const fs::path& p) { return fs::last_write_time(p); }
+}  // namespace
+
+TEST(TonemapCli, SequenceStreamsFramesAndResumes) {
+    const auto dir = fresh_temp_dir();
+    const auto seq = write_sequence(dir, 3);
+    const auto out = dir / "o";
+    Result r = run_cli("tonemap " + seq.string() + " --eval none -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    for (int i = 0; i < 3; ++i) {
+        const fs::path png = out / "signals" / fmt::format("frame_{:05d}", i) / "tonemapped.png";
+        ASSERT_TRUE(fs::exists(png)) << png;
+        EXPECT_EQ(read_codes(png).width(), 48);
+        EXPECT_TRUE(contains(r.out, fmt::format("tonemap frame {} of 3", i + 1))) << r.out;  // a progress line per frame
+    }
+    const auto manifest = nlohmann::json::parse(read_text_file(out / "signals" / "frames.json"));
+    EXPECT_EQ(manifest["count"], 3);
+    EXPECT_EQ(manifest["frames"][2]["name"], "frame_00002");
+    const auto doc = report(out);
+    const auto& s = doc["sections"][0]["data"];
+    EXPECT_EQ(s["generated"], 3);
+    EXPECT_GT(s["frames_per_second"].get<double>(), 0.0);
+    for (const char* stage : {"read", "generate", "write", "wall"}) EXPECT_TRUE(s["timing_ms"].contains(stage)) << stage;
+
+    // A non-empty output without --resume is refused; --resume regenerates only the missing frame.
+    r = run("tonemap " + seq.string() + " --eval none -o " + out.string());
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_TRUE(contains(r.out, "--resume")) << r.out;
+    const fs::path f0 = out / "signals" / "frame_00000" / "tonemapped.png";
+    const fs::path f2 = out / "signals" / "frame_00002" / "tonemapped.png";
+    const auto t0 = mtime(f0), t2 = mtime(f2);
+    fs::remove_all(out / "signals" / "frame_00001");
+    fs::create_directories(out / "signals" / ".frame_00001.partial");  // left by an interrupted run
+    r = run("tonemap " + seq.string() + " --eval none --resume -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(fs::exists(out / "signals" / "frame_00001" / "tonemapped.png"));
+    EXPECT_FALSE(fs::exists(out / "signals" / ".frame_00001.partial"));
+    EXPECT_EQ(mtime(f0), t0);
+    EXPECT_EQ(mtime(f2), t2);
+    const auto& s2 = report(out)["sections"][0]["data"];
+    EXPECT_EQ(s2["generated"], 1);
+    EXPECT_EQ(s2["resumed"], 2);
+
+    // --eval fast streams too, with mean metrics; a %0Nd pattern is a sequence.
+    const auto out2 = dir / "o2";
+    r = run("tonemap " + (seq / "f_%03d.exr").string() + " --eval fast -o " + out2.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(fs::exists(out2 / "perceived" / "frame_00002" / "appearance.exr"));
+    EXPECT_GT(report(out2)["sections"][0]["data"]["mean_metrics"]["pu21_psnr"].get<double>(), 10.0);
+    fs::remove_all(dir);
+}
+
+TEST(TonemapCli, SequenceBadFrameIsOneErrorAndLeavesCompleteFrames) {
+    const auto dir = fresh_temp_dir();
+    for (const bool png : {true, false}) {
+        const auto seq = write_sequence(dir / (png ? "a" : "b"), 3);
+        fs::remove(seq / "f_001.exr");
+        fs::path bad;
+        if (png) {
+            bad = seq / "f_001.png";
+            write_png(bad, CodeImage(48, 27, 3, 8));
+        } else {
+            bad = seq / "f_001.exr";
+            Image small(32, 27, 3);
+            for (float& v : small.values()) v = 1.0f;
+            write_exr(bad, small, ExrPixelType::float32);
+        }
+        const auto out = dir / (png ? "oa" : "ob");
+        const Result r = run("tonemap " + seq.string() + " --eval none -o " + out.string());
+        EXPECT_EQ(r.code, 2) << r.out;
+        EXPECT_TRUE(contains(r.out, bad.string())) << r.out;
+        EXPECT_TRUE(contains(r.out, png ? "floating-point" : "same size")) << r.out;
+        EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+        // Only complete frames: frame 0, nothing partial, nothing of frames 1 and 2.
+        EXPECT_TRUE(fs::exists(out / "signals" / "frame_00000" / "tonemapped.png"));
+        std::vector<std::string> names;
+        for (const auto& e : fs::directory_iterator(out / "signals")) names.push_back(e.path().filename().string());
+        EXPECT_EQ(names, std::vector<std::string>{"frame_00000"});
+    }
+    fs::remove_all(dir);
 }
