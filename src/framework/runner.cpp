@@ -198,7 +198,7 @@ std::vector<Figure> committed_figures(std::vector<Figure> figures, std::size_t i
     return figures;
 }
 
-void finish_sequence(const RunContext& ctx, const SequencePlan& plan, double wall_ms) {
+void finish_sequence(const RunContext& ctx, const std::string& family, const SequencePlan& plan, double wall_ms) {
     const fs::path root = ctx.output.root();
     StageTimes sum;
     double read_ms = 0;
@@ -234,7 +234,6 @@ void finish_sequence(const RunContext& ctx, const SequencePlan& plan, double wal
                      {"frames", frames}};
     write_text_file(root / "signals" / "frames.json", manifest.dump(2) + "\n");
 
-    const std::string& type = ctx.request.command;
     ReportSection& section = ctx.report.add_section(fmt::format("Sequence: {} frames of {}", plan.frames.size(),
                                                                 ctx.request.content.path->string()));
     auto per_frame = [&](double ms) { return processed ? ms / double(processed) : 0.0; };
@@ -262,7 +261,7 @@ void finish_sequence(const RunContext& ctx, const SequencePlan& plan, double wal
         table.rows.push_back({name, format_number(ms, 4), format_number(per_frame(ms), 4)});
     section.table(std::move(table));
     Json& data = section.data();
-    data["family"] = type;
+    data["family"] = family;
     data["frames"] = plan.frames.size();
     data["generated"] = processed;
     data["resumed"] = plan.frames.size() - processed;

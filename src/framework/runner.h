@@ -76,7 +76,7 @@ void discard_frame(const std::filesystem::path& root, std::size_t index) noexcep
 // Figures of a committed frame: the partial folder's name replaced by the final one.
 std::vector<Figure> committed_figures(std::vector<Figure> figures, std::size_t index);
 // signals/frames.json and the report section with per-stage timings and frames/s.
-void finish_sequence(const RunContext& ctx, const SequencePlan& plan, double wall_ms);
+void finish_sequence(const RunContext& ctx, const std::string& family, const SequencePlan& plan, double wall_ms);
 }  // namespace detail
 
 // The params a run executes: every method's for --compare-all, else its own.
@@ -233,7 +233,7 @@ void run_sequence(const RunContext& ctx, const typename F::Params& params) {
         last.figures = std::move(w.figures);
         last.times.write_ms = w.ms;
     }
-    detail::finish_sequence(ctx, plan, detail::ms_since(start));
+    detail::finish_sequence(ctx, F::info().type, plan, detail::ms_since(start));
     if (last_content) {
         RunSummary summary;
         summary.eval = eval;
