@@ -171,6 +171,11 @@ OIIO::ImageSpec png_spec(const CodeImage& codes) {
                          wide ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8);
     spec.attribute(kBitsAttribute, std::to_string(codes.bits()));
     spec.attribute("oiio:UnassociatedAlpha", 1);  // alpha is stored as given, never un-premultiplied
+    // No per-row filter search (libpng's PNG_FILTER_NONE = 0x08): on tone-mapped
+    // 1080p codes it writes 3.4x faster than the adaptive default and the file
+    // is smaller (82 ms / 317 kB against 280 ms / 378 kB, docs/performance.md
+    // "Production path").
+    spec.attribute("png:filter", 0x08);
     return spec;
 }
 
