@@ -67,3 +67,28 @@ TEST(OutputDir, CreatesMissingParentsAndRemovesThemWhenAbandoned) {
     }
     EXPECT_TRUE(fs::is_directory(dir / "a" / "b" / "run" / "signals"));
 }
+
+// In place (streamed sequences): files land in the target at once, an abandoned
+// run keeps them, --resume keeps what is there, --force empties it first.
+TEST(OutputDir, InPlaceKeepsFilesResumesAndForces) {
+    const auto dir = compdisp::test_util::fresh_temp_dir();
+    const fs::path target = dir / "run";
+    {
+        OutputDir out(target, false, OutputDir::Mode::in_place, false);
+        EXPECT_EQ(out.root(), fs::absolute(target).lexically_normal());
+        compdisp::test_util::write_bytes(out.signals() / "frame.png", "x");
+        EXPECT_TRUE(fs::exists(target / "signals" / "frame.png"));  // visible before commit
+    }  // abandoned
+    EXPECT_TRUE(fs::exists(target / "signals" / "frame.png"));
+    EXPECT_THROW(OutputDir(target, false, OutputDir::Mode::in_place, false), UserError);
+    {
+        OutputDir out(target, false, OutputDir::Mode::in_place, true);  // --resume
+        out.commit();
+    }
+    EXPECT_TRUE(fs::exists(target / "signals" / "frame.png"));
+    { OutputDir out(target, true, OutputDir::Mode::in_place, false); }  // -f
+    EXPECT_FALSE(fs::exists(target / "signals" / "frame.png"));
+    // A target this run created and left without any file goes again.
+    { OutputDir out(dir / "empty", false, OutputDir::Mode::in_place, false); }
+    EXPECT_FALSE(fs::exists(dir / "empty"));
+}
