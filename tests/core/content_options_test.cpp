@@ -121,7 +121,8 @@ TEST(ContentOptions, FitScaleCropPadKeepMetadata) {
     EXPECT_EQ(q.at(5, 0, 0), 0.0f);
     EXPECT_EQ(q.at(5, 0, 3), 1.0f);
     EXPECT_NEAR(q.at(5, 5, 0), 1.0f, 1e-4);
-    for (float v : fit_image(srgb, 7, 13, Fit::scale, "y.png").values()) {
+    const Image scaled = fit_image(srgb, 7, 13, Fit::scale, "y.png");  // named: a span of a temporary would dangle
+    for (float v : scaled.values()) {
         EXPECT_GE(v, 0.0f);
         EXPECT_LE(v, 1.0f);
     }
