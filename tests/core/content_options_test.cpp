@@ -17,19 +17,7 @@ using namespace compdisp;
 using compdisp::test_util::fresh_temp_dir;
 using compdisp::test_util::write_bytes;
 
-namespace {
-// Runs f, which must throw a UserError; returns it.
-template <class F>
-UserError user_error(F&& f) {
-    try {
-        f();
-    } catch (const UserError& e) {
-        return e;
-    }
-    ADD_FAILURE() << "no UserError thrown";
-    return UserError({}, "none");
-}
-}  // namespace
+using compdisp::test_util::expect_user_error;
 
 TEST(ContentOptions, ParsesEncodingSpecs) {
     using K = TransferSpec::Kind;
@@ -41,7 +29,7 @@ TEST(ContentOptions, ParsesEncodingSpecs) {
     EXPECT_EQ(parse_encoding("gamma2.2", "f", "--encoding"), (TransferSpec{K::gamma, 2.2}));
     EXPECT_EQ(to_string(parse_encoding("gamma:1.8", "", "")), "gamma:1.8");
     for (const std::string bad : {"sRGB", "gamma", "gamma:", "gamma:0", "gamma:-1", "gamma:11", "gamma:2.2x", "", "rec709"}) {
-        const UserError e = user_error([&] { parse_encoding(bad, "lf.json", "/encoding"); });
+        const UserError e = expect_user_error([&] { parse_encoding(bad, "lf.json", "/encoding"); });
         EXPECT_EQ(e.where().file, "lf.json") << bad;
         EXPECT_EQ(e.where().field, "/encoding");
         EXPECT_EQ(e.where().allowed, encoding_choices());
@@ -74,11 +62,11 @@ TEST(ContentOptions, EncodingOfIntegerFilesIsChosenAtRead) {
 
 TEST(ContentOptions, FitRefuseNamesTheFlag) {
     EXPECT_EQ(parse_fit("crop", "", "--fit"), Fit::crop);
-    const UserError bad = user_error([] { parse_fit("stretch", "d.json", "--fit"); });
+    const UserError bad = expect_user_error([] { parse_fit("stretch", "d.json", "--fit"); });
     EXPECT_EQ(bad.where().allowed, "refuse, scale, crop, pad");
     EXPECT_EQ(bad.where().found, "stretch");
     const Image img(8, 4, 3, 0.5f);
-    const UserError e = user_error([&] { fit_image(img, 16, 16, Fit::refuse, "in.png"); });
+    const UserError e = expect_user_error([&] { fit_image(img, 16, 16, Fit::refuse, "in.png"); });
     EXPECT_EQ(e.where().file, "in.png");
     EXPECT_EQ(e.where().field, "size");
     EXPECT_NE(e.where().allowed.find("16x16"), std::string::npos);
@@ -143,7 +131,7 @@ TEST(ContentOptions, SmallNegativesAreClampedAndCounted) {
     EXPECT_EQ(img.at(1, 0, 2), 0.0f);
     EXPECT_EQ(r.to_json()["negatives_clamped"], 2);
     // --negative error refuses the first negative, printed readably.
-    const UserError e = user_error([&] { clean_hdr_values(copy, NegativePolicy::error, kNegativeTolerance, "photo.exr"); });
+    const UserError e = expect_user_error([&] { clean_hdr_values(copy, NegativePolicy::error, kNegativeTolerance, "photo.exr"); });
     EXPECT_EQ(e.where().file, "photo.exr");
     EXPECT_EQ(e.where().field, "pixel (0, 0) channel 1");
     EXPECT_EQ(e.where().found, "-0.0002");
@@ -159,7 +147,7 @@ TEST(ContentOptions, NegativesBelowTheToleranceAndNonFiniteAreRefused) {
     img.at(2, 2, 3) = -5.0f;   // ignored (alpha)
     img.at(1, 2, 0) = -0.0123456789f;
     const Image before = img;
-    const UserError e = user_error([&] { clean_hdr_values(img, NegativePolicy::clamp, kNegativeTolerance, "bad.exr"); });
+    const UserError e = expect_user_error([&] { clean_hdr_values(img, NegativePolicy::clamp, kNegativeTolerance, "bad.exr"); });
     EXPECT_EQ(e.where().file, "bad.exr");
     EXPECT_EQ(e.where().field, "pixel (1, 2) channel 0");
     EXPECT_EQ(e.where().found, "-0.0123457");
@@ -171,17 +159,17 @@ TEST(ContentOptions, NegativesBelowTheToleranceAndNonFiniteAreRefused) {
     for (float poison : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
         Image p(3, 2, 3, 1.0f);
         p.at(2, 1, 1) = poison;
-        const UserError n = user_error([&] { clean_hdr_values(p, NegativePolicy::clamp, 1.0, "p.exr"); });
+        const UserError n = expect_user_error([&] { clean_hdr_values(p, NegativePolicy::clamp, 1.0, "p.exr"); });
         EXPECT_EQ(n.where().field, "pixel (2, 1) channel 1");
         EXPECT_EQ(n.where().allowed, "finite values");
         EXPECT_NE(n.problem().find(std::isnan(poison) ? "NaN" : "infinite"), std::string::npos);
     }
     EXPECT_EQ(parse_negative_policy("error", "", "--negative"), NegativePolicy::error);
-    const UserError b = user_error([] { parse_negative_policy("ignore", "", "--negative"); });
+    const UserError b = expect_user_error([] { parse_negative_policy("ignore", "", "--negative"); });
     EXPECT_EQ(b.where().field, "--negative");
     EXPECT_EQ(b.where().allowed, "clamp, error");
     EXPECT_EQ(parse_scene_fit("none", "", "--scene-fit"), SceneFit::none);
-    EXPECT_EQ(user_error([] { parse_scene_fit("auto", "", "--scene-fit"); }).where().allowed, "fit, none");
+    EXPECT_EQ(expect_user_error([] { parse_scene_fit("auto", "", "--scene-fit"); }).where().allowed, "fit, none");
     // The defaults the framework carries.
     const ContentOptions defaults;
     EXPECT_FALSE(defaults.encoding);
@@ -228,19 +216,19 @@ TEST(ContentOptions, ManifestEncodingAndGeometry) {
     EXPECT_DOUBLE_EQ(*load_lightfield(dir / "agree.json").geometry().pitch_mm, 0.501);
 
     write_bytes(dir / "enc.json", manifest(R"(, "encoding": "rec709")"));
-    UserError e = user_error([&] { load_lightfield(dir / "enc.json"); });
+    UserError e = expect_user_error([&] { load_lightfield(dir / "enc.json"); });
     EXPECT_EQ(e.where().file, (dir / "enc.json").string());
     EXPECT_EQ(e.where().field, "/encoding");
     EXPECT_EQ(e.where().found, "rec709");
     write_bytes(dir / "contra.json", manifest(R"(, "pitch_mm": 0.25, "size_mm": [4, 2])"));
-    e = user_error([&] { load_lightfield(dir / "contra.json"); });
+    e = expect_user_error([&] { load_lightfield(dir / "contra.json"); });
     EXPECT_EQ(e.where().field, "/pitch_mm");
     EXPECT_NE(e.where().allowed.find("0.5"), std::string::npos);
     EXPECT_EQ(e.where().found, "0.25");
     write_bytes(dir / "aspect.json", manifest(R"(, "size_mm": [4, 4])"));
-    e = user_error([&] { load_lightfield(dir / "aspect.json"); });
+    e = expect_user_error([&] { load_lightfield(dir / "aspect.json"); });
     EXPECT_EQ(e.where().field, "/size_mm");
     EXPECT_NE(e.where().allowed.find("square pixels"), std::string::npos);
     write_bytes(dir / "neg.json", manifest(R"(, "pitch_mm": -1)"));
-    EXPECT_EQ(user_error([&] { load_lightfield(dir / "neg.json"); }).where().field, "/pitch_mm");
+    EXPECT_EQ(expect_user_error([&] { load_lightfield(dir / "neg.json"); }).where().field, "/pitch_mm");
 }

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
+
 namespace compdisp::test_util {
 
 inline std::filesystem::path fresh_temp_dir() {
@@ -39,6 +41,18 @@ inline int count_files(const std::filesystem::path& dir) {
     for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
         if (e.is_regular_file()) ++n;
     return n;
+}
+
+// Runs f, which must throw a UserError; returns it (a test failure when it does not throw).
+template <class F>
+UserError expect_user_error(F&& f) {
+    try {
+        f();
+    } catch (const UserError& e) {
+        return e;
+    }
+    ADD_FAILURE() << "no UserError thrown";
+    return UserError({}, "none");
 }
 
 }  // namespace compdisp::test_util

@@ -15,50 +15,39 @@ using namespace compdisp;
 using namespace compdisp::render;
 namespace fs = std::filesystem;
 
-namespace {
-template <class F>
-UserError user_error(F&& f) {
-    try {
-        f();
-    } catch (const UserError& e) {
-        return e;
-    }
-    ADD_FAILURE() << "no UserError thrown";
-    return UserError({}, "none");
-}
-}  // namespace
+using compdisp::test_util::expect_user_error;
 
 TEST(MeshValidation, RefusesNonFinitePositionsAndBadIndices) {
     Mesh m = make_quad(1, 1);
     EXPECT_NO_THROW(validate_mesh(m, "q.gltf", "meshes/0 (quad)"));
     Mesh nan = m;
     nan.positions[2].y() = std::numeric_limits<double>::quiet_NaN();
-    UserError e = user_error([&] { validate_mesh(nan, "q.gltf", "meshes/0 (quad)"); });
+    UserError e = expect_user_error([&] { validate_mesh(nan, "q.gltf", "meshes/0 (quad)"); });
     EXPECT_EQ(e.where().file, "q.gltf");
     EXPECT_EQ(e.where().field, "mesh: meshes/0 (quad) vertex 2");
     EXPECT_EQ(e.where().allowed, "finite coordinates");
     EXPECT_NE(e.where().found.find("nan"), std::string::npos) << e.where().found;
     Mesh bad = m;
     bad.indices[4] = 9;
-    e = user_error([&] { validate_mesh(bad, "q.gltf", "meshes/0 (quad)"); });
+    e = expect_user_error([&] { validate_mesh(bad, "q.gltf", "meshes/0 (quad)"); });
     EXPECT_EQ(e.where().field, "mesh: meshes/0 (quad) index 4 (triangle 1)");
     EXPECT_EQ(e.where().allowed, "vertex indices 0..3");
     EXPECT_EQ(e.where().found, "9");
     bad = m;
     bad.indices.pop_back();
-    EXPECT_EQ(user_error([&] { validate_mesh(bad, "q.gltf", "m"); }).where().allowed, "a multiple of 3 (triangles)");
+    EXPECT_EQ(expect_user_error([&] { validate_mesh(bad, "q.gltf", "m"); }).where().allowed, "a multiple of 3 (triangles)");
 }
 
 TEST(MeshValidation, ObjWithAnInfiniteVertexOrAMissingVertexIsRefused) {
     const fs::path dir = test_util::fresh_temp_dir();
     test_util::write_bytes(dir / "inf.obj", "v 0 0 0\nv 1 0 0\nv 0 1e999 0\nf 1 2 3\n");
-    UserError e = user_error([&] { load_scene(dir / "inf.obj"); });
+    UserError e = expect_user_error([&] { load_scene(dir / "inf.obj"); });
     EXPECT_EQ(e.where().file, (dir / "inf.obj").string());
     EXPECT_NE(e.where().field.find("vertex 3"), std::string::npos) << e.what();
     EXPECT_EQ(e.where().allowed, "finite coordinates");
     EXPECT_EQ(e.where().found, "y = inf");
     test_util::write_bytes(dir / "index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
-    e = user_error([&] { load_scene(dir / "index.obj"); });
+    e = expect_user_error([&] { load_scene(dir / "index.obj"); });
     EXPECT_EQ(e.where().allowed, "vertex indices 1..3");
     EXPECT_EQ(e.where().found, "7");
 }
