@@ -24,7 +24,7 @@ compdisp_test(perception_tests
 compdisp_test(report_tests SOURCES report/report_test.cpp LIBS compdisp::report)
 
 compdisp_test(bitdepth_tests SOURCES bitdepth/patterns_test.cpp bitdepth/mixing_test.cpp
-  bitdepth/error_diffusion_reference_test.cpp LIBS compdisp::bitdepth)
+  bitdepth/error_diffusion_reference_test.cpp bitdepth/family_test.cpp LIBS compdisp::bitdepth)
 # The reference error diffusion compares bits with the library's: no fusing of
 # multiply-adds behind the code's back (COMPDISP_NATIVE builds target FMA CPUs).
 set_source_files_properties(bitdepth/error_diffusion_reference_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

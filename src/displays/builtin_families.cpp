@@ -14,7 +14,7 @@ void register_builtin_families() {
     if (done) return;
     done = true;
     // One line per display family (docs/architecture.md, "How a display family plugs in").
-    bitdepth::register_family();
+    register_family<bitdepth::Family>();
     hdr::register_family();
     register_family<tonemap::Family>();
     lightfield::register_family();

@@ -4,12 +4,18 @@
 #include <cmath>
 
 #include "displays/bitdepth/evaluate.h"
+#include "displays/bitdepth/family.h"
 #include "displays/bitdepth/mixing.h"
 
 using namespace compdisp;
 using namespace compdisp::bitdepth;
 
 namespace {
+// generate -> simulate -> evaluate (full), as the runner does.
+Metrics run_method(const BitDepthDisplay& d, const Content& content) {
+    return Family::evaluate(Family::simulate(Family::generate(content, d), d), content, d, EvalMode::full);
+}
+
 BitDepthDisplay display(Method m, int panel = 8, int content = 10, double refresh = 240) {
     BitDepthDisplay d;
     d.panel_bits = panel;
@@ -191,35 +197,35 @@ TEST(Evaluate, EveryMethodMeetsItsPromiseOnADarkRamp) {
     for (const auto& name : method_names()) {
         BitDepthDisplay d = display(method_from_name(name, "", ""));
         d.method.mask_size = 32;
-        const MethodResult r = run_method(d, ramp, {});
-        const double err = r.metrics["ramp_error_lsb"].get<double>();
+        const Metrics r = run_method(d, ramp);
+        const double err = r["ramp_error_lsb"].get<double>();
         if (name == "rounding") {
             EXPECT_GT(err, 0.5) << name;
         } else if (name == "frc") {
             // Mixing code values, not light: right on average, wrong in the darks.
-            EXPECT_GT(r.metrics["max_ramp_error_lsb"].get<double>(), 0.5) << name;
+            EXPECT_GT(r["max_ramp_error_lsb"].get<double>(), 0.5) << name;
         } else {
             EXPECT_LE(err, 0.5) << name;
-            EXPECT_LE(r.metrics["max_ramp_error_lsb"].get<double>(), 0.5) << name;
+            EXPECT_LE(r["max_ramp_error_lsb"].get<double>(), 0.5) << name;
             // Near black K = 4 mixing levels can leave two neighbouring codes within half an LSB.
-            EXPECT_GE(r.metrics["levels"].get<int>(), r.metrics["ideal_levels"].get<int>() - 2) << name;
-            EXPECT_LE(r.metrics["levels"].get<int>(), r.metrics["ideal_levels"].get<int>()) << name;
+            EXPECT_GE(r["levels"].get<int>(), r["ideal_levels"].get<int>() - 2) << name;
+            EXPECT_LE(r["levels"].get<int>(), r["ideal_levels"].get<int>()) << name;
         }
-        EXPECT_TRUE(r.metrics.contains("flicker")) << name;
-        EXPECT_GE(r.metrics["levels"].get<int>(), 2) << name;
+        EXPECT_TRUE(r.contains("flicker")) << name;
+        EXPECT_GE(r["levels"].get<int>(), 2) << name;
     }
 }
 
 TEST(Evaluate, MixingRecoversLevelsThatRoundingLoses) {
     const Content ramp = full_ramp(10, 8);
-    const MethodResult rounding = run_method(display(Method::rounding), ramp, {});
-    const MethodResult st = run_method(display(Method::spatio_temporal), ramp, {});
-    EXPECT_EQ(rounding.metrics["ideal_levels"].get<int>(), 1024);
-    EXPECT_LE(rounding.metrics["levels"].get<int>(), 256);
-    EXPECT_GT(st.metrics["levels"].get<int>(), 900);
+    const Metrics rounding = run_method(display(Method::rounding), ramp);
+    const Metrics st = run_method(display(Method::spatio_temporal), ramp);
+    EXPECT_EQ(rounding["ideal_levels"].get<int>(), 1024);
+    EXPECT_LE(rounding["levels"].get<int>(), 256);
+    EXPECT_GT(st["levels"].get<int>(), 900);
     // The static methods do not flicker; temporal mixing at 60 Hz content does somewhat.
-    EXPECT_EQ(rounding.metrics["flicker"].get<double>(), 0.0);
-    EXPECT_GT(run_method(display(Method::temporal), ramp, {}).metrics["flicker"].get<double>(), 0.0);
+    EXPECT_EQ(rounding["flicker"].get<double>(), 0.0);
+    EXPECT_GT(run_method(display(Method::temporal), ramp)["flicker"].get<double>(), 0.0);
 }
 
 TEST(Params, BadCombinationsAreUserErrors) {

@@ -82,6 +82,34 @@ TEST(BitdepthCli, CompareAllRanksEveryMethod) {
     }
 }
 
+TEST(BitdepthCli, EvalNoneWritesSubframesOnlyAndFastSkipsTheSlowMetrics) {
+    const auto dir = fresh_temp_dir();
+    const Result r = run("bitdepth -m temporal --eval none --panel-bits 6 -o " + (dir / "n").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(fs::exists(dir / "n" / "signals" / "subframe_00003.png"));
+    EXPECT_EQ(read_codes(dir / "n" / "signals" / "subframe_00000.png").bits(), 6);
+    EXPECT_FALSE(fs::exists(dir / "n" / "perceived"));  // no simulation
+    const auto doc = report(dir / "n");
+    const auto& s = doc["sections"][0]["data"];
+    EXPECT_EQ(s["eval"], "none");
+    EXPECT_EQ(s["method"]["name"], "temporal");
+    EXPECT_TRUE(s["metrics"].contains("ms_per_subframe"));
+    EXPECT_FALSE(s["metrics"].contains("ramp_error_lsb"));
+    EXPECT_TRUE(s["timing_ms"]["temporal"].contains("generate_ms"));
+
+    const auto content = write_content(dir, "grad.png", 48, 8);
+    const Result f = run("bitdepth " + content.string() + " --compare-all --eval fast -o " + (dir / "f").string());
+    ASSERT_EQ(f.code, 0) << f.out;
+    const auto fdoc = report(dir / "f");
+    const auto& cmp = fdoc["sections"][0]["data"]["compare"];
+    for (const char* m : {"rounding", "spatio_temporal", "error_diffusion"}) {
+        EXPECT_TRUE(cmp["ranks"][m].contains("pixel_error_lsb")) << m;
+        EXPECT_FALSE(cmp["ranks"][m].contains("flicker")) << m;
+        EXPECT_FALSE(cmp["methods"][m]["metrics"].contains("csf_noise")) << m;
+        EXPECT_TRUE(fs::exists(dir / "f" / "perceived" / "compare" / m / "frame_00000.exr")) << m;
+    }
+}
+
 TEST(BitdepthCli, RunDispatchesAndExamplesWork) {
     const auto dir = fresh_temp_dir();
     int i = 0;
@@ -111,7 +139,6 @@ TEST(BitdepthCli, BadInputIsOneErrorAndNoOutput) {
         {"bitdepth --refresh 100", "/panel/refresh_hz: sub-frames per content frame must be a whole number"},
         {"bitdepth --display " + (dir / "typo.json").string(), "typo.json: /panel/bitz: unknown key"},
         {"bitdepth --method magic", "-m/--method: unknown bitdepth method; allowed: rounding, temporal"},
-        {"bitdepth -m spatio-temporal --eval none", "--eval: not supported by this family yet"},
         {"bitdepth --set panel/bits=6", "--set: bad override; allowed: PATH=VALUE"},
         {"bitdepth --set /panel/bits=40", "(--set /panel/bits): /panel/bits: value out of range; allowed: an integer in [2, 12]"},
         {"bitdepth --set /panel/bitz=6", "(--set /panel/bitz): /panel/bitz: unknown key"},

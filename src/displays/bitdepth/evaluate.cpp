@@ -1,13 +1,16 @@
 #include "displays/bitdepth/evaluate.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "core/color.h"
 #include "core/image_io.h"
 #include "core/parallel.h"
 #include "core/sequence.h"
 #include "core/test_patterns.h"
+#include "displays/bitdepth/family.h"
 #include "displays/bitdepth/mixing.h"
 #include "perception/gsdf.h"
 #include "perception/observer.h"
@@ -61,9 +64,6 @@ Content load_content(const fs::path& source, const BitDepthDisplay& d) {
     return c;
 }
 
-namespace {
-
-// Continuous content code whose luminance is `nits` (inverse of the content table).
 double code_of(double nits, const std::vector<double>& table) {
     if (nits <= table.front()) return 0.0;
     if (nits >= table.back()) return double(table.size() - 1);
@@ -83,6 +83,8 @@ Image to_luminance(const CodeImage& codes, const std::vector<double>& table) {
     return img;
 }
 
+namespace {
+
 // Mean |a - b| / (local N-bit step), in LSBs.
 double mean_error_lsb(const Image& a, const Image& target, const CodeImage& codes, const LuminanceTables& t) {
     double sum = 0;
@@ -99,12 +101,7 @@ std::vector<double> column_means(const Image& img) {
     return m;
 }
 
-Image preview(const Image& nits, double peak) {
-    Image p = nits;
-    p.set_nits_per_unit(std::nullopt);
-    for (float& v : p.values()) v = std::clamp(float(v / peak), 0.0f, 1.0f);
-    return from_linear(p, Encoding::srgb);
-}
+}  // namespace
 
 ObserverParams observer_params(const BitDepthDisplay& d, double pursuit) {
     ObserverParams p;
@@ -116,7 +113,18 @@ ObserverParams observer_params(const BitDepthDisplay& d, double pursuit) {
     return p;
 }
 
-}  // namespace
+Image time_average(const std::vector<Image>& light, const BitDepthDisplay& d) {
+    ObserverParams time_only = observer_params(d, 0.0);
+    time_only.filter = TemporalFilter::box;
+    time_only.spatial_pooling = false;
+    return integrate_subframes(light, d.refresh_hz, time_only);
+}
+
+std::vector<double> ramp_profile(const Image& nits, const std::vector<double>& content_table) {
+    std::vector<double> profile;
+    for (double v : column_means(nits)) profile.push_back(code_of(v, content_table));
+    return profile;
+}
 
 const std::vector<MetricColumn>& metric_columns(bool ramp) {
     static const std::vector<MetricColumn> image_cols = {
@@ -132,54 +140,69 @@ const std::vector<MetricColumn>& metric_columns(bool ramp) {
     return ramp ? ramp_cols : image_cols;
 }
 
-MethodResult run_method(const BitDepthDisplay& d, const Content& content, const OutputPaths& out,
-                        const ProgressCallback& progress) {
-    SubframeGenerator gen(d);
-    const LuminanceTables& tables = gen.tables();
-    const int k = gen.subframes_per_frame();
-    MethodResult r;
-    r.method = method_name(d.method.method);
-    r.params = to_json(d)["method"];
-    const bool write = !out.signals.empty();
-    if (write) {
-        fs::create_directories(out.signals);
-        fs::create_directories(out.perceived);
-    }
+// --- the verbs ---------------------------------------------------------------
 
-    double gen_seconds = 0;
-    double sums[8] = {0};  // per-frame metric sums, averaged at the end
-    std::vector<double> ramp_profile, target_profile;
-    const int frames = int(content.frames.size());
-    for (int fi = 0; fi < frames; ++fi) {
+Family::Signals Family::generate(const Content& content, const Params& d) {
+    SubframeGenerator gen(d);
+    const int k = gen.subframes_per_frame();
+    Signals s;
+    s.subframes_per_frame = k;
+    s.refresh_hz = d.refresh_hz;
+    s.ramp = content.ramp;
+    s.subframes.reserve(content.frames.size() * std::size_t(k));
+    double seconds = 0;
+    for (std::size_t fi = 0; fi < content.frames.size(); ++fi) {
         const CodeImage& codes = content.frames[fi];
         const auto t0 = std::chrono::steady_clock::now();
-        gen.set_frame(codes);
-        std::vector<CodeImage> subframes;
+        gen.set_frame(codes);  // the generator reads `codes` until the next set_frame
         for (int j = 0; j < k; ++j) {
             CodeImage sf(codes.width(), codes.height(), codes.channels(), d.panel_bits);
             gen.generate(std::int64_t(fi) * k + j, sf);
-            subframes.push_back(std::move(sf));
+            s.subframes.push_back(std::move(sf));
         }
-        gen_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (write && fi < out.max_signal_frames)
-            for (int j = 0; j < k; ++j)
-                write_png(out.signals / fmt::format("subframe_{:05}.png", std::int64_t(fi) * k + j), subframes[j]);
+        seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+    s.generate_ms = 1000.0 * seconds;
+    return s;
+}
 
-        // Simulate: light of every sub-frame, then the observer.
-        std::vector<Image> light;
-        for (const auto& sf : subframes) light.push_back(to_luminance(sf, tables.panel));
+Family::Perceived Family::simulate(const Signals& s, const Params& d) {
+    const LuminanceTables tables = LuminanceTables::make(d);
+    const int k = s.subframes_per_frame;
+    const ObserverParams seen = observer_params(d, 0.0);
+    const ObserverParams pursuing = observer_params(d, d.observer.pursuit_px_per_frame);
+    Perceived q;
+    for (int fi = 0; fi < s.frames(); ++fi) {
+        FramePercept f;
+        for (int j = 0; j < k; ++j) f.light.push_back(to_luminance(s.subframes[std::size_t(fi) * k + j], tables.panel));
+        f.time_average = time_average(f.light, d);
+        f.percept = integrate_subframes(f.light, d.refresh_hz, seen);
+        f.pursuit = integrate_subframes(f.light, d.refresh_hz, pursuing);
+        q.frames.push_back(std::move(f));
+    }
+    return q;
+}
+
+Metrics Family::evaluate(const Perceived& q, const Content& content, const Params& d, EvalMode mode) {
+    if (q.frames.size() != content.frames.size())
+        throw std::invalid_argument("bitdepth::Family::evaluate: percept and content differ in frame count");
+    const LuminanceTables tables = LuminanceTables::make(d);
+    const int k = d.subframes_per_frame();
+    const bool full = mode == EvalMode::full;
+    const ObserverParams seen = observer_params(d, 0.0);
+    const ObserverParams pursuing = observer_params(d, d.observer.pursuit_px_per_frame);
+    Metrics m = Json::object();
+    double sums[6] = {0};  // per-frame metric sums, averaged at the end
+    const int frames = int(content.frames.size());
+    for (int fi = 0; fi < frames; ++fi) {
+        const CodeImage& codes = content.frames[fi];
+        const FramePercept& f = q.frames[fi];
+        const Image& time_avg = f.time_average;
+        const Image& percept = f.percept;
+        // The target as the same observer sees it: K identical sub-frames.
         const Image target = to_luminance(codes, tables.content);
-        std::vector<Image> target_frames(std::size_t(k), target);
-        ObserverParams time_only = observer_params(d, 0.0);
-        time_only.filter = TemporalFilter::box;
-        time_only.spatial_pooling = false;
-        const Image time_avg = integrate_subframes(light, d.refresh_hz, time_only);
-        const ObserverParams seen = observer_params(d, 0.0);
-        const Image percept = integrate_subframes(light, d.refresh_hz, seen);
+        const std::vector<Image> target_frames(std::size_t(k), target);
         const Image target_seen = integrate_subframes(target_frames, d.refresh_hz, seen);
-        const ObserverParams pursuing = observer_params(d, d.observer.pursuit_px_per_frame);
-        const Image percept_pursuit = integrate_subframes(light, d.refresh_hz, pursuing);
-        const Image target_pursuit = integrate_subframes(target_frames, d.refresh_hz, pursuing);
         const double mean_nits = compute_stats(target).mean;
 
         sums[0] += mean_error_lsb(time_avg, target, codes, tables);
@@ -188,11 +211,14 @@ MethodResult run_method(const BitDepthDisplay& d, const Content& content, const 
         for (std::size_t i = 0; i < percept.value_count(); ++i)
             jnd += std::abs(gsdf_jnd(percept.data()[i]) - gsdf_jnd(target_seen.data()[i]));
         sums[2] += jnd / double(std::max<std::size_t>(1, percept.value_count()));
-        sums[3] += csf_weighted_noise(time_avg, target, d.pixels_per_degree, std::max(mean_nits, 0.01));
-        FlickerParams flicker;
-        flicker.pixels_per_degree = d.pixels_per_degree;  // neighbours' complementary phases cancel within the eye's blur
-        sums[4] += flicker_energy(light, d.refresh_hz, std::max(mean_nits, 0.01), flicker);
-        sums[5] += mean_error_lsb(percept_pursuit, target_pursuit, codes, tables);
+        if (full) {
+            sums[3] += csf_weighted_noise(time_avg, target, d.pixels_per_degree, std::max(mean_nits, 0.01));
+            FlickerParams flicker;
+            flicker.pixels_per_degree = d.pixels_per_degree;  // neighbours' complementary phases cancel within the eye's blur
+            sums[4] += flicker_energy(f.light, d.refresh_hz, std::max(mean_nits, 0.01), flicker);
+            const Image target_pursuit = integrate_subframes(target_frames, d.refresh_hz, pursuing);
+            sums[5] += mean_error_lsb(f.pursuit, target_pursuit, codes, tables);
+        }
 
         if (content.ramp && fi == 0) {
             // Per plateau (the run of columns sharing one target code), averaged
@@ -214,31 +240,17 @@ MethodResult run_method(const BitDepthDisplay& d, const Content& content, const 
                 plateau_target.push_back(code_of(t, tables.content));
                 x0 = x1;
             }
-            r.metrics["ramp_error_lsb"] = err / double(plateau_seen.size());
-            r.metrics["max_ramp_error_lsb"] = max_err;
+            m["ramp_error_lsb"] = err / double(plateau_seen.size());
+            m["max_ramp_error_lsb"] = max_err;
             // Distinct monotone levels: one value per plateau, a new level per rise of half an N-bit step.
-            r.metrics["levels"] = count_distinct_levels(plateau_seen, 0.5);
-            r.metrics["ideal_levels"] = count_distinct_levels(plateau_target, 0.5);
-            for (std::size_t x = 0; x < avg.size(); ++x) {
-                ramp_profile.push_back(code_of(avg[x], tables.content));
-                target_profile.push_back(code_of(tgt[x], tables.content));
-            }
+            m["levels"] = count_distinct_levels(plateau_seen, 0.5);
+            m["ideal_levels"] = count_distinct_levels(plateau_target, 0.5);
         }
-        if (write && fi < out.max_signal_frames) {
-            const std::string stem = fmt::format("frame_{:05}", fi);
-            write_exr(out.perceived / (stem + ".exr"), percept);
-            write_png(out.perceived / (stem + ".png"), preview(percept, d.eotf.peak_nits), 8);
-            if (fi == 0) r.figures.push_back(out.figure_prefix + "/" + stem + ".png");
-        }
-        if (progress) progress(r.method, double(fi + 1) / frames);
     }
     const char* keys[6] = {"pixel_error_lsb", "pooled_error_lsb", "jnd_error", "csf_noise", "flicker", "pursuit_error_lsb"};
-    for (int i = 0; i < 6; ++i) r.metrics[keys[i]] = sums[i] / frames;
-    r.metrics["ms_per_subframe"] = 1000.0 * gen_seconds / (double(frames) * k);
-    r.metrics["subframes_per_frame"] = k;
-    r.ramp_profile = std::move(ramp_profile);
-    r.target_profile = std::move(target_profile);
-    return r;
+    for (int i = 0; i < (full ? 6 : 3); ++i) m[keys[i]] = sums[i] / frames;
+    m["subframes_per_frame"] = k;
+    return m;
 }
 
 }  // namespace compdisp::bitdepth

@@ -1,17 +1,17 @@
-// Simulate and evaluate one method of the bitdepth family on one content:
-// the observer integrates the sub-frames, and the percept is measured against
-// the N-bit target (docs/bitdepth.md, "Evaluate").
+// The bitdepth family's content (N-bit code frames) and the helpers of its
+// verbs: luminance of codes, the observer's settings, the metric columns
+// (docs/bitdepth.md, "Evaluate"). The verbs themselves: family.h.
 #pragma once
 
 #include <filesystem>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/config.h"
-#include "core/progress.h"
+#include "core/image.h"
 #include "core/quantize.h"
 #include "displays/bitdepth/params.h"
+#include "perception/observer.h"
 
 namespace compdisp::bitdepth {
 
@@ -30,31 +30,24 @@ Content smooth_gradient(int content_bits, int width, int height);  // the smooth
 // Loads an image or an image sequence and quantizes it to N-bit codes.
 Content load_content(const std::filesystem::path& source, const BitDepthDisplay& d);
 
-// Where a run writes: signals/<dir>/subframe_NNNNN.png and perceived/<dir>/...
-struct OutputPaths {
-    std::filesystem::path signals, perceived;  // empty: write nothing
-    std::string figure_prefix;                 // path of `perceived` relative to the output root (for figures)
-    int max_signal_frames = 1 << 30;           // content frames whose sub-frames are written
-};
-
-struct MethodResult {
-    std::string method;
-    Json params;                  // the method's parameters
-    Json metrics;                 // see docs/bitdepth.md
-    std::vector<double> ramp_profile;    // ramps: perceived column means, in N-bit code units
-    std::vector<double> target_profile;  // ramps: the target's, same units
-    std::vector<std::string> figures;    // files written under perceived, relative to the output root
-};
-
-MethodResult run_method(const BitDepthDisplay& d, const Content& content, const OutputPaths& out,
-                        const ProgressCallback& progress = {});
-
-// The metrics of MethodResult::metrics in table order: key, column title, true when larger is better.
+// The metrics of the comparison table, in order (Family::evaluate, plus ms_per_subframe from
+// Family::details): key, column title, true when larger is better.
 struct MetricColumn {
     const char* key;
     const char* title;
     bool higher_is_better;
 };
 const std::vector<MetricColumn>& metric_columns(bool ramp);
+
+// cd/m² of every value of `codes` through `table` (a LuminanceTables entry).
+Image to_luminance(const CodeImage& codes, const std::vector<double>& table);
+// The continuous content code whose luminance is `nits` (inverse of `table`, clamped to its codes).
+double code_of(double nits, const std::vector<double>& table);
+// The observer of the display description, pursuing at `pursuit` px per content frame.
+ObserverParams observer_params(const BitDepthDisplay& d, double pursuit);
+// The plain time average of sub-frames' light: box filter, no blur, no pursuit.
+Image time_average(const std::vector<Image>& light, const BitDepthDisplay& d);
+// Ramps: one value per column of `nits` (column means), as continuous content codes.
+std::vector<double> ramp_profile(const Image& nits, const std::vector<double>& content_table);
 
 }  // namespace compdisp::bitdepth

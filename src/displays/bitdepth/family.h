@@ -1,39 +1,88 @@
-// The `bitdepth` display family: entry points used by the CLI and the registry.
+// The `bitdepth` display family on the contract of src/framework/family.h:
+// N-bit content shown on an M-bit panel by mixing panel codes in space and
+// time (docs/bitdepth.md).
+//
+//   generate  N-bit content frames + BitDepthDisplay -> the panel's sub-frames
+//             (M-bit codes, K per content frame, in display order)
+//   simulate  sub-frames + display + viewer -> what the observer perceives of
+//             each content frame (temporal integration, pursuit, the eye's blur)
+//   evaluate  perceived + N-bit target -> the metrics of metric_columns()
+//
+// Memory: Signals hold every sub-frame of the content (frames x K code images)
+// and Perceived, per content frame, the K sub-frames' light plus three float
+// images. For F frames of P values that is about F·P·(K·(2 + 4) + 12) bytes:
+// fine for the ramps, gradients and short sequences this family is run on;
+// a long sequence should be cut into frame ranges (run per range: the
+// sub-frame numbering, and so the patterns' phase, restarts at 0 per run).
 #pragma once
 
-#include <filesystem>
-#include <optional>
 #include <string>
+#include <vector>
 
 #include "core/config.h"
-#include "core/output_dir.h"
-#include "core/progress.h"
-#include "report/report.h"
-
-namespace compdisp {
-struct DemoContext;
-}
+#include "core/image.h"
+#include "core/quantize.h"
+#include "displays/bitdepth/evaluate.h"
+#include "displays/bitdepth/params.h"
+#include "framework/family.h"
 
 namespace compdisp::bitdepth {
 
-// Command-line overrides of the display description.
-struct RunOptions {
-    std::optional<std::string> method;
-    std::optional<int> panel_bits;
-    std::optional<double> refresh_hz;
-    bool compare_all = false;  // every method on the same content, side by side
+struct Family {
+    using Params = BitDepthDisplay;
+    using Content = bitdepth::Content;
+    // What the panel shows: sub-frame i (i = frame * K + k) is on screen from
+    // i / refresh_hz for 1 / refresh_hz seconds.
+    struct Signals {
+        std::vector<CodeImage> subframes;  // panel_bits codes, the content's shape, display order
+        int subframes_per_frame = 1;       // K
+        double refresh_hz = 0;
+        double generate_ms = 0;            // set_frame + generate, all sub-frames (ms_per_subframe)
+        bool ramp = false;                 // the content was a ramp (details() gives its profile)
+        int frames() const { return subframes_per_frame ? int(subframes.size()) / subframes_per_frame : 0; }
+        double start_s(std::size_t i) const { return double(i) / refresh_hz; }
+    };
+    // What the observer sees of one content frame.
+    struct FramePercept {
+        std::vector<Image> light;  // cd/m² of each of the K sub-frames (for flicker)
+        Image time_average;        // their plain mean, no blur (Talbot-Plateau)
+        Image percept;             // the observer's filter and the eye's blur, gaze fixed
+        Image pursuit;             // the same while pursuing at observer.pursuit_px_per_frame
+    };
+    struct Perceived {
+        std::vector<FramePercept> frames;
+    };
+    using DemoCase = DemoCaseOf<Params, Content>;
+
+    static const FamilyInfo& info();
+    static Params parse(const ConfigNode& root) { return parse_display(root); }
+    // A method other than the description's own starts from its default parameters.
+    static void set_method(Params& p, const std::string& method);
+    static std::string label(const Params& p) { return method_name(p.method.method); }
+    // Every method, each with its defaults (the description's own keeps its parameters).
+    static std::vector<Params> comparison(const Params& p);
+    static void validate(const Params& p) { bitdepth::validate(p); }
+    // An image, a folder of frames or a frame pattern quantized to N-bit codes;
+    // without one, the built-in full ramp (16 rows).
+    static Content load(const ContentRequest& request, const Params& p);
+
+    static Signals generate(const Content& content, const Params& p);
+    static Perceived simulate(const Signals& s, const Params& p);
+    // full: every metric of metric_columns() but ms_per_subframe (a property of
+    // generate: details() and the report). fast: skips csf_noise, flicker and
+    // pursuit_error_lsb (the CSF filtering, the flicker spectrum and the two
+    // pursuit integrations, most of evaluate's time).
+    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
+
+    // signals/subframe_NNNNN.png (NNNNN = frame * K + sub-frame); with a
+    // simulation perceived/frame_NNNNN.exr (cd/m²) and .png (sRGB preview).
+    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
+    // ms_per_subframe, subframes_per_frame, generate_ms; ramps: the profile of
+    // the first frame's time-averaged light along the ramp, in N-bit codes.
+    static Json details(const Signals& s, const Params& p);
+    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
+    // 10- and 12-bit ramps and the smooth gradient on an 8- and a 6-bit panel.
+    static std::vector<DemoCase> demo_cases(bool quick);
 };
-
-// Reads the display description, loads the content (an image, a folder or a
-// frame pattern; the built-in full ramp when none), runs, and fills the output
-// directory and the report.
-void run(const Config& display_file, const std::optional<std::filesystem::path>& content, const RunOptions& options,
-         OutputDir& out, Report& report, const ProgressCallback& progress);
-
-// The demo section: 10- and 12-bit ramps and a smooth gradient on an 8-bit and
-// a 6-bit panel, every method compared.
-void demo(DemoContext& ctx);
-
-void register_family();
 
 }  // namespace compdisp::bitdepth
