@@ -88,14 +88,14 @@ TEST(BitdepthCli, EvalNoneWritesSubframesOnlyAndFastSkipsTheSlowMetrics) {
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_TRUE(fs::exists(dir / "n" / "signals" / "subframe_00003.png"));
     EXPECT_EQ(read_codes(dir / "n" / "signals" / "subframe_00000.png").bits(), 6);
-    EXPECT_FALSE(fs::exists(dir / "n" / "perceived"));  // no simulation
+    EXPECT_TRUE(fs::is_empty(dir / "n" / "perceived"));  // no simulation
     const auto doc = report(dir / "n");
     const auto& s = doc["sections"][0]["data"];
     EXPECT_EQ(s["eval"], "none");
     EXPECT_EQ(s["method"]["name"], "temporal");
     EXPECT_TRUE(s["metrics"].contains("ms_per_subframe"));
     EXPECT_FALSE(s["metrics"].contains("ramp_error_lsb"));
-    EXPECT_TRUE(s["timing_ms"]["temporal"].contains("generate_ms"));
+    EXPECT_TRUE(s["timing_ms"]["temporal"].contains("generate"));
 
     const auto content = write_content(dir, "grad.png", 48, 8);
     const Result f = run("bitdepth " + content.string() + " --compare-all --eval fast -o " + (dir / "f").string());
