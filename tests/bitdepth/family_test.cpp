@@ -5,26 +5,18 @@
 #include <algorithm>
 #include <cmath>
 
-#include "displays/bitdepth/family.h"
+#include "bitdepth_test_util.h"
 #include "displays/bitdepth/mixing.h"
 
 using namespace compdisp;
 using namespace compdisp::bitdepth;
 
 namespace {
+// A 6-bit panel by default: 16 content codes per panel step.
 BitDepthDisplay display(Method m, int panel = 6, int content = 10, double refresh = 240) {
-    BitDepthDisplay d;
-    d.panel_bits = panel;
-    d.content_bits = content;
-    d.refresh_hz = refresh;
-    d.content_hz = 60;
-    d.method.method = m;
-    return d;
+    return test_util::display(m, panel, content, refresh);
 }
-
-Metrics run_verbs(const BitDepthDisplay& d, const Content& c, EvalMode mode = EvalMode::full) {
-    return Family::evaluate(Family::simulate(Family::generate(c, d), d), c, d, mode);
-}
+using test_util::run_verbs;
 }  // namespace
 
 TEST(Family, SatisfiesTheContract) {

@@ -4,27 +4,14 @@
 #include <cmath>
 
 #include "displays/bitdepth/evaluate.h"
-#include "displays/bitdepth/family.h"
+#include "bitdepth_test_util.h"
 #include "displays/bitdepth/mixing.h"
 
 using namespace compdisp;
 using namespace compdisp::bitdepth;
 
 namespace {
-// generate -> simulate -> evaluate (full), as the runner does.
-Metrics run_method(const BitDepthDisplay& d, const Content& content) {
-    return Family::evaluate(Family::simulate(Family::generate(content, d), d), content, d, EvalMode::full);
-}
-
-BitDepthDisplay display(Method m, int panel = 8, int content = 10, double refresh = 240) {
-    BitDepthDisplay d;
-    d.panel_bits = panel;
-    d.content_bits = content;
-    d.refresh_hz = refresh;
-    d.content_hz = 60;
-    d.method.method = m;
-    return d;
-}
+using test_util::display;
 
 // Time-averaged luminance of every value over `count` sub-frames starting at `first`.
 std::vector<double> time_average(const SubframeGenerator& gen, const CodeImage& content, int first, int count) {
@@ -197,7 +184,7 @@ TEST(Evaluate, EveryMethodMeetsItsPromiseOnADarkRamp) {
     for (const auto& name : method_names()) {
         BitDepthDisplay d = display(method_from_name(name, "", ""));
         d.method.mask_size = 32;
-        const Metrics r = run_method(d, ramp);
+        const Metrics r = test_util::run_verbs(d, ramp);
         const double err = r["ramp_error_lsb"].get<double>();
         if (name == "rounding") {
             EXPECT_GT(err, 0.5) << name;
@@ -218,14 +205,14 @@ TEST(Evaluate, EveryMethodMeetsItsPromiseOnADarkRamp) {
 
 TEST(Evaluate, MixingRecoversLevelsThatRoundingLoses) {
     const Content ramp = full_ramp(10, 8);
-    const Metrics rounding = run_method(display(Method::rounding), ramp);
-    const Metrics st = run_method(display(Method::spatio_temporal), ramp);
+    const Metrics rounding = test_util::run_verbs(display(Method::rounding), ramp);
+    const Metrics st = test_util::run_verbs(display(Method::spatio_temporal), ramp);
     EXPECT_EQ(rounding["ideal_levels"].get<int>(), 1024);
     EXPECT_LE(rounding["levels"].get<int>(), 256);
     EXPECT_GT(st["levels"].get<int>(), 900);
     // The static methods do not flicker; temporal mixing at 60 Hz content does somewhat.
     EXPECT_EQ(rounding["flicker"].get<double>(), 0.0);
-    EXPECT_GT(run_method(display(Method::temporal), ramp)["flicker"].get<double>(), 0.0);
+    EXPECT_GT(test_util::run_verbs(display(Method::temporal), ramp)["flicker"].get<double>(), 0.0);
 }
 
 TEST(Params, BadCombinationsAreUserErrors) {
