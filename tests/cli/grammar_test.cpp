@@ -23,7 +23,7 @@ struct FamilyCase {
 
 const std::vector<FamilyCase>& families() {
     static const std::vector<FamilyCase> cases = {
-        {"bitdepth", "", "/panel/bits=40", "(--set /panel/bits): /panel/bits: value out of range", false},
+        {"bitdepth", "", "/panel/bits=40", "(--set /panel/bits): /panel/bits: value out of range", true},
         {"hdr", kExamples + "hdr/sim2_hdr47.json", "/lcd/bits=0", "(--set /lcd/bits): /lcd/bits: value out of range",
          false},
         {"tonemap", "", "/display/bits=17", "(--set /display/bits): /display/bits: value out of range", true},
