@@ -10,10 +10,9 @@
 namespace compdisp::bitdepth {
 
 double PanelEotf::luminance(double v) const {
+    if (kind == Kind::gog) return GainGammaOffset::luminance(v);
     v = std::clamp(v, 0.0, 1.0);
-    const double reflected = ambient_lux * reflectivity / 3.14159265358979323846;
-    const double e = kind == Kind::srgb ? double(srgb_to_linear(float(v))) : std::pow(v, gamma);
-    return black_nits + (peak_nits - black_nits) * e + reflected;
+    return (peak_nits - black_nits) * double(srgb_to_linear(float(v))) + black_nits + reflected_nits();
 }
 
 namespace {

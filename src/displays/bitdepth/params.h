@@ -5,19 +5,21 @@
 #include <string>
 #include <vector>
 
+#include "core/color.h"
 #include "core/config.h"
 
 namespace compdisp::bitdepth {
 
 // The panel's electro-optical transfer function: code -> cd/m².
-struct PanelEotf {
+// The panel: core's gain-gamma-offset model (peak, black, gamma, ambient
+// light, reflectivity), or the same with the sRGB curve in place of the power law.
+struct PanelEotf : GainGammaOffset {
     enum class Kind { gog, srgb };
     Kind kind = Kind::gog;
-    double peak_nits = 200.0;    // full white, cd/m²
-    double black_nits = 0.2;     // full black in a dark room, cd/m²
-    double gamma = 2.2;          // gog only
-    double ambient_lux = 0.0;    // illuminance on the screen
-    double reflectivity = 0.005; // diffuse reflectance of the screen
+    PanelEotf() {
+        peak_nits = 200.0;  // full white, cd/m²
+        black_nits = 0.2;   // full black in a dark room, cd/m²
+    }
     // Luminance of normalized drive value v in [0, 1].
     double luminance(double v) const;
 };
