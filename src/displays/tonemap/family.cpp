@@ -371,7 +371,7 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
 
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
     const int w = quick ? 192 : 960, h = quick ? 108 : 540;
-    const Content content{demo_scene(w, h), "built-in HDR scene (procedural, 10^-2 .. 10^4 cd/m²)"};
+    const Content content{demo_scene(w, h), "built-in HDR scene (procedural, 10^-2 .. 10^4 cd/m²)", {}};
     const std::vector<std::string> presets =
         quick ? std::vector<std::string>{"lcd_office", "lcd_bright"} : preset_names();
     std::vector<DemoCase> cases;
