@@ -85,7 +85,7 @@ RunRequest to_request(const RequestArgs& a, const std::string& command, const Fa
             r.extras[flag.key()] = *value;
     }
     for (const auto& [flag, on] : a.switches)
-        if (*on) r.extras[flag.key()] = true;
+        if (*on && !flag.eval) r.extras[flag.key()] = true;
     if (!a.method.empty()) {
         r.method = find_method(info, a.method, "", "-m/--method").name;
         if (!info.method_path.empty()) r.set.push_back(info.method_path + "=\"" + *r.method + "\"");
@@ -93,6 +93,9 @@ RunRequest to_request(const RequestArgs& a, const std::string& command, const Fa
     r.set.insert(r.set.end(), a.set.begin(), a.set.end());
     r.compare_all = a.compare_all;
     r.eval = parse_eval_mode(a.eval);
+    // Aliases of a lower --eval (EvalMode orders none < fast < full).
+    for (const auto& [flag, on] : a.switches)
+        if (*on && flag.eval && *flag.eval < r.eval) r.eval = *flag.eval;
     r.output = a.output;
     r.force = a.force;
     r.resume = a.resume;

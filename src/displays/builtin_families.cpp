@@ -15,7 +15,7 @@ void register_builtin_families() {
     done = true;
     // One line per display family (docs/architecture.md, "How a display family plugs in").
     bitdepth::register_family();
-    hdr::register_family();
+    register_family<hdr::Family>();
     register_family<tonemap::Family>();
     lightfield::register_family();
     multiplanar::register_family();

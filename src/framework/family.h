@@ -46,13 +46,21 @@ struct MethodInfo {
 // A family's own command-line flag beyond the common grammar. With `set_path`
 // it is a shorthand for `--set set_path=VALUE` (--panel-bits 6 is --set
 // /panel/bits=6); without, its value lands in RunRequest::extras under `key`.
+// An `eval_alias` is a switch that lowers --eval to at most `eval` (hdr's
+// --no-flip is --eval fast); it lands in no extras.
 struct FamilyFlag {
     FamilyFlag(std::string name_, std::string help_, std::string set_path_ = "", bool takes_value_ = true)
         : name(std::move(name_)), help(std::move(help_)), set_path(std::move(set_path_)), takes_value(takes_value_) {}
+    static FamilyFlag eval_alias(std::string name_, std::string help_, EvalMode mode) {
+        FamilyFlag f(std::move(name_), std::move(help_), "", false);
+        f.eval = mode;
+        return f;
+    }
     std::string name;      // "--panel-bits"
     std::string help;
     std::string set_path;  // "/panel/bits", or "" for an extra
     bool takes_value = true;
+    std::optional<EvalMode> eval;  // eval_alias: the --eval it stands for
     std::string key() const;  // "panel_bits"
 };
 

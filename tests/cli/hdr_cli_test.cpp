@@ -119,6 +119,35 @@ TEST(HdrCli, ContentFilesSequencesAndRunDispatch) {
     EXPECT_EQ(report(dir / "r")["sections"][0]["data"]["display"]["backlight"]["psf"]["type"], "measured");
 }
 
+// --eval none: the signals only, no simulation, no metrics; --scene is
+// --set /content/scene, and --no-flip is --eval fast.
+TEST(HdrCli, EvalNoneWritesSignalsOnlyAndSceneIsAContentField) {
+    const auto dir = fresh_temp_dir();
+    write_bytes(dir / "d.json", small_display());
+    const std::string d = " --display " + (dir / "d.json").string();
+    const Result none = run("hdr" + d + " --scene night --eval none -o " + (dir / "none").string());
+    ASSERT_EQ(none.code, 0) << none.out;
+    EXPECT_TRUE(fs::exists(dir / "none" / "signals" / "led.png"));
+    EXPECT_TRUE(fs::exists(dir / "none" / "signals" / "lcd.png"));
+    EXPECT_TRUE(fs::exists(dir / "none" / "signals" / "led_layout.json"));
+    EXPECT_FALSE(fs::exists(dir / "none" / "perceived" / "perceived.exr"));
+    const auto doc = report(dir / "none");
+    const auto& data = doc["sections"][0]["data"];
+    EXPECT_TRUE(data["metrics"].empty());
+    EXPECT_EQ(data["eval"], "none");
+    EXPECT_EQ(data["content"]["label"], "built-in night scene");
+    // The same scene through --set, the LED signal unchanged; --no-flip skips HDR-FLIP.
+    const Result set = run("hdr" + d + " --set /content/scene=night --no-flip -o " + (dir / "set").string());
+    ASSERT_EQ(set.code, 0) << set.out;
+    const CodeImage a = read_codes(dir / "set" / "signals" / "led.png"), b = read_codes(dir / "none" / "signals" / "led.png");
+    ASSERT_EQ(a.value_count(), b.value_count());
+    EXPECT_TRUE(std::equal(a.data(), a.data() + a.value_count(), b.data()));
+    const auto& m = report(dir / "set")["sections"][0]["data"];
+    EXPECT_EQ(m["eval"], "fast");
+    EXPECT_FALSE(m["metrics"].contains("hdr_flip"));
+    EXPECT_TRUE(m["metrics"].contains("pu21_psnr"));
+}
+
 TEST(HdrCli, ExamplesRun) {
     const auto dir = fresh_temp_dir();
     // The full-HD examples end to end (the 4K mini-LED example is run by hdr_tests at full size).
@@ -199,7 +228,7 @@ TEST(HdrCli, BadInputIsOneErrorAndNoOutput) {
         {"hdr --display " + (dir / "psf.json").string(), "psf_even.png: size: PSF image has the wrong size; allowed: odd width and height"},
         {"hdr --display " + (dir / "power.json").string(), "power.json: /power/max_total_watts: power cap below what black needs; allowed: >= 43 W"},
         {"hdr" + d + " --method magic", "-m/--method: unknown hdr method; allowed: seetzen2004, zerman2016, global_dimming, full_backlight"},
-        {"hdr" + d + " --scene noon", "--scene: unknown built-in scene"},
+        {"hdr" + d + " --scene noon", "(--set /content/scene): /content/scene: unknown built-in scene; allowed: sunlit, night"},
         {"run " + (dir / "gap.json").string(), "the LED grid does not cover the panel"},
         {"hdr --display " + (dir / "cm_op.json").string(), "/content_mapping/operator/name"},
         {"hdr --display " + (dir / "cm_apply.json").string(), "/content_mapping/apply"},

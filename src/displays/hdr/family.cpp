@@ -1,18 +1,17 @@
 #include "displays/hdr/family.h"
 
 #include <algorithm>
-#include <cmath>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "core/color.h"
+#include "core/error.h"
 #include "core/hdr_scenes.h"
 #include "core/image_io.h"
 #include "core/sequence.h"
-#include "displays/hdr/dual_modulation.h"
 #include "displays/hdr/evaluate.h"
-#include "displays/hdr/params.h"
 #include "framework/registry.h"
 #include "perception/metrics.h"
 #include "tonemap/tonemap.h"
@@ -26,7 +25,19 @@ std::vector<std::string> scene_names() { return {"sunlit", "night"}; }
 Image builtin_scene(const std::string& name, int width, int height) {
     if (name == "sunlit") return hdr_sunlit_scene(width, height);
     if (name == "night") return hdr_night_scene(width, height);
-    throw_user_error("", "--scene", "sunlit, night", name, "unknown built-in scene");
+    throw_user_error("", "/content/scene", "sunlit, night", name, "unknown built-in scene");
+}
+
+HdrJob parse_job(const ConfigNode& root) {
+    HdrJob job;
+    job.display = parse_display(root);
+    const ConfigNode content = root.child("content");
+    job.scene = content.string("scene", job.scene);
+    const auto names = scene_names();
+    if (std::find(names.begin(), names.end(), job.scene) == names.end())
+        content.fail("scene", join_names(names), job.scene, "unknown built-in scene");
+    if (content.has("nits")) job.content_nits = content.number("nits", 100.0, Range::positive());
+    return job;
 }
 
 namespace {
@@ -34,22 +45,22 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-struct Content {
+struct LoadedContent {
     std::string label;
-    std::vector<Image> frames;  // cd/m², 1 or 3 channels, panel size
-    HdrCleanReport clean;       // negatives clamped over all frames
+    std::vector<Image> frames;
+    HdrCleanReport clean;
 };
 
 // Content in absolute luminance, checked: finite (read_image refuses NaN/Inf),
 // negatives per `opts.negative` (clamped within the tolerance and counted in
 // `clean`), the panel's size (or fitted to it by `opts.fit`); alpha dropped;
 // grey expanded for RGB LEDs.
-Content load_content(const fs::path& source, const HdrDisplay& d, std::optional<double> content_nits,
-                     const ContentOptions& opts) {
+LoadedContent load_content(const fs::path& source, const HdrDisplay& d, std::optional<double> content_nits,
+                           const ContentOptions& opts) {
     ReadOptions read;
     read.encoding = opts.encoding;
     const ImageSequence seq = load_sequence(source, d.temporal.frame_rate_hz, read);
-    Content c{source.filename().string(), {}, {}};
+    LoadedContent c{source.filename().string(), {}, {}};
     for (std::size_t f = 0; f < seq.frames.size(); ++f) {
         const std::string name = seq.frames.size() > 1 ? fmt::format("{} (frame {})", source.string(), f) : source.string();
         const Image raw = fit_image(seq.frames[f], d.lcd.width, d.lcd.height, opts.fit, name,
@@ -83,9 +94,9 @@ Content load_content(const fs::path& source, const HdrDisplay& d, std::optional<
 // description's tonemap operator (BT.2390 by default) before anything else, so
 // that the display is asked for what it can show. A sequence is mapped with one
 // source range (its overall maximum) so that the mapping does not pump.
-Json map_content(Content& c, const HdrDisplay& d) {
+Json map_content(std::vector<Image>& frames, const HdrDisplay& d) {
     double content_max = 0;
-    for (const Image& f : c.frames)
+    for (const Image& f : frames)
         for (const float v : f.values()) content_max = std::max(content_max, double(v));
     const double peak = d.peak_nits();
     const ContentMapping& cm = d.content_mapping;
@@ -105,7 +116,7 @@ Json map_content(Content& c, const HdrDisplay& d) {
     td.bits = 16;
     tonemap::OperatorParams op = cm.op;
     if (op.op == tonemap::Operator::bt2390 && op.bt2390_source_peak_nits <= 0) op.bt2390_source_peak_nits = content_max;
-    for (Image& f : c.frames) {
+    for (Image& f : frames) {
         const Image rgb = tonemap::to_rgb(f);
         const tonemap::PreparedOperator prepared = tonemap::prepare_operator(rgb, op, td);
         Image rel;
@@ -127,9 +138,6 @@ Json map_content(Content& c, const HdrDisplay& d) {
     return info;
 }
 
-Content scene_content(const std::string& scene, const HdrDisplay& d) {
-    return {"built-in " + scene + " scene", {builtin_scene(scene, d.lcd.width, d.lcd.height)}, {}};
-}
 
 // led.png: one pixel per LED (column, row of the grid) at the LED bit depth.
 CodeImage led_image(const HdrDisplay& d, const LedFrame& leds) {
@@ -158,20 +166,7 @@ Json led_layout_json(const HdrDisplay& d, const std::string& image_name) {
             {"leds", leds}};
 }
 
-struct MethodResult {
-    std::string method;
-    Json params, metrics;
-    FrameMetrics first;  // metrics of the first frame (for tables)
-    ContrastResult contrast;
-    double solve_ms = 0, compensate_ms = 0;
-    int iterations = 0;
-    std::vector<Figure> figures;
-};
 
-struct OutputPaths {
-    fs::path signals, perceived;
-    std::string signals_rel, perceived_rel;  // relative to the output root, for figures
-};
 
 std::string frame_name(const std::string& stem, std::size_t f, std::size_t frames, const std::string& ext) {
     return frames == 1 ? stem + ext : fmt::format("{}_{:05}{}", stem, f, ext);
@@ -184,106 +179,6 @@ CodeImage upscale_nearest(const CodeImage& c, int factor) {
             for (int k = 0; k < c.channels(); ++k) o.at(x, y, k) = c.at(x / factor, y / factor, k);
     return o;
 }
-
-MethodResult run_method(const DualModulation& dm, const Content& content, const MethodParams& method, const OutputPaths& out,
-                        bool with_hdr_flip, bool with_accuracy, Json* accuracy_out, const ProgressCallback& progress) {
-    const HdrDisplay& d = dm.display();
-    MethodResult r;
-    r.method = method_name(method.method);
-    HdrDisplay shown = d;
-    shown.method = method;
-    r.params = to_json(shown)["method"];
-    fs::create_directories(out.signals);
-    fs::create_directories(out.perceived);
-    const std::size_t frames = content.frames.size();
-    std::vector<float> previous, previous_raw, previous_shown;
-    double flicker = 0, flicker_raw = 0, flicker_max = 0;
-    Json per_frame = Json::array();
-    double sum_psnr = 0, sum_ssim = 0, sum_flip = 0, sum_clip = 0, sum_power = 0;
-    for (std::size_t f = 0; f < frames; ++f) {
-        const Image& target = content.frames[f];
-        auto t0 = Clock::now();
-        LedFrame leds = dm.solve(target, method);
-        const std::vector<float> raw = leds.drive;
-        if (f > 0) temporal_filter(d.temporal, previous, leds.drive);
-        previous = leds.drive;
-        dm.finalize(leds);
-        r.solve_ms += ms_since(t0);
-        t0 = Clock::now();
-        FrameResult fr = dm.compensate(target, leds);
-        r.compensate_ms += ms_since(t0);
-        r.iterations += leds.iterations;
-        if (f > 0) {
-            // Frame-to-frame change of the drive values: as shown (filtered, quantized) and as solved.
-            double s = 0, sr = 0;
-            for (std::size_t i = 0; i < leds.drive.size(); ++i) {
-                const double dd = std::abs(double(leds.drive[i]) - double(previous_shown[i]));
-                s += dd;
-                flicker_max = std::max(flicker_max, dd);
-                sr += std::abs(double(raw[i]) - double(previous_raw[i]));
-            }
-            flicker += s / double(leds.drive.size());
-            flicker_raw += sr / double(leds.drive.size());
-        }
-        previous_shown = leds.drive;
-        previous_raw = raw;
-        const FrameMetrics m = evaluate_frame(dm, target, fr, leds, with_hdr_flip);
-        if (f == 0) r.first = m;
-        per_frame.push_back(m.to_json());
-        sum_psnr += m.pu21_psnr, sum_ssim += m.pu21_ssim, sum_flip += m.hdr_flip, sum_clip += m.clipped_fraction;
-        sum_power += m.power_watts;
-
-        // Signals: exactly what the hardware is driven with.
-        write_png(out.signals / frame_name("led", f, frames, ".png"), led_image(d, leds));
-        write_png(out.signals / frame_name("lcd", f, frames, ".png"), fr.lcd);
-        write_exr(out.perceived / frame_name("perceived", f, frames, ".exr"), fr.perceived, ExrPixelType::float32);
-        if (f == 0) {
-            write_png(out.perceived / "perceived.png", log_preview(fr.perceived), 8);
-            write_png(out.perceived / "target.png", log_preview(target), 8);
-            const Image bl = dm.backlight_image(fr.backlight_grid, 0);
-            write_exr(out.perceived / "backlight.exr", bl, ExrPixelType::float32);
-            write_png(out.perceived / "backlight.png", log_preview(bl), 8);
-            write_png(out.perceived / "led_preview.png", upscale_nearest(led_image(d, leds), 8));
-            r.figures = {{out.perceived_rel + "/target.png", "target (log preview)"},
-                         {out.perceived_rel + "/perceived.png", "perceived, " + r.method + " (log preview)"},
-                         {out.perceived_rel + "/backlight.png", "backlight B (log preview)"},
-                         {out.perceived_rel + "/led_preview.png", "LED drive values (8x)"}};
-            if (with_accuracy && accuracy_out) {
-                const BacklightAccuracy a = backlight_accuracy(dm, leds, fr.backlight_grid);
-                *accuracy_out = {{"cell_px", a.cell},
-                                 {"points", a.points},
-                                 {"max_abs_error_of_peak", a.max_abs_error_of_peak},
-                                 {"mean_rel_error", a.mean_rel_error}};
-            }
-        }
-        if (progress) progress("hdr " + r.method, double(f + 1) / double(frames));
-    }
-    r.contrast = measure_contrast(dm, method);
-    const double n = double(frames);
-    r.metrics = r.first.to_json();
-    r.metrics["pu21_psnr"] = finite_or_null(sum_psnr / n);
-    r.metrics["pu21_ssim"] = sum_ssim / n;
-    r.metrics["hdr_flip"] = sum_flip / n;
-    r.metrics["clipped_fraction"] = sum_clip / n;
-    r.metrics["power_watts"] = sum_power / n;
-    r.metrics["sequential_contrast"] = finite_or_null(r.contrast.sequential);
-    r.metrics["ansi_contrast"] = finite_or_null(r.contrast.ansi);
-    r.metrics["white_nits"] = r.contrast.white_nits;
-    r.metrics["black_nits"] = r.contrast.black_nits;
-    r.metrics["ansi_white_nits"] = r.contrast.ansi_white_nits;
-    r.metrics["ansi_black_nits"] = r.contrast.ansi_black_nits;
-    r.metrics["solve_ms_per_frame"] = r.solve_ms / n;
-    r.metrics["compensate_simulate_ms_per_frame"] = r.compensate_ms / n;
-    r.metrics["solver_iterations_per_frame"] = double(r.iterations) / n;
-    if (frames > 1) {
-        r.metrics["frames"] = per_frame;
-        r.metrics["led_change_mean"] = flicker / (n - 1);
-        r.metrics["led_change_unfiltered_mean"] = flicker_raw / (n - 1);
-        r.metrics["led_change_max"] = flicker_max;
-    }
-    return r;
-}
-
 
 std::string display_text(const DualModulation& dm) {
     const HdrDisplay& d = dm.display();
@@ -310,30 +205,6 @@ std::string contrast_text(double c) {
     return fmt::format("{}:1", format_number(c, 3));
 }
 
-Table comparison_table(const std::vector<MethodResult>& results) {
-    Table t{{"method", "PU21-PSNR (dB)", "PU21-SSIM", "HDR-FLIP", "sequential contrast", "ANSI contrast", "clipped (%)",
-             "above peak (%)", "halo energy", "halo (PU)", "power (W)", "solve (ms)", "LCD + simulate (ms)"},
-            {}};
-    for (const auto& r : results) {
-        const Json& m = r.metrics;
-        auto num = [&](const char* k, int digits) {
-            return m[k].is_null() ? std::string("inf") : format_number(m[k].get<double>(), digits);
-        };
-        t.rows.push_back({r.method, num("pu21_psnr", 4), num("pu21_ssim", 4), num("hdr_flip", 3), contrast_text(r.contrast.sequential),
-                          contrast_text(r.contrast.ansi), format_number(100.0 * m["clipped_fraction"].get<double>(), 3),
-                          format_number(100.0 * m["above_peak_fraction"].get<double>(), 3), num("halo_energy", 3), num("halo_pu", 3),
-                          num("power_watts", 4), num("solve_ms_per_frame", 3), num("compensate_simulate_ms_per_frame", 3)});
-    }
-    return t;
-}
-
-MethodParams with_method(const MethodParams& base, Method m) {
-    if (m == base.method) return base;
-    MethodParams p;
-    p.method = m;
-    return p;
-}
-
 void describe_metrics(ReportSection& section) {
     section.paragraph(
         "Metrics against the target in absolute luminance: PU21-PSNR and PU21-SSIM (peak 256 PU), HDR-FLIP (mean of the "
@@ -345,79 +216,326 @@ void describe_metrics(ReportSection& section) {
         "power. 'inf' marks a black of 0 cd/m² (LEDs fully off, no ambient light).");
 }
 
-// Every method on one content: signals/<prefix>/<method>/, perceived/<prefix>/<method>/.
-std::vector<MethodResult> compare_all(const DualModulation& dm, const Content& content, const fs::path& root, const std::string& prefix,
-                                      bool with_hdr_flip, ReportSection& section, const ProgressCallback& progress) {
-    std::vector<MethodResult> results;
-    Json accuracy;
-    const auto names = method_names();
-    for (std::size_t i = 0; i < names.size(); ++i) {
-        const Method m = method_from_name(names[i], "", "method");
-        OutputPaths paths{root / "signals" / prefix / names[i], root / "perceived" / prefix / names[i],
-                          "signals/" + prefix + "/" + names[i], "perceived/" + prefix + "/" + names[i]};
-        results.push_back(run_method(dm, content, with_method(dm.display().method, m), paths, with_hdr_flip, i == 0, &accuracy, progress));
-        write_text_file(paths.signals / "led_layout.json", led_layout_json(dm.display(), "led.png").dump(2));
+std::string frame_name(const std::string& stem, std::size_t f, std::size_t frames, const std::string& ext) {
+    return frames == 1 ? stem + ext : fmt::format("{}_{:05}{}", stem, f, ext);
+}
+
+CodeImage upscale_nearest(const CodeImage& c, int factor) {
+    CodeImage o(c.width() * factor, c.height() * factor, c.channels(), c.bits());
+    for (int y = 0; y < o.height(); ++y)
+        for (int x = 0; x < o.width(); ++x)
+            for (int k = 0; k < c.channels(); ++k) o.at(x, y, k) = c.at(x / factor, y / factor, k);
+    return o;
+}
+
+MethodParams with_method(const MethodParams& base, Method m) {
+    if (m == base.method) return base;
+    MethodParams p;
+    p.method = m;
+    return p;
+}
+
+Json method_json(const HdrDisplay& d) { return to_json(d)["method"]; }
+
+// A metric of a table row: "inf" for null (an infinite ratio), "–" when not evaluated.
+std::string metric_cell(const Json& m, const char* key, int digits, double scale = 1.0) {
+    if (!m.contains(key)) return "–";
+    if (m[key].is_null()) return "inf";
+    return format_number(scale * m[key].get<double>(), digits);
+}
+
+std::string contrast_cell(const Json& m, const char* key) {
+    if (!m.contains(key)) return "–";
+    if (m[key].is_null()) return "inf";
+    return fmt::format("{}:1", format_number(m[key].get<double>(), 3));
+}
+
+Table comparison_table(const RunSummary& summary) {
+    Table t{{"method", "PU21-PSNR (dB)", "PU21-SSIM", "HDR-FLIP", "sequential contrast", "ANSI contrast", "clipped (%)",
+             "above peak (%)", "halo energy", "halo (PU)", "power (W)", "solve (ms)", "LCD + simulate (ms)"},
+            {}};
+    for (const auto& r : summary.runs) {
+        const Json& m = r.metrics;
+        const Json& g = r.details["generation_ms_per_frame"];
+        t.rows.push_back({r.method, metric_cell(m, "pu21_psnr", 4), metric_cell(m, "pu21_ssim", 4),
+                          metric_cell(m, "hdr_flip", 3), contrast_cell(m, "sequential_contrast"),
+                          contrast_cell(m, "ansi_contrast"), metric_cell(m, "clipped_fraction", 3, 100.0),
+                          metric_cell(m, "above_peak_fraction", 3, 100.0), metric_cell(m, "halo_energy", 3),
+                          metric_cell(m, "halo_pu", 3), metric_cell(m, "power_watts", 4),
+                          format_number(g["solve"].get<double>(), 3), format_number(g["compensate_simulate"].get<double>(), 3)});
     }
-    section.paragraph(content.label + ": every method on the same content and display.");
-    section.table(comparison_table(results));
-    std::vector<Figure> figs{results.front().figures.front()};
-    for (const auto& r : results) figs.push_back(r.figures[1]);
-    section.figures(std::move(figs));
-    Json& data = section.data()[prefix];
-    data["content"] = content.label;
-    data["backlight_grid_accuracy"] = accuracy;
-    for (const auto& r : results) data["methods"][r.method] = {{"params", r.params}, {"metrics", r.metrics}};
-    return results;
+    return t;
 }
 
 }  // namespace
 
-void run(const Config& display_file, const std::optional<fs::path>& content_path, const RunOptions& options, OutputDir& out,
-         Report& report, const ProgressCallback& progress) {
-    HdrDisplay d = parse_display(display_file.root());
-    if (options.method) d.method = with_method(d.method, method_from_name(*options.method, "", "--method"));
-    Content content = content_path ? load_content(*content_path, d, options.content_nits, options.content) : scene_content(options.scene, d);
-    const Json mapping = map_content(content, d);
-    const DualModulation dm(d);
-    ReportSection& section = report.add_section("HDR dual modulation (hdr): " + content.label);
-    section.paragraph(display_text(dm));
-    describe_metrics(section);
-    section.data()["display"] = to_json(d);
-    section.data()["content"] = {{"label", content.label}, {"frames", content.frames.size()}};
-    if (content.clean.clamped > 0) section.data()["content"]["cleaning"] = content.clean.to_json();
-    section.data()["content_mapping"] = mapping;
+const FamilyInfo& Family::info() {
+    static const FamilyInfo info = [] {
+        FamilyInfo i;
+        i.type = "hdr";
+        i.summary = "dual-modulation HDR display: LED backlight x LCD (Seetzen 2004, Zerman 2016, baselines)";
+        i.input = "HDR image (EXR/HDR in cd/m²; PNG/TIFF are display-encoded), folder or frame pattern; "
+                  "default: a built-in scene (--scene)";
+        i.display = "display description (JSON, \"type\": \"hdr\"), required";
+        i.methods = {{"seetzen2004", "Seetzen et al. 2004: sqrt target, low-passed, LEDs refined against the PSFs"},
+                     {"zerman2016", "Zerman et al. 2016: dilated target, LED refinement in PU21 space (default)"},
+                     {"global_dimming", "one backlight level for the whole frame"},
+                     {"full_backlight", "every LED at full drive (a plain LCD)"}};
+        i.flags = {{"--scene",
+                    "Built-in content when no INPUT is given: " + join_names(scene_names()) +
+                        " (shorthand for --set /content/scene=NAME)",
+                    "/content/scene"},
+                   {"--content-nits",
+                    "PNG etc.: peak cd/m² of the SDR display they were graded on; EXR: cd/m² per unit (shorthand for "
+                    "--set /content/nits=N)",
+                    "/content/nits"},
+                   FamilyFlag::eval_alias("--no-flip", "Skip HDR-FLIP, the slowest metric (as --eval fast)",
+                                          EvalMode::fast)};
+        i.eval_none = true;
+        return i;
+    }();
+    return info;
+}
+
+void Family::set_method(Params& p, const std::string& method) {
+    p.display.method = with_method(p.display.method, method_from_name(method, "", "-m/--method"));
+}
+
+std::vector<Family::Params> Family::comparison(const Params& p) {
+    std::vector<Params> set;
+    for (const std::string& name : method_names()) {
+        Params v = p;
+        v.display.method = with_method(p.display.method, method_from_name(name, "", "method"));
+        set.push_back(std::move(v));
+    }
+    return set;
+}
+
+void Family::validate(const Params& p) {
+    HdrDisplay d = p.display;  // hdr::validate takes the description to resolve into
+    hdr::validate(d);
+}
+
+Family::Content Family::load(const ContentRequest& request, const Params& p) {
+    const HdrDisplay& d = p.display;
+    LoadedContent c;
+    if (request.path) {
+        c = load_content(*request.path, d, p.content_nits, request.options);
+    } else {
+        c.label = "built-in " + p.scene + " scene";
+        c.frames.push_back(builtin_scene(p.scene, d.lcd.width, d.lcd.height));
+    }
+    Content out;
+    out.mapping = map_content(c.frames, d);
+    out.label = std::move(c.label);
+    out.clean = c.clean;
+    out.frames = std::make_shared<const std::vector<Image>>(std::move(c.frames));
+    return out;
+}
+
+Family::Signals Family::generate(const Content& content, const Params& p) {
+    Signals s;
+    auto model = std::make_shared<const DualModulation>(p.display);
+    const DualModulation& dm = *model;
+    const MethodParams& method = p.display.method;
+    auto frames = std::make_shared<std::vector<SignalFrame>>(content.frame_count());
+    std::vector<float> previous;
+    for (std::size_t f = 0; f < content.frame_count(); ++f) {
+        const Image& target = content.frame(f);
+        SignalFrame& out = (*frames)[f];
+        auto t0 = Clock::now();
+        out.leds = dm.solve(target, method);
+        out.unfiltered = out.leds.drive;
+        if (f > 0) temporal_filter(p.display.temporal, previous, out.leds.drive);
+        previous = out.leds.drive;
+        dm.finalize(out.leds);
+        s.solve_ms += ms_since(t0);
+        t0 = Clock::now();
+        dm.compensate_into(target, out.leds, out.fused);
+        s.compensate_ms += ms_since(t0);
+        s.iterations += out.leds.iterations;
+    }
+    s.model = std::move(model);
+    s.frames = std::move(frames);
+    s.target = content.frames;
+    return s;
+}
+
+Family::Perceived Family::simulate(const Signals& s, const Params&) {
+    // The fused pass of generate already simulated these signals (see SignalFrame).
+    return {s.model, s.frames, s.solve_ms, s.compensate_ms, s.iterations};
+}
+
+Metrics Family::evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode) {
+    const DualModulation& dm = *q.model;
+    const bool with_hdr_flip = mode == EvalMode::full;
+    const std::size_t frames = q.frame_count();
+    double flicker = 0, flicker_raw = 0, flicker_max = 0;
+    Json per_frame = Json::array();
+    double sum_psnr = 0, sum_ssim = 0, sum_flip = 0, sum_clip = 0, sum_power = 0;
+    FrameMetrics first;
+    for (std::size_t f = 0; f < frames; ++f) {
+        const SignalFrame& sf = (*q.frames)[f];
+        if (f > 0) {
+            // Frame-to-frame change of the drive values: as shown (filtered, quantized) and as solved.
+            const SignalFrame& prev = (*q.frames)[f - 1];
+            const std::vector<float>& drive = sf.leds.drive;
+            double s = 0, sr = 0;
+            for (std::size_t i = 0; i < drive.size(); ++i) {
+                const double dd = std::abs(double(drive[i]) - double(prev.leds.drive[i]));
+                s += dd;
+                flicker_max = std::max(flicker_max, dd);
+                sr += std::abs(double(sf.unfiltered[i]) - double(prev.unfiltered[i]));
+            }
+            flicker += s / double(drive.size());
+            flicker_raw += sr / double(drive.size());
+        }
+        const FrameMetrics m = evaluate_frame(dm, content.frame(f), sf.fused, sf.leds, with_hdr_flip);
+        if (f == 0) first = m;
+        Json mj = m.to_json();
+        if (!with_hdr_flip) mj.erase("hdr_flip");
+        per_frame.push_back(std::move(mj));
+        sum_psnr += m.pu21_psnr, sum_ssim += m.pu21_ssim, sum_flip += m.hdr_flip, sum_clip += m.clipped_fraction;
+        sum_power += m.power_watts;
+    }
+    const ContrastResult contrast = measure_contrast(dm, p.display.method);
+    const double n = double(frames);
+    Metrics r = first.to_json();
+    r["pu21_psnr"] = finite_or_null(sum_psnr / n);
+    r["pu21_ssim"] = sum_ssim / n;
+    if (with_hdr_flip) r["hdr_flip"] = sum_flip / n;
+    else r.erase("hdr_flip");
+    r["clipped_fraction"] = sum_clip / n;
+    r["power_watts"] = sum_power / n;
+    r["sequential_contrast"] = finite_or_null(contrast.sequential);
+    r["ansi_contrast"] = finite_or_null(contrast.ansi);
+    r["white_nits"] = contrast.white_nits;
+    r["black_nits"] = contrast.black_nits;
+    r["ansi_white_nits"] = contrast.ansi_white_nits;
+    r["ansi_black_nits"] = contrast.ansi_black_nits;
+    r["solve_ms_per_frame"] = q.solve_ms / n;
+    r["compensate_simulate_ms_per_frame"] = q.compensate_ms / n;
+    r["solver_iterations_per_frame"] = double(q.iterations) / n;
+    if (frames > 1) {
+        r["frames"] = per_frame;
+        r["led_change_mean"] = flicker / (n - 1);
+        r["led_change_unfiltered_mean"] = flicker_raw / (n - 1);
+        r["led_change_max"] = flicker_max;
+    }
+    return r;
+}
+
+std::vector<Figure> Family::write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files) {
+    const HdrDisplay& d = p.display;
+    const DualModulation& dm = *s.model;
+    const std::size_t frames = s.frame_count();
+    std::vector<Figure> figs;
+    for (std::size_t f = 0; f < frames; ++f) {
+        const SignalFrame& sf = s.frame(f);
+        // Signals: exactly what the hardware is driven with.
+        write_png(files.signal(frame_name("led", f, frames, ".png")), led_image(d, sf.leds));
+        const fs::path lcd = files.signal(frame_name("lcd", f, frames, ".png"));
+        write_png(lcd, sf.fused.lcd);
+        if (!q) {
+            if (f == 0) figs.push_back({files.relative(lcd), "LCD codes (not simulated: --eval none)"});
+            continue;
+        }
+        const Image& shown = q->luminance(f);
+        write_exr(files.perceived(frame_name("perceived", f, frames, ".exr")), shown, ExrPixelType::float32);
+        if (f == 0) {
+            const fs::path perceived = files.perceived("perceived.png"), target = files.perceived("target.png");
+            const fs::path backlight = files.perceived("backlight.png"), preview = files.perceived("led_preview.png");
+            write_png(perceived, log_preview(shown), 8);
+            write_png(target, log_preview((*s.target)[0]), 8);
+            const Image bl = dm.backlight_image((*q->frames)[0].fused.backlight_grid, 0);
+            write_exr(files.perceived("backlight.exr"), bl, ExrPixelType::float32);
+            write_png(backlight, log_preview(bl), 8);
+            write_png(preview, upscale_nearest(led_image(d, sf.leds), 8));
+            figs = {{files.relative(target), "target (log preview)"},
+                    {files.relative(perceived), "perceived, " + label(p) + " (log preview)"},
+                    {files.relative(backlight), "backlight B (log preview)"},
+                    {files.relative(preview), "LED drive values (8x)"}};
+        }
+    }
+    write_text_file(files.signal("led_layout.json"),
+                    led_layout_json(d, frames == 1 ? "led.png" : "led_NNNNN.png").dump(2));
+    return figs;
+}
+
+Json Family::details(const Signals& s, const Params& p) {
+    const DualModulation& dm = *s.model;
+    const SignalFrame& first = s.frame(0);
+    const BacklightAccuracy a = backlight_accuracy(dm, first.leds, first.fused.backlight_grid);
+    const double n = double(s.frame_count());
+    return {{"params", method_json(p.display)},
+            {"display_text", display_text(dm)},
+            {"frames", s.frame_count()},
+            {"generation_ms_per_frame", {{"solve", s.solve_ms / n}, {"compensate_simulate", s.compensate_ms / n}}},
+            {"backlight_grid_accuracy",
+             {{"cell_px", a.cell},
+              {"points", a.points},
+              {"max_abs_error_of_peak", a.max_abs_error_of_peak},
+              {"mean_rel_error", a.mean_rel_error}}}};
+}
+
+void Family::report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section) {
+    const HdrDisplay& d = p.display;
+    const MethodRun& front = summary.runs.front();
+    if (section.title() == "hdr") section.set_title("HDR dual modulation (hdr): " + content.label);
+    section.paragraph(front.details["display_text"].get<std::string>());
+    if (summary.eval != EvalMode::none) describe_metrics(section);
+    Json& data = section.data();
+    data["display"] = to_json(d);
+    data["content"] = {{"label", content.label}, {"frames", content.frame_count()}};
+    if (content.clean.clamped > 0) data["content"]["cleaning"] = content.clean.to_json();
+    data["content_mapping"] = content.mapping;
+    const Json& mapping = content.mapping;
     if (mapping["applied"].get<bool>())
         section.paragraph(fmt::format("Content up to {:.0f} cd/m² mapped into the display's {:.3g}–{:.0f} cd/m² by {} before "
                                       "generation; the metrics compare against the mapped content.",
                                       mapping["content_max_nits"].get<double>(), mapping["range_nits"][0].get<double>(),
                                       mapping["range_nits"][1].get<double>(), mapping["operator"].get<std::string>()));
-    if (options.compare_all) {
-        compare_all(dm, content, out.root(), "compare", options.hdr_flip, section, progress);
+    if (summary.eval == EvalMode::none) section.paragraph("Not simulated or evaluated (--eval none): signals only.");
+    else if (summary.eval == EvalMode::fast) section.paragraph("HDR-FLIP not computed (--eval fast).");
+    const Json& accuracy = front.details["backlight_grid_accuracy"];
+    if (summary.comparison) {
+        section.paragraph(content.label + ": every method on the same content and display.");
+        section.table(comparison_table(summary));
+        std::vector<Figure> figs;
+        if (front.figures.size() > 1) figs.push_back(front.figures.front());
+        for (const auto& r : summary.runs)
+            if (r.figures.size() > 1) figs.push_back(r.figures[1]);
+        if (!figs.empty()) section.figures(std::move(figs));
+        Json& cmp = data["compare"];
+        cmp["content"] = content.label;
+        cmp["backlight_grid_accuracy"] = accuracy;
+        for (const auto& r : summary.runs) cmp["methods"][r.method] = {{"params", r.details["params"]}, {"metrics", r.metrics}};
+        double best_psnr = -1;
+        std::string best;
+        for (const auto& r : summary.runs)
+            if (r.metrics.contains("pu21_psnr") && !r.metrics["pu21_psnr"].is_null() &&
+                r.metrics["pu21_psnr"].get<double>() > best_psnr)
+                best_psnr = r.metrics["pu21_psnr"].get<double>(), best = r.method;
+        if (!best.empty()) section.paragraph(fmt::format("Highest PU21-PSNR on this content: {} ({:.2f} dB).", best, best_psnr));
         return;
     }
-    OutputPaths paths{out.signals(), out.perceived(), "signals", "perceived"};
-    Json accuracy;
-    const MethodResult r = run_method(dm, content, d.method, paths, options.hdr_flip, true, &accuracy, progress);
-    write_text_file(out.signals() / "led_layout.json",
-                    led_layout_json(d, content.frames.size() == 1 ? "led.png" : "led_NNNNN.png").dump(2));
-    section.table(comparison_table({r}));
-    section.figures(r.figures);
+    section.table(comparison_table(summary));
+    section.figures(front.figures);
     section.paragraph(fmt::format("Reduced-resolution backlight vs the exact sum over LEDs at {} panel points: max error {:.3g}% "
                                   "of peak, mean relative error {:.3g}% (where B > 1% of peak).",
                                   accuracy["points"].get<int>(), 100 * accuracy["max_abs_error_of_peak"].get<double>(),
                                   100 * accuracy["mean_rel_error"].get<double>()));
-    if (content.frames.size() > 1)
+    if (content.frame_count() > 1 && front.metrics.contains("led_change_mean"))
         section.paragraph(fmt::format("Video: {} frames at {} Hz; LED drive filter rise {} ms, fall {} ms; mean LED change per "
                                       "frame {:.4g} shown vs {:.4g} unfiltered.",
-                                      content.frames.size(), d.temporal.frame_rate_hz, d.temporal.rise_ms, d.temporal.fall_ms,
-                                      r.metrics["led_change_mean"].get<double>(), r.metrics["led_change_unfiltered_mean"].get<double>()));
-    section.data()["method"] = r.params;
-    section.data()["metrics"] = r.metrics;
-    section.data()["backlight_grid_accuracy"] = accuracy;
+                                      content.frame_count(), d.temporal.frame_rate_hz, d.temporal.rise_ms, d.temporal.fall_ms,
+                                      front.metrics["led_change_mean"].get<double>(),
+                                      front.metrics["led_change_unfiltered_mean"].get<double>()));
+    data["method"] = front.details["params"];
+    data["metrics"] = front.metrics;
+    data["backlight_grid_accuracy"] = accuracy;
 }
 
-// The demo display: SIM2 HDR47-like (2202 LEDs in 37 hex rows of 60/59, 4250 cd/m²,
-// leakage 0.005) on a panel of the given size.
 HdrDisplay demo_display(int width, int height) {
     const std::string json = fmt::format(R"J({{"type": "hdr", "name": "SIM2 HDR47-like (demo)",
         "lcd": {{"width": {}, "height": {}, "bits": 8, "leakage": 0.005}},
@@ -430,64 +548,19 @@ HdrDisplay demo_display(int width, int height) {
     return parse_display(c.root());
 }
 
-void demo(DemoContext& ctx) {
-    const int w = ctx.quick ? 240 : 960, h = ctx.quick ? 135 : 540;
-    const DualModulation dm(demo_display(w, h));
+std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
+    const int w = quick ? 240 : 960, h = quick ? 135 : 540;
+    std::vector<DemoCase> cases;
     for (const std::string& scene : scene_names()) {
-        ReportSection& section = ctx.report.add_section("HDR dual modulation: built-in " + scene + " scene");
-        section.paragraph(display_text(dm));
-        if (scene == scene_names().front()) describe_metrics(section);
-        Content content = scene_content(scene, dm.display());
-        const Json mapping = map_content(content, dm.display());
-        if (mapping["applied"].get<bool>())
-            section.paragraph(fmt::format("The scene (up to {:.0f} cd/m²) is mapped into the display's range by {} first.",
-                                          mapping["content_max_nits"].get<double>(), mapping["operator"].get<std::string>()));
-        const auto results = compare_all(dm, content, ctx.output.root(), "hdr/" + scene, !ctx.quick, section, ctx.progress);
-        double best_psnr = -1;
-        std::string best;
-        for (const auto& r : results)
-            if (!r.metrics["pu21_psnr"].is_null() && r.metrics["pu21_psnr"].get<double>() > best_psnr)
-                best_psnr = r.metrics["pu21_psnr"].get<double>(), best = r.method;
-        section.paragraph(fmt::format("Highest PU21-PSNR on this content: {} ({:.2f} dB).", best, best_psnr));
+        DemoCase c;
+        c.title = "HDR dual modulation: built-in " + scene + " scene";
+        c.subdir = "hdr/" + scene;
+        c.params.display = demo_display(w, h);
+        c.params.scene = scene;
+        c.content = load(ContentRequest{}, c.params);
+        cases.push_back(std::move(c));
     }
-}
-
-void register_family() {
-    FamilyInfo info;
-    info.type = "hdr";
-    info.summary = "dual-modulation HDR display: LED backlight x LCD (Seetzen 2004, Zerman 2016, baselines)";
-    info.input = "HDR image (EXR/HDR in cd/m²; PNG/TIFF are display-encoded), folder or frame pattern; "
-                 "default: a built-in scene (--scene)";
-    info.display = "display description (JSON, \"type\": \"hdr\"), required";
-    info.methods = {{"seetzen2004", "Seetzen et al. 2004: sqrt target, low-passed, LEDs refined against the PSFs"},
-                    {"zerman2016", "Zerman et al. 2016: dilated target, LED refinement in PU21 space (default)"},
-                    {"global_dimming", "one backlight level for the whole frame"},
-                    {"full_backlight", "every LED at full drive (a plain LCD)"}};
-    info.flags = {{"--scene", "Built-in content when no INPUT is given: " + join_names(scene_names())},
-                  {"--content-nits", "PNG etc.: peak cd/m² of the SDR display they were graded on; EXR: cd/m² per unit"},
-                  {"--no-flip", "Skip HDR-FLIP, the slowest metric (as --eval fast)", "", false}};
-    info.eval_none = false;
-    FamilyRegistry::instance().add(
-        {info,
-         [](const RunContext& ctx) {
-             const Json& x = ctx.request.extras;
-             RunOptions o;
-             o.method = ctx.request.method;
-             o.compare_all = ctx.request.compare_all;
-             if (x.contains("scene")) o.scene = x["scene"].get<std::string>();
-             if (x.contains("content_nits")) {
-                 const std::string text = x["content_nits"].get<std::string>();
-                 char* end = nullptr;
-                 const double v = std::strtod(text.c_str(), &end);
-                 if (end == text.c_str() || *end || !(v > 0) || !std::isfinite(v))
-                     throw_user_error("", "--content-nits", "a positive number of cd/m²", text, "bad luminance");
-                 o.content_nits = v;
-             }
-             o.content = ctx.request.content.options;
-             o.hdr_flip = ctx.request.eval == EvalMode::full && !x.contains("no_flip");
-             run(ctx.display, ctx.request.content.path, o, ctx.output, ctx.report, ctx.progress);
-         },
-         [](DemoContext& ctx) { demo(ctx); }});
+    return cases;
 }
 
 }  // namespace compdisp::hdr

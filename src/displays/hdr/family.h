@@ -1,48 +1,117 @@
-// The `hdr` display family: entry points used by the CLI and the registry.
+// The `hdr` display family: a dual-modulation display, an LCD in front of a
+// locally dimmed LED backlight (docs/hdr.md), on the family contract
+// (framework/family.h). The kernels live in dual_modulation.h, the metrics in
+// evaluate.h; this file only says what the four verbs are.
 #pragma once
 
-#include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
-#include "core/config.h"
 #include "core/content_options.h"
+#include "core/config.h"
 #include "core/image.h"
-#include "core/output_dir.h"
-#include "core/progress.h"
-#include "report/report.h"
-
-namespace compdisp {
-struct DemoContext;
-}
+#include "displays/hdr/dual_modulation.h"
+#include "displays/hdr/params.h"
+#include "framework/family.h"
 
 namespace compdisp::hdr {
-
-struct HdrDisplay;
-
-// Command-line overrides and choices.
-struct RunOptions {
-    std::optional<std::string> method;
-    std::string scene = "sunlit";            // built-in content when no file is given: sunlit | night
-    std::optional<double> content_nits;      // PNG etc.: peak of the SDR display they are shown on; EXR: cd/m² per unit
-    ContentOptions content;                  // --encoding, --fit, --negative (core/content_options.h)
-    bool compare_all = false;                // every method on the same content
-    bool hdr_flip = true;                    // HDR-FLIP is the slowest metric
-};
 
 std::vector<std::string> scene_names();
 // A built-in scene at the panel's resolution, cd/m².
 Image builtin_scene(const std::string& name, int width, int height);
 
-// Reads the display description, loads the content (an image, folder or frame
-// pattern in cd/m²; a built-in scene when none), runs, fills the output
-// directory and the report.
-void run(const Config& display_file, const std::optional<std::filesystem::path>& content, const RunOptions& options,
-         OutputDir& out, Report& report, const ProgressCallback& progress);
+// A run's description: the display, and how to read the content (its "content"
+// object: "scene", the built-in content without INPUT; "nits", for PNG etc. the
+// peak of the SDR display they are shown on, for EXR cd/m² per unit).
+struct HdrJob {
+    HdrDisplay display;
+    std::string scene = "sunlit";       // /content/scene (--scene)
+    std::optional<double> content_nits; // /content/nits (--content-nits)
+};
+HdrJob parse_job(const ConfigNode& root);
 
-// The demo section: both built-in scenes on a SIM2-like display, every method compared.
-void demo(DemoContext& ctx);
+struct Family {
+    using Params = HdrJob;
+    struct Content {
+        std::string label;
+        // cd/m², 1 or 3 channels, panel size; one or more frames (a sequence is
+        // one content: generate runs the temporal LED filter across its frames).
+        // Shared so that the signals can keep the target for its preview.
+        std::shared_ptr<const std::vector<Image>> frames;
+        HdrCleanReport clean;  // negatives clamped over all frames
+        Json mapping;          // what the content mapping into the display's range did
+        const Image& frame(std::size_t f) const { return (*frames)[f]; }
+        std::size_t frame_count() const { return frames ? frames->size() : 0; }
+    };
+    // One frame of signals. `drive`/`codes` of `leds` and `fused.lcd` are what the
+    // hardware is driven with. The LCD compensation and the forward model are one
+    // fused, vectorized pass over the frame (DualModulation::compensate_into, the
+    // hot path of bench_hdr): computing the codes alone and simulating them again
+    // (DualModulation::simulate, which gives the same bits) would read the frame
+    // twice. So generate keeps that pass, and `fused.perceived`,
+    // `fused.backlight_grid` and `fused.stats` are only a cache of the simulation
+    // of these signals, which simulate() returns (it does no work) and nothing
+    // else reads.
+    struct SignalFrame {
+        LedFrame leds;                    // after the temporal filter, power cap and quantization
+        std::vector<float> unfiltered;    // the solve's drive values before the temporal filter
+        FrameResult fused;                // lcd: the LCD codes; the rest: the simulation cache
+    };
+    struct Signals {
+        std::shared_ptr<const DualModulation> model;
+        std::shared_ptr<const std::vector<SignalFrame>> frames;
+        std::shared_ptr<const std::vector<Image>> target;  // the content, for the target preview
+        double solve_ms = 0, compensate_ms = 0;             // totals over the frames
+        int iterations = 0;                                  // solver iterations, total
+        const SignalFrame& frame(std::size_t f) const { return (*frames)[f]; }
+        std::size_t frame_count() const { return frames->size(); }
+    };
+    // Per frame: luminance (cd/m², reflected ambient light included), the
+    // backlight on the simulation grid and the LCD's clipping counts, shared
+    // with the signals they simulate; and the generation's timing, reported
+    // among the metrics.
+    struct Perceived {
+        std::shared_ptr<const DualModulation> model;
+        std::shared_ptr<const std::vector<SignalFrame>> frames;
+        double solve_ms = 0, compensate_ms = 0;
+        int iterations = 0;
+        const Image& luminance(std::size_t f) const { return (*frames)[f].fused.perceived; }
+        std::size_t frame_count() const { return frames->size(); }
+    };
+    using DemoCase = DemoCaseOf<Params, Content>;
 
-void register_family();
+    static const FamilyInfo& info();
+    static Params parse(const ConfigNode& root) { return parse_job(root); }
+    static void set_method(Params& p, const std::string& method);
+    static std::string label(const Params& p) { return method_name(p.display.method.method); }
+    static std::vector<Params> comparison(const Params& p);
+    static void validate(const Params& p);
+    // An image, folder or frame pattern in cd/m² (display-encoded files through
+    // "nits"), or the built-in scene; checked, fitted to the panel, then mapped
+    // into the display's range (the description's "content_mapping").
+    static Content load(const ContentRequest& request, const Params& p);
+
+    // Per frame: the LED solve, the temporal filter (from the second frame on),
+    // the power cap and quantization, the LCD compensation.
+    static Signals generate(const Content& content, const Params& p);
+    // B(x) (leak + (1 - leak) r(LCD code)) + reflected ambient light, per frame.
+    static Perceived simulate(const Signals& s, const Params& p);
+    // Means over the frames of PU21-PSNR/SSIM, HDR-FLIP (full only: --eval fast
+    // skips it, and the key is absent), clipping, halo and power; the method's
+    // contrast; for sequences the per-frame metrics and the LED changes.
+    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
+
+    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
+    static Json details(const Signals& s, const Params& p);
+    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
+    // Both built-in scenes on a SIM2-like display, every method compared.
+    static std::vector<DemoCase> demo_cases(bool quick);
+};
+
+// The demo display: SIM2 HDR47-like (2202 LEDs in 37 hex rows of 60/59, 4250
+// cd/m², leakage 0.005) on a panel of the given size.
+HdrDisplay demo_display(int width, int height);
 
 }  // namespace compdisp::hdr
