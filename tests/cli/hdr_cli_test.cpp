@@ -3,6 +3,7 @@
 // the examples, and every bad input the issue names.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 

@@ -200,11 +200,6 @@ std::string display_text(const DualModulation& dm) {
         d.viewing.pixels_per_degree, d.viewing.ambient_lux);
 }
 
-std::string contrast_text(double c) {
-    if (!std::isfinite(c)) return "inf";
-    return fmt::format("{}:1", format_number(c, 3));
-}
-
 void describe_metrics(ReportSection& section) {
     section.paragraph(
         "Metrics against the target in absolute luminance: PU21-PSNR and PU21-SSIM (peak 256 PU), HDR-FLIP (mean of the "
@@ -214,18 +209,6 @@ void describe_metrics(ReportSection& section) {
         "content above the display's peak (left unmapped: content mapping is a separate step), halo energy (light added "
         "to the dark surround of bright features, relative to their light) and its mean PU21 excess, and electrical "
         "power. 'inf' marks a black of 0 cd/m² (LEDs fully off, no ambient light).");
-}
-
-std::string frame_name(const std::string& stem, std::size_t f, std::size_t frames, const std::string& ext) {
-    return frames == 1 ? stem + ext : fmt::format("{}_{:05}{}", stem, f, ext);
-}
-
-CodeImage upscale_nearest(const CodeImage& c, int factor) {
-    CodeImage o(c.width() * factor, c.height() * factor, c.channels(), c.bits());
-    for (int y = 0; y < o.height(); ++y)
-        for (int x = 0; x < o.width(); ++x)
-            for (int k = 0; k < c.channels(); ++k) o.at(x, y, k) = c.at(x / factor, y / factor, k);
-    return o;
 }
 
 MethodParams with_method(const MethodParams& base, Method m) {
