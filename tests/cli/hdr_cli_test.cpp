@@ -143,7 +143,8 @@ TEST(HdrCli, EvalNoneWritesSignalsOnlyAndSceneIsAContentField) {
     const CodeImage a = read_codes(dir / "set" / "signals" / "led.png"), b = read_codes(dir / "none" / "signals" / "led.png");
     ASSERT_EQ(a.value_count(), b.value_count());
     EXPECT_TRUE(std::equal(a.data(), a.data() + a.value_count(), b.data()));
-    const auto& m = report(dir / "set")["sections"][0]["data"];
+    const auto set_doc = report(dir / "set");
+    const auto& m = set_doc["sections"][0]["data"];
     EXPECT_EQ(m["eval"], "fast");
     EXPECT_FALSE(m["metrics"].contains("hdr_flip"));
     EXPECT_TRUE(m["metrics"].contains("pu21_psnr"));
