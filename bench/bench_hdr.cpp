@@ -118,6 +118,24 @@ void BM_Compensate(benchmark::State& state) {
 }
 BENCHMARK(BM_Compensate)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
+// The forward model alone from the LED and LCD codes (DualModulation::simulate):
+// what a generate/simulate split of the fused pass would add per frame (the
+// hdr family's generate keeps the fused pass; docs/hdr.md).
+void BM_SimulateFromCodes(benchmark::State& state) {
+    const DualModulation& dm = model();
+    const Image& target = frame(int(state.range(0)));
+    MethodParams m;
+    LedFrame leds = dm.solve(target, m);
+    dm.finalize(leds);
+    const FrameResult r = dm.compensate(target, leds);
+    for (auto _ : state) {
+        Image shown = dm.simulate(leds, r.lcd);
+        benchmark::DoNotOptimize(shown.data());
+    }
+    state.SetLabel(state.range(0) == 1 ? "grey" : "rgb");
+}
+BENCHMARK(BM_SimulateFromCodes)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
 }  // namespace
 
 BENCHMARK_MAIN();

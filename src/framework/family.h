@@ -146,6 +146,7 @@ struct DemoCaseOf {
     Params params;
     Content content;
     bool compare_all = true;
+    EvalMode eval = EvalMode::full;  // how much the demo evaluates (fast: e.g. the quick demo skips the slowest metrics)
 };
 
 template <class F>

@@ -122,7 +122,7 @@ void run_family_demo(DemoContext& ctx) {
     for (auto& c : F::demo_cases(ctx.quick)) {
         ReportSection& section = ctx.report.add_section(c.title);
         const RunSummary summary = run_methods<F>(variants_to_run<F>(c.params, c.compare_all), c.content,
-                                                  EvalMode::full, c.compare_all, ctx.output.root(), c.subdir,
+                                                  c.eval, c.compare_all, ctx.output.root(), c.subdir,
                                                   ctx.progress);
         F::report(c.params, c.content, summary, section);
     }

@@ -129,6 +129,7 @@ TEST(HdrFamily, ContentOptionsMethodsAndDemo) {
     EXPECT_EQ(cases[1].params.scene, "night");
     EXPECT_EQ(cases[0].content.frame(0).width(), 240);
     EXPECT_TRUE(cases[0].compare_all);
+    EXPECT_EQ(cases[0].eval, EvalMode::fast);  // the quick demo skips HDR-FLIP
 }
 
 }  // namespace

@@ -541,6 +541,7 @@ std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
         c.params.display = demo_display(w, h);
         c.params.scene = scene;
         c.content = load(ContentRequest{}, c.params);
+        c.eval = quick ? EvalMode::fast : EvalMode::full;  // the quick demo skips HDR-FLIP, as it always did
         cases.push_back(std::move(c));
     }
     return cases;

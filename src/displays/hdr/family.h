@@ -106,7 +106,8 @@ struct Family {
     static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
     static Json details(const Signals& s, const Params& p);
     static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    // Both built-in scenes on a SIM2-like display, every method compared.
+    // Both built-in scenes on a SIM2-like display, every method compared
+    // (quick: 240x135, --eval fast).
     static std::vector<DemoCase> demo_cases(bool quick);
 };
 
