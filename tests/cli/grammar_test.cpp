@@ -25,7 +25,7 @@ const std::vector<FamilyCase>& families() {
     static const std::vector<FamilyCase> cases = {
         {"bitdepth", "", "/panel/bits=40", "(--set /panel/bits): /panel/bits: value out of range", true},
         {"hdr", kExamples + "hdr/sim2_hdr47.json", "/lcd/bits=0", "(--set /lcd/bits): /lcd/bits: value out of range",
-         false},
+         true},
         {"tonemap", "", "/display/bits=17", "(--set /display/bits): /display/bits: value out of range", true},
         {"lightfield", "", "/method=\"holographic\"", "/method: unknown light field display method", false},
         {"multiplanar", kExamples + "multiplanar/cube.json", "/panel_bits=0",
