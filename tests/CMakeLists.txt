@@ -45,7 +45,7 @@ compdisp_test(tonemap_tests SOURCES tonemap/operators_test.cpp tonemap/display_a
 target_include_directories(tonemap_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(solvers_tests SOURCES solvers/solvers_test.cpp LIBS compdisp::lightfield compdisp::solvers)
-compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp LIBS compdisp::lightfield)
+compdisp_test(lightfield_tests SOURCES lightfield/lightfield_test.cpp lightfield/family_test.cpp LIBS compdisp::lightfield)
 target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(render_tests SOURCES render/camera_test.cpp render/raycaster_test.cpp render/gl_test.cpp

@@ -86,10 +86,7 @@ RunRequest to_request(const RequestArgs& a, const std::string& command, const Fa
     }
     for (const auto& [flag, on] : a.switches)
         if (*on) r.extras[flag.key()] = true;
-    if (!a.method.empty()) {
-        r.method = find_method(info, a.method, "", "-m/--method").name;
-        if (!info.method_path.empty()) r.set.push_back(info.method_path + "=\"" + *r.method + "\"");
-    }
+    if (!a.method.empty()) r.method = find_method(info, a.method, "", "-m/--method").name;
     r.set.insert(r.set.end(), a.set.begin(), a.set.end());
     r.compare_all = a.compare_all;
     r.eval = parse_eval_mode(a.eval);

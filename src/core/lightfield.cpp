@@ -7,6 +7,7 @@
 
 #include "core/config.h"
 #include "core/image_io.h"
+#include "core/parallel.h"
 #include "core/sequence.h"
 
 namespace compdisp {
@@ -42,19 +43,24 @@ std::optional<std::pair<int, int>> parse_view_name(const std::string& filename) 
 namespace {
 LightField assemble(const std::map<std::pair<int, int>, fs::path>& files, int rows, int cols,
                     const LightFieldGeometry& geometry, const std::string& source, const ReadOptions& read) {
-    std::vector<Image> views;
-    views.reserve(std::size_t(rows) * cols);
-    fs::path first;
+    std::vector<fs::path> paths;
+    paths.reserve(std::size_t(rows) * cols);
     for (int r = 0; r < rows; ++r)
         for (int c = 0; c < cols; ++c) {
             auto it = files.find({r, c});
             if (it == files.end())
                 throw_user_error(source, fmt::format("view ({}, {})", r, c),
                                  fmt::format("a full {}x{} grid of views", rows, cols), "missing", "view is missing");
-            views.push_back(read_image(it->second, nullptr, read));
-            if (views.size() == 1) first = it->second;
-            else require_same_shape(views.front(), views.back(), first.string(), it->second.string());
+            paths.push_back(it->second);
         }
+    // Decoding dominates loading (a 7x7 grid of 512x384 EXRs: ~1.8 s serially),
+    // so the views are read in parallel; the first failure is rethrown and the
+    // shapes are checked afterwards, in grid order.
+    std::vector<Image> views(paths.size());
+    parallel_for(0, std::int64_t(paths.size()),
+                 [&](std::int64_t i) { views[std::size_t(i)] = read_image(paths[std::size_t(i)], nullptr, read); });
+    for (std::size_t i = 1; i < views.size(); ++i)
+        require_same_shape(views.front(), views[i], paths.front().string(), paths[i].string());
     return LightField(rows, cols, std::move(views), geometry);
 }
 }  // namespace

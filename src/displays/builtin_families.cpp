@@ -17,7 +17,7 @@ void register_builtin_families() {
     bitdepth::register_family();
     hdr::register_family();
     register_family<tonemap::Family>();
-    lightfield::register_family();
+    register_family<lightfield::Family>();
     multiplanar::register_family();
     curved::register_family();
 }

@@ -66,7 +66,6 @@ struct FamilyInfo {
     std::vector<std::string> presets;  // named built-in displays, if any (`compdisp list presets`)
     std::vector<FamilyFlag> flags;     // the family's own flags (shorthands and extras)
     bool eval_none = true;             // supports --eval none (signals only)
-    std::string method_path;           // families not yet on the contract: where -m goes ("/method")
 };
 
 // A label as a file or folder name: "reinhard (extended)" -> "reinhard_extended".

@@ -27,7 +27,7 @@ const std::vector<FamilyCase>& families() {
         {"hdr", kExamples + "hdr/sim2_hdr47.json", "/lcd/bits=0", "(--set /lcd/bits): /lcd/bits: value out of range",
          false},
         {"tonemap", "", "/display/bits=17", "(--set /display/bits): /display/bits: value out of range", true},
-        {"lightfield", "", "/method=\"holographic\"", "/method: unknown light field display method", false},
+        {"lightfield", "", "/method=\"holographic\"", "/method: unknown light field display method", true},
         {"multiplanar", kExamples + "multiplanar/cube.json", "/panel_bits=0",
          "(--set /panel_bits): /panel_bits: value out of range", false},
         {"curved", kExamples + "curved/sphere_outside.json", "/surface/radius=-1",

@@ -263,3 +263,57 @@ TEST(LightfieldCli, DirectionalBacklightCellsLargerThanTheLayers) {
     expect_bad("lightfield " + (dir / "lf").string() + " --display " + (dir / "hr.json").string(), dir / "o",
                {"hr.json", "/backlight/type", "tensor display mode"});
 }
+
+// --eval none: the layer patterns only (no simulation, no views, no metrics),
+// and a report with what the solve did.
+TEST(LightfieldCli, EvalNoneWritesTheLayersOnly) {
+    const auto dir = fresh_temp_dir();
+    const auto lf = small_lightfield(dir);
+    const auto out = dir / "none";
+    const Result r = run("lightfield " + lf.string() + " -d " + kExamples + "layered3d.json --eval none -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    for (int k = 0; k < 5; ++k) EXPECT_TRUE(fs::exists(out / "signals" / fmt::format("layer{}_frame0.png", k)));
+    EXPECT_TRUE(fs::is_empty(out / "perceived"));
+    const auto doc = report(out);
+    const auto& data = doc["sections"][0]["data"];
+    EXPECT_EQ(data["eval"], "none");
+    EXPECT_FALSE(data.contains("metrics"));
+    EXPECT_FALSE(data.contains("dof_curve"));  // extra solves: --eval full only
+    EXPECT_EQ(data["iterations"], 15);
+    EXPECT_EQ(data["signals"].size(), 5u);
+    EXPECT_GT(data["memory"]["solver_buffers_bytes"].get<double>(), 0.0);
+    EXPECT_EQ(data["timing_ms"]["layered3d"]["simulate"], 0.0);
+}
+
+// -m swaps the method for its defaults on the description's panel; fast skips FLIP.
+TEST(LightfieldCli, MethodFlagAndFastEval) {
+    const auto dir = fresh_temp_dir();
+    const auto lf = small_lightfield(dir);
+    const Result r = run("lightfield " + lf.string() + " -d " + kExamples + "layered3d.json -m hr3d --eval fast -o " +
+                         (dir / "m").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(fs::exists(dir / "m" / "signals" / "layer1_frame2.png"));  // 2 layers x 3 frames
+    EXPECT_FALSE(fs::exists(dir / "m" / "signals" / "layer2_frame0.png"));
+    const auto doc = report(dir / "m");
+    const auto& m = doc["sections"][0]["data"]["metrics"];
+    EXPECT_TRUE(m.contains("psnr"));
+    EXPECT_FALSE(m.contains("flip_central"));
+    EXPECT_EQ(doc["sections"][0]["data"]["display"]["method"], "hr3d");
+}
+
+// layers.pad_px: layer PNGs of the padded size, every ray of every view scored.
+TEST(LightfieldCli, PaddedLayers) {
+    const auto dir = fresh_temp_dir();
+    const auto lf = small_lightfield(dir);
+    write_bytes(dir / "pad.json", R"({"type": "lightfield", "layers": {"count": 3, "pitch_mm": 0.5, "pad_px": 4}})");
+    const Result r = run("lightfield " + lf.string() + " -d " + (dir / "pad.json").string() + " -o " + (dir / "p").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const CodeImage codes = read_codes(dir / "p" / "signals" / "layer0_frame0.png");
+    EXPECT_EQ(codes.width(), 48);
+    EXPECT_EQ(codes.height(), 38);
+    EXPECT_EQ(probe_image(dir / "p" / "perceived" / "view_00_00.png").width, 40);
+    write_bytes(dir / "pad_barrier.json",
+                R"({"type": "lightfield", "method": "parallax_barrier", "layers": {"pitch_mm": 0.5, "pad_px": 2}})");
+    expect_bad("lightfield " + lf.string() + " -d " + (dir / "pad_barrier.json").string(), dir / "o",
+               {"pad_barrier.json", "/layers/pad_px"});
+}

@@ -136,13 +136,14 @@ std::vector<ViewDirection> RayGeometry::grid_views(int rows, int cols, double fo
 }
 
 RayGeometry::RayGeometry(int width, int height, double pitch_mm, std::vector<ViewDirection> views,
-                         std::vector<double> depths_mm)
-    : width_(width), height_(height), pitch_(pitch_mm), views_(std::move(views)), depths_(std::move(depths_mm)) {
-    CD_ASSERT(width > 0 && height > 0 && pitch_mm > 0 && !views_.empty(), "ray geometry {}x{} pitch {}", width, height,
-              pitch_mm);
+                         std::vector<double> depths_mm, int pad)
+    : width_(width), height_(height), pitch_(pitch_mm), pad_(pad), views_(std::move(views)), depths_(std::move(depths_mm)) {
+    CD_ASSERT(width > 0 && height > 0 && pitch_mm > 0 && !views_.empty() && pad >= 0 && 2 * pad < width &&
+                  2 * pad < height,
+              "ray geometry {}x{} pitch {} pad {}", width, height, pitch_mm, pad);
     const int K = layer_count();
     for (int v = 0; v < view_count(); ++v) {
-        int x0 = 0, x1 = width_, y0 = 0, y1 = height_;
+        int x0 = pad_, x1 = width_ - pad_, y0 = pad_, y1 = height_ - pad_;
         for (int k = 0; k < K; ++k) {
             const Shift s = make_shift(offset_x(v, k), offset_y(v, k));
             shifts_.push_back(s);

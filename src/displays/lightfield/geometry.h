@@ -51,8 +51,12 @@ class RayGeometry {
 public:
     RayGeometry() = default;
     // Views: any list of directions; layers at depths_mm; pixels of pitch_mm.
+    // `pad`: the layers extend `pad` pixels beyond the views on every side, so
+    // only the rays of [pad, width - pad) x [pad, height - pad) exist (the
+    // display's layers are width x height, its views (width - 2 pad) x
+    // (height - 2 pad)); border rays of oblique views then still hit the layers.
     RayGeometry(int width, int height, double pitch_mm, std::vector<ViewDirection> views,
-                std::vector<double> depths_mm);
+                std::vector<double> depths_mm, int pad = 0);
     // The views of a rows x cols grid evenly spaced over the field of view
     // (tan θ from -tan(fov/2) to +tan(fov/2), row-major, row 0 on top).
     static std::vector<ViewDirection> grid_views(int rows, int cols, double fov_x_deg, double fov_y_deg);
@@ -70,14 +74,17 @@ public:
     // Offset in layer pixels of the sample of layer k in view v.
     double offset_x(int v, int k) const { return depths_[k] * views_[v].vx / pitch_; }
     double offset_y(int v, int k) const { return depths_[k] * views_[v].vy / pitch_; }
-    // The rays of view v whose bilinear taps lie inside every layer.
+    // The rays of view v whose bilinear taps lie inside every layer (and
+    // inside the views' window when padded).
     const Rect& valid(int v) const { return valid_[v]; }
     // Number of valid rays over all views.
     std::size_t valid_rays() const;
+    int pad() const { return pad_; }
 
 private:
     int width_ = 0, height_ = 0;
     double pitch_ = 1;
+    int pad_ = 0;
     std::vector<ViewDirection> views_;
     std::vector<double> depths_;
     std::vector<Shift> shifts_;

@@ -55,24 +55,31 @@ double mapped_psnr(const RayGeometry& g, std::span<const float> x, std::span<con
 
 }  // namespace
 
+int layer_width(const LightFieldDisplay& d, int width) { return width + 2 * d.pad_px; }
+int layer_height(const LightFieldDisplay& d, int height) { return height + 2 * d.pad_px; }
+
 RayGeometry make_geometry(const LightFieldDisplay& d, int width, int height, int rows, int cols) {
-    return RayGeometry(width, height, d.pitch_mm, RayGeometry::grid_views(rows, cols, d.fov_x_deg, d.fov_y_deg),
-                       d.depths_mm);
+    return RayGeometry(layer_width(d, width), layer_height(d, height), d.pitch_mm,
+                       RayGeometry::grid_views(rows, cols, d.fov_x_deg, d.fov_y_deg), d.depths_mm, d.pad_px);
 }
 
-std::vector<float> channel_planes(const LightField& lf, int c) {
-    const std::size_t plane = std::size_t(lf.width()) * lf.height();
-    std::vector<float> out(plane * lf.view_count());
+std::vector<float> channel_planes(const LightField& lf, int c, int pad) {
+    const int W = lf.width(), H = lf.height(), PW = W + 2 * pad, PH = H + 2 * pad;
+    const std::size_t plane = std::size_t(PW) * PH;
+    std::vector<float> out(plane * lf.view_count(), 0.0f);
     const int C = lf.channels();
     const int cc = std::min(c, C - 1);
     parallel_for(0, lf.view_count(), [&](std::int64_t v) {
         const Image& img = lf.views()[std::size_t(v)];
         const bool srgb = img.encoding() == Encoding::srgb;
         const float* src = img.data();
-        float* dst = out.data() + std::size_t(v) * plane;
-        for (std::size_t p = 0; p < plane; ++p) {
-            const float x = src[p * C + cc];
-            dst[p] = std::clamp(srgb ? srgb_to_linear(x) : x, 0.0f, 1.0f);
+        for (int j = 0; j < H; ++j) {
+            float* dst = out.data() + std::size_t(v) * plane + std::size_t(j + pad) * PW + pad;
+            const float* row = src + std::size_t(j) * W * C;
+            for (int i = 0; i < W; ++i) {
+                const float x = row[std::size_t(i) * C + cc];
+                dst[i] = std::clamp(srgb ? srgb_to_linear(x) : x, 0.0f, 1.0f);
+            }
         }
     });
     return out;
@@ -317,8 +324,9 @@ Solution generate(const LightFieldDisplay& d, const LightField& lf, const Progre
         lenslet(d, lf, s);
     } else {
         s.brightness = d.solver.brightness;
+        s.history_linear = d.solver.track_psnr || d.method == Method::hr3d || d.method == Method::tensor;
         const RayGeometry g = make_geometry(d, lf.width(), lf.height(), lf.rows(), lf.cols());
-        const int C = lf.channels(), W = lf.width(), H = lf.height();
+        const int C = lf.channels(), W = g.width(), H = g.height();
         const int planes_per_channel = d.frames * d.layer_count();
         s.values.assign(std::size_t(planes_per_channel), Image(W, H, C));
         if (d.directional_backlight) {
@@ -330,7 +338,7 @@ Solution generate(const LightFieldDisplay& d, const LightField& lf, const Progre
         std::vector<std::string> statuses;
         SolveWorkspace workspace;
         for (int c = 0; c < C; ++c) {
-            const auto target = channel_planes(lf, c);
+            const auto target = channel_planes(lf, c, d.pad_px);
             const std::string stage = fmt::format("{} channel {}/{}", method_name(d.method), c + 1, C);
             ChannelResult r = solve_channel(d, g, target, progress, stage, &workspace);
             for (int p = 0; p < planes_per_channel; ++p) {
@@ -388,10 +396,16 @@ Rendered simulate(const LightFieldDisplay& d, const Solution& s, int width, int 
         }
         return out;
     }
-    const RayGeometry g(width, height, d.pitch_mm, directions, d.depths_mm);
+    // Padded layers: render on the layers' grid, rays in the views' window, then crop.
+    const int pad = (s.quantized.front().width() - width) / 2;
+    CD_ASSERT(pad >= 0 && s.quantized.front().width() == width + 2 * pad &&
+                  s.quantized.front().height() == height + 2 * pad,
+              "simulate: layers {}x{} for views {}x{}", s.quantized.front().width(), s.quantized.front().height(), width,
+              height);
+    const RayGeometry g(width + 2 * pad, height + 2 * pad, d.pitch_mm, directions, d.depths_mm, pad);
     std::unique_ptr<BacklightGeometry> bg;
     if (!s.backlight_quantized.empty())
-        bg = std::make_unique<BacklightGeometry>(g, backlight_layout(d, width, height));
+        bg = std::make_unique<BacklightGeometry>(g, backlight_layout(d, g.width(), g.height()));
     const int K = s.layers, M = int(s.quantized.size()) / K;
     const bool polar = d.method == Method::polarization;
     for (std::size_t v = 0; v < directions.size(); ++v) out.views.emplace_back(width, height, C);
@@ -415,11 +429,19 @@ Rendered simulate(const LightFieldDisplay& d, const Solution& s, int width, int 
         for (const auto& p : bl_planes) bl_frames.push_back(p.data());
         const auto views = render_views(g, frames, polar ? Combine::sin2_of_sum : Combine::product,
                                         bl_frames.empty() ? nullptr : bg.get(), bl_frames);
+        const int GW = g.width();
         for (std::size_t v = 0; v < directions.size(); ++v)
-            for (std::size_t i = 0; i < g.plane_size(); ++i)
-                out.views[v].data()[i * C + c] = views[v * g.plane_size() + i];
+            for (int j = 0; j < height; ++j) {
+                const float* src = views.data() + v * g.plane_size() + std::size_t(j + pad) * GW + pad;
+                float* dst = out.views[v].data() + std::size_t(j) * width * C + c;
+                for (int i = 0; i < width; ++i) dst[std::size_t(i) * C] = src[i];
+            }
     }
-    for (int v = 0; v < g.view_count(); ++v) out.valid.push_back(g.valid(v));
+    for (int v = 0; v < g.view_count(); ++v) {
+        Rect r = g.valid(v);
+        if (r.width > 0 && r.height > 0) r.x -= pad, r.y -= pad;
+        out.valid.push_back(r);
+    }
     return out;
 }
 

@@ -18,12 +18,18 @@
 
 namespace compdisp::lightfield {
 
-// The ray geometry of display d for light field lf (its grid of views, the
-// display's field of view and layer depths).
+// The ray geometry of display d for a light field of rows x cols views of
+// width x height pixels (the display's field of view and layer depths): layers
+// of (width + 2 pad_px) x (height + 2 pad_px), rays in the views' window.
 RayGeometry make_geometry(const LightFieldDisplay& d, int width, int height, int rows, int cols);
+// The layers' size of d for views of width x height (the views plus pad_px per side).
+int layer_width(const LightFieldDisplay& d, int width);
+int layer_height(const LightFieldDisplay& d, int height);
 
-// Channel c of every view as linear light, view-major planes.
-std::vector<float> channel_planes(const LightField& lf, int c);
+// Channel c of every view as linear light, view-major planes; with pad > 0
+// each plane is (W + 2 pad) x (H + 2 pad) with the view at (pad, pad) and 0
+// around it (rays that do not exist, outside every valid rect).
+std::vector<float> channel_planes(const LightField& lf, int c, int pad = 0);
 
 struct ChannelResult {
     std::vector<std::vector<float>> layers;  // [m * K + k]: planes in [0, 1] (transmittance, or angle / (π/2))
@@ -61,6 +67,9 @@ struct Solution {
     std::vector<CodeImage> backlight_codes;
     int backlight_tiles = 0, backlight_cells_x = 0, backlight_cells_y = 0;  // its layout: n x n tiles of cells
     std::vector<double> psnr_history;  // over channels, per iteration
+    // psnr_history is linear-light PSNR (track_psnr, or NTF) rather than the
+    // solver's residual PSNR in its own domain (log transmittance, angle).
+    bool history_linear = true;
     int iterations = 0;
     std::string status;
     double solve_seconds = 0;
@@ -76,7 +85,8 @@ BacklightLayout backlight_layout(const LightFieldDisplay& d, int width, int heig
 void quantize_solution(const LightFieldDisplay& d, Solution& s);
 
 // What the display shows in the given directions: one linear image per
-// direction, and the rays of each image that the display covers (1/0).
+// direction (width x height, the views' size: padded layers are cropped), and
+// the rays of each image that the display covers (1/0).
 struct Rendered {
     std::vector<Image> views;
     std::vector<Rect> valid;

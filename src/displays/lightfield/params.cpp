@@ -56,9 +56,7 @@ LightFieldDisplay parse_display(const ConfigNode& root) {
     d.method = method_from_name(root.string("method", "layered3d"), d.source, root.path_of("method"));
 
     const ConfigNode layers = root.child("layers");
-    const int default_count = d.method == Method::hr3d || d.method == Method::parallax_barrier || d.method == Method::lenslet ? 2
-                              : d.method == Method::tensor || d.method == Method::polarization                         ? 3
-                                                                                                                       : 5;
+    const int default_count = default_layer_count(d.method);
     if (layers.has("depths_mm")) {
         d.depths_mm = layers.numbers("depths_mm", {}, 0, {-1000.0, 1000.0});
         for (std::size_t k = 1; k < d.depths_mm.size(); ++k)
@@ -83,6 +81,10 @@ LightFieldDisplay parse_display(const ConfigNode& root) {
             layers.fail("resolution", "two whole numbers [width, height]", fmt::format("[{}, {}]", r[0], r[1]), "not whole pixels");
         d.resolution = std::make_pair(int(r[0]), int(r[1]));
     }
+    d.pad_px = layers.integer("pad_px", d.pad_px, 0, 256);
+    if (d.pad_px > 0 && !is_solved(d.method))
+        layers.fail("pad_px", "0 for " + method_name(d.method) + " (padding is for the solved methods: layered3d, "
+                    "polarization, hr3d, tensor)", std::to_string(d.pad_px), "no padding for a closed-form baseline");
     d.layer_bits = layers.integer("bits", d.layer_bits, 1, 16);
     d.layer_gamma = layers.number("gamma", d.layer_gamma, {0.2, 5.0});
     const std::string type = layers.string("type", d.method == Method::polarization ? "polarization_rotating" : "attenuating",
@@ -92,8 +94,7 @@ LightFieldDisplay parse_display(const ConfigNode& root) {
                     type, fmt::format("the {} method needs {} layers", method_name(d.method),
                                       d.method == Method::polarization ? "polarization-rotating" : "attenuating"));
 
-    const int default_frames = d.method == Method::hr3d ? 3 : d.method == Method::tensor ? 3 : 1;
-    d.frames = root.integer("frames", default_frames, 1, 64);
+    d.frames = root.integer("frames", default_frame_count(d.method), 1, 64);
     if (d.frames > 1 && (d.method == Method::layered3d || d.method == Method::polarization ||
                          d.method == Method::parallax_barrier || d.method == Method::lenslet))
         root.fail("frames", "1 for " + method_name(d.method) + " (time multiplexing is hr3d's and tensor's)",
@@ -163,12 +164,22 @@ Json to_json(const LightFieldDisplay& d) {
     }
     if (d.peak_nits) j["backlight"]["peak_nits"] = *d.peak_nits;
     if (d.resolution) j["layers"]["resolution"] = {d.resolution->first, d.resolution->second};
+    if (d.pad_px > 0) j["layers"]["pad_px"] = d.pad_px;
+    if (d.solver.track_psnr) j["solver"]["track_psnr"] = true;
     if (d.method == Method::parallax_barrier || d.method == Method::lenslet) j["baseline"] = {{"views", d.barrier_views}};
     return j;
 }
 
 void validate(const LightFieldDisplay& d, const LightField& lf) {
     const std::string& f = d.source;
+    const int pw = lf.width() + 2 * d.pad_px, ph = lf.height() + 2 * d.pad_px;
+    if (d.resolution && (d.resolution->first != pw || d.resolution->second != ph))
+        throw_user_error(f, "/layers/resolution",
+                         d.pad_px > 0 ? fmt::format("[{}, {}] (the light field's views plus pad_px {} on every side)", pw, ph,
+                                                    d.pad_px)
+                                      : fmt::format("[{}, {}] (the light field's views)", pw, ph),
+                         fmt::format("[{}, {}]", d.resolution->first, d.resolution->second),
+                         "the layers must have the resolution of the light field's views");
     if (d.views && (d.views->first != lf.rows() || d.views->second != lf.cols()))
         throw_user_error(f, "/views", fmt::format("[{}, {}] (the light field's grid of views)", lf.rows(), lf.cols()),
                          fmt::format("[{}, {}]", d.views->first, d.views->second), "the display's views differ from the light field's");
@@ -201,6 +212,21 @@ void validate(const LightFieldDisplay& d, const LightField& lf) {
         throw_user_error(f, "/baseline/views", fmt::format("at most {} pixels per lens", std::min(W, H)),
                          std::to_string(d.barrier_views), "lenses larger than the panel");
 }
+
+int default_layer_count(Method m) {
+    switch (m) {
+        case Method::hr3d:
+        case Method::parallax_barrier:
+        case Method::lenslet: return 2;
+        case Method::tensor:
+        case Method::polarization: return 3;
+        default: return 5;
+    }
+}
+
+int default_frame_count(Method m) { return m == Method::hr3d || m == Method::tensor ? 3 : 1; }
+
+bool is_solved(Method m) { return m != Method::parallax_barrier && m != Method::lenslet; }
 
 LightFieldDisplay default_display(Method m, int layers, int frames) {
     LightFieldDisplay d;

@@ -30,7 +30,13 @@ struct SolverParams {
     double brightness = 1.0;      // β: the display reproduces β·L, (0, 1]
     double min_transmittance = 0.001;  // layered3d: lower box constraint t_min, (0, 1)
     unsigned seed = 1;            // hr3d/tensor: the seeded random start
-    bool track_psnr = true;       // linear-light PSNR of every iterate in the report (one extra forward pass)
+    // Linear-light PSNR of every iterate (the report's "PSNR per iteration").
+    // Layered 3D and polarization fields solve in another domain (log
+    // transmittance, angle), so tracking costs one extra forward pass per
+    // iteration (it doubled the solve): opt-in. Off, the solver records its own
+    // residual PSNR in its domain (free) and the tolerance applies to that.
+    // HR3D / tensor always track linear light (their residual is linear).
+    bool track_psnr = false;
 };
 
 struct LightFieldDisplay {
@@ -57,6 +63,19 @@ struct LightFieldDisplay {
     std::optional<double> peak_nits;   // backlight luminance; enables PU21-PSNR
     SolverParams solver;
     bool dof_curve = false;            // evaluate.dof_curve: measure the depth-of-field curve (extra small solves)
+    // layers.pad_px: the layers extend this many pixels beyond the views on
+    // every side, so the border rays of oblique views hit the layers and are
+    // trained and scored; layer images are (W + 2 pad) x (H + 2 pad). 0 keeps
+    // layers the size of the views. [0, 256]; the solved methods only.
+    int pad_px = 0;
+
+    // Not in the description: how a run of the family names and writes itself
+    // (set by Family::comparison and the demo).
+    std::string label;             // table row and folder name ("" : the method's name)
+    bool write_all_views = true;   // every trained view as EXR + PNG (else the central one)
+    bool write_extras = true;      // the untrained views and the target / reconstruction grid
+    int compare_ntf_iterations = 0;  // --compare-all: hr3d / tensor iterations (0: max(iterations, 50))
+    bool fit_backlight = false;    // shrink backlight_angular to the layers (the comparison's directional entry)
 
     int layer_count() const { return int(depths_mm.size()); }
     double thickness_mm() const;
@@ -79,5 +98,10 @@ void adopt_content_geometry(LightFieldDisplay& d, const LightFieldGeometry& cont
 
 // The defaults of a method (what the compare table runs).
 LightFieldDisplay default_display(Method m, int layers, int frames);
+// The layer count and frames a description gets without "layers"/"count" and "frames".
+int default_layer_count(Method m);
+int default_frame_count(Method m);
+// Solved by an iterative method (layered3d, polarization, hr3d, tensor), not in closed form.
+bool is_solved(Method m);
 
 }  // namespace compdisp::lightfield
