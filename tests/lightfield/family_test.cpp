@@ -181,6 +181,19 @@ TEST(LightfieldFamily, PaddedLayersTrainAndScoreTheBorderRays) {
     for (const char* view : {"psnr_view_00_00", "psnr_view_00_04", "psnr_view_04_00", "psnr_view_04_04", "psnr_view_00_02"})
         EXPECT_GE(m4[view].get<double>(), m0[view].get<double>() - 0.25) << view;
     EXPECT_GE(m4["psnr"].get<double>(), m0["psnr"].get<double>() - 0.25);
+    // Over the whole corner view (what a viewer there sees: unpadded, the rays
+    // that miss a layer are dark), padding wins clearly.
+    auto full_view_psnr = [&](const Family::Perceived& q) {
+        const Image target = linear_view(content.lf->views().front());
+        const Image& recon = q.views.views.front();
+        double ss = 0;
+        for (std::size_t i = 0; i < target.value_count(); ++i) {
+            const double e = double(target.data()[i]) - double(recon.data()[i]);
+            ss += e * e;
+        }
+        return 10.0 * std::log10(double(target.value_count()) / ss);
+    };
+    EXPECT_GT(full_view_psnr(q4), full_view_psnr(q0) + 1.0);
 }
 
 TEST(LightfieldFamily, ComparisonNamesEveryDisplayType) {

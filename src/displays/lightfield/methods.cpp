@@ -299,15 +299,21 @@ void quantize_solution(const LightFieldDisplay& d, Solution& s) {
         s.backlight_codes.push_back(std::move(codes));
         s.backlight_quantized.push_back(std::move(shown));
     }
+    // Element-wise, so in parallel (serially this was ~10 % of a 15-iteration
+    // Layered 3D solve on 7x7 views of 512x384).
     for (const Image& v : s.values) {
         Image drive(v.width(), v.height(), v.channels());
         const float* src = v.data();
         float* dst = drive.data();
-        for (std::size_t i = 0; i < v.value_count(); ++i)
-            dst[i] = float(std::pow(std::clamp(double(src[i]), 0.0, 1.0), inv_gamma));
+        solvers::for_chunks(0, std::int64_t(v.value_count()), 1 << 15, [&](std::int64_t b, std::int64_t e) {
+            for (std::int64_t i = b; i < e; ++i) dst[i] = float(std::pow(std::clamp(double(src[i]), 0.0, 1.0), inv_gamma));
+        });
         CodeImage codes = quantize(drive, d.layer_bits);
         Image shown = dequantize(codes);
-        for (auto& x : shown.values()) x = float(std::pow(double(x), d.layer_gamma));
+        float* sh = shown.data();
+        solvers::for_chunks(0, std::int64_t(shown.value_count()), 1 << 15, [&](std::int64_t b, std::int64_t e) {
+            for (std::int64_t i = b; i < e; ++i) sh[i] = float(std::pow(double(sh[i]), d.layer_gamma));
+        });
         s.codes.push_back(std::move(codes));
         s.quantized.push_back(std::move(shown));
     }
