@@ -76,28 +76,48 @@ void write_atomically(const fs::path& target, WriteFn&& write_to) {
 
 // libpng prints its own copy of every error to stderr before OpenImageIO hands
 // the same text back to us; silence fd 2 around reads so that the user sees one
-// message (ours). Reads happen on the calling thread, outside parallel regions.
+// message (ours). fd 2 is process-wide and reads run on several threads (the
+// sequence reader, parallel light-field views), so the silencing is counted:
+// the first reader saves and redirects, the last one restores. (Without the
+// count, two overlapping readers could leave fd 2 on /dev/null for good.)
+// Progress lines do not go through fd 2 (ProgressReporter writes to its own dup).
 class QuietStderr {
 public:
     QuietStderr() {
+        std::lock_guard lock(mutex());
+        if (depth()++ > 0) return;
         std::fflush(stderr);
-        saved_ = ::dup(2);
+        saved() = ::dup(2);
         const int null_fd = ::open("/dev/null", O_WRONLY);
-        if (saved_ >= 0 && null_fd >= 0) ::dup2(null_fd, 2);
+        if (saved() >= 0 && null_fd >= 0) ::dup2(null_fd, 2);
         if (null_fd >= 0) ::close(null_fd);
     }
     ~QuietStderr() {
+        std::lock_guard lock(mutex());
+        if (--depth() > 0) return;
         std::fflush(stderr);
-        if (saved_ >= 0) {
-            ::dup2(saved_, 2);
-            ::close(saved_);
+        if (saved() >= 0) {
+            ::dup2(saved(), 2);
+            ::close(saved());
+            saved() = -1;
         }
     }
     QuietStderr(const QuietStderr&) = delete;
     QuietStderr& operator=(const QuietStderr&) = delete;
 
 private:
-    int saved_ = -1;
+    static std::mutex& mutex() {
+        static std::mutex m;
+        return m;
+    }
+    static int& depth() {
+        static int d = 0;
+        return d;
+    }
+    static int& saved() {
+        static int fd = -1;
+        return fd;
+    }
 };
 
 // OpenImageIO errors can span lines (one per layer of the library); keep one line.

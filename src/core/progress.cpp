@@ -12,9 +12,26 @@ ProgressReporter::Style ProgressReporter::style_for(std::FILE* stream, bool quie
     return ::isatty(::fileno(stream)) ? Style::bar : Style::plain;
 }
 
-ProgressReporter::ProgressReporter(Style style, std::FILE* stream) : style_(style), stream_(stream) {}
+// The reporter writes to its own duplicate of the stream's descriptor: image
+// reads on other threads silence fd 2 for a moment (image_io.cpp), and a
+// progress line written then would be lost.
+ProgressReporter::ProgressReporter(Style style, std::FILE* stream) : style_(style), stream_(stream) {
+    if (style_ == Style::quiet) return;
+    std::fflush(stream);
+    const int fd = ::dup(::fileno(stream));
+    if (fd < 0) return;
+    if (std::FILE* own = ::fdopen(fd, "w")) {
+        std::setvbuf(own, nullptr, _IONBF, 0);
+        stream_ = own_ = own;
+    } else {
+        ::close(fd);
+    }
+}
 
-ProgressReporter::~ProgressReporter() { finish(); }
+ProgressReporter::~ProgressReporter() {
+    finish();
+    if (own_) std::fclose(own_);
+}
 
 void ProgressReporter::update(std::string_view stage, double fraction) {
     if (style_ == Style::quiet) return;

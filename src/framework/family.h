@@ -74,7 +74,6 @@ struct FamilyInfo {
     std::vector<std::string> presets;  // named built-in displays, if any (`compdisp list presets`)
     std::vector<FamilyFlag> flags;     // the family's own flags (shorthands and extras)
     bool eval_none = true;             // supports --eval none (signals only)
-    std::string method_path;           // families not yet on the contract: where -m goes ("/method")
     // Streams image sequences (a folder or a %0Nd pattern as INPUT): set by
     // register_family<F>() for a StreamingFamily, never by hand.
     bool streams_sequences = false;

@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <thread>
+#include <vector>
+
 #include <cmath>
 #include <limits>
 
@@ -123,4 +128,26 @@ TEST(ImageIo, EncodePngBytesDecodesToTheSameCodes) {
     EXPECT_EQ(png.substr(1, 3), "PNG");
     compdisp::test_util::write_bytes(dir / "mem.png", png);
     EXPECT_EQ(read_codes(dir / "mem.png"), c);
+}
+
+// Reads silence fd 2 (libpng's duplicate messages) while they run; readers on
+// several threads must leave it as it was (before the silencing was counted,
+// overlapping readers could leave fd 2 on /dev/null, and every later error
+// message vanished).
+TEST(ImageIo, ConcurrentReadsLeaveStderrAlone) {
+    const auto dir = compdisp::test_util::fresh_temp_dir();
+    CodeImage codes(64, 32, 3, 8);
+    for (std::size_t i = 0; i < std::size_t(64 * 32 * 3); ++i) codes.data()[i] = std::uint16_t(i % 256);
+    write_png(dir / "a.png", codes);
+    struct stat before {}, after {};
+    ASSERT_EQ(::fstat(2, &before), 0);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t)
+        threads.emplace_back([&] {
+            for (int i = 0; i < 50; ++i) (void)read_image(dir / "a.png");
+        });
+    for (auto& t : threads) t.join();
+    ASSERT_EQ(::fstat(2, &after), 0);
+    EXPECT_EQ(before.st_dev, after.st_dev);
+    EXPECT_EQ(before.st_ino, after.st_ino);
 }
