@@ -182,6 +182,20 @@ concept DisplayFamily =
         { F::demo_cases(quick) } -> std::same_as<std::vector<typename F::DemoCase>>;
     };
 
+// An optional hook: a family whose own flags land in RunRequest::extras (a
+// FamilyFlag without set_path, e.g. --eye / --track of the view-dependent
+// families) declares
+//
+//   static void apply_extras(Params& params, const Json& extras);
+//
+// and run_family<F> calls it right after F::parse (before -m and validate),
+// so the typed path sees those flags as part of the params. Families without
+// such flags leave it out.
+template <class F>
+concept HasApplyExtras = requires(typename F::Params& params, const Json& extras) {
+    { F::apply_extras(params, extras) } -> std::same_as<void>;
+};
+
 // The optional part of the contract for the production path: a family that
 // can read one frame of a sequence (one image file) into its Content. With it,
 // run_family<F> streams a sequence INPUT (runner.h, run_sequence): frames are

@@ -253,6 +253,10 @@ template <DisplayFamily F>
 void run_family(const RunContext& ctx) {
     const FamilyInfo& info = F::info();
     typename F::Params params = F::parse(ctx.display.root());
+    // The optional hook (family.h, "apply_extras"): the family's own flags
+    // that are no --set shorthand (RunRequest::extras) folded into the params.
+    if constexpr (HasApplyExtras<F>)
+        F::apply_extras(params, ctx.request.extras);
     if (ctx.request.method) {
         const MethodInfo& m = find_method(info, *ctx.request.method, "", "-m/--method");
         F::set_method(params, m.name);
