@@ -18,8 +18,8 @@ void register_builtin_families() {
     hdr::register_family();
     register_family<tonemap::Family>();
     lightfield::register_family();
-    multiplanar::register_family();
-    curved::register_family();
+    register_family<multiplanar::Family>();
+    register_family<curved::Family>();
 }
 
 }  // namespace compdisp

@@ -29,9 +29,9 @@ const std::vector<FamilyCase>& families() {
         {"tonemap", "", "/display/bits=17", "(--set /display/bits): /display/bits: value out of range", true},
         {"lightfield", "", "/method=\"holographic\"", "/method: unknown light field display method", false},
         {"multiplanar", kExamples + "multiplanar/cube.json", "/panel_bits=0",
-         "(--set /panel_bits): /panel_bits: value out of range", false},
+         "(--set /panel_bits): /panel_bits: value out of range", true},
         {"curved", kExamples + "curved/sphere_outside.json", "/surface/radius=-1",
-         "(--set /surface/radius): /surface/radius: value out of range", false},
+         "(--set /surface/radius): /surface/radius: value out of range", true},
     };
     return cases;
 }

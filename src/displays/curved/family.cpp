@@ -39,153 +39,10 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-struct Outcome {
-    Json data;
-    std::vector<Figure> figures;
-    std::vector<std::vector<std::string>> rows, timing_rows;
-};
-
 std::string display_label(const CurvedDisplay& d) {
     return fmt::format("{} seen from {}, {} mapping, {}x{} base texture", surface_name(d.surface->kind()),
                        d.side == ViewSide::inside ? "inside" : "outside", mapping_name(d.mapping), d.texture_width,
                        d.texture_height);
-}
-
-Outcome process(GlContext& gl, const CurvedDisplay& d, const Scene& scene, OutputDir& out, const std::string& prefix,
-                const ProgressCallback& progress) {
-    const auto frames = viewer_frames(d);  // checks every eye before anything is rendered
-    const fs::path signals = out.signals() / prefix, perceived = out.perceived() / prefix;
-    fs::create_directories(signals);
-    fs::create_directories(perceived);
-    const std::string rel_perceived = prefix.empty() ? "perceived" : "perceived/" + prefix;
-
-    Outcome o;
-    WorldScene world = flatten(scene, frames.front().t);
-    TessellationGenerator generator(gl, world, d);
-    Json frame_list = Json::array();
-    Image first_signal, first_method;
-    PatchList first_patches;
-    TessellationGenerator::Stats first_stats;
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-        if (k > 0) world = flatten(scene, frames[k].t);
-        const Vec3& eye = frames[k].eye;
-        Image texture;
-        PatchList patches;
-        const auto stats = generator.render(eye, d.threshold_px, d.max_level, &texture, &patches);
-        double ray_ms = 0;
-        if (d.method == Method::ray_cast) {
-            const auto t0 = std::chrono::steady_clock::now();
-            const RayCaster rc(world);
-            texture = ray_cast_base_texture(rc, d, eye);
-            ray_ms = ms_since(t0);
-        }
-        const fs::path dir = frames.size() == 1 ? signals : signals / fmt::format("frame{:05}", k);
-        fs::create_directories(dir);
-        const CodeImage codes = encode_signal(texture, d.panel_bits);
-        write_png(dir / "base_texture.png", codes);
-        Json fr = {{"t", frames[k].t},
-                   {"eye", {eye.x(), eye.y(), eye.z()}},
-                   {"tessellation", {{"prepass_ms", stats.prepass_ms}, {"gpu_ms", stats.gpu_ms}, {"wall_ms", stats.wall_ms},
-                                     {"readback_ms", stats.readback_ms}, {"patches", stats.patches},
-                                     {"triangles_after_tessellation", stats.primitives_generated}}}};
-        if (d.method == Method::ray_cast) fr["ray_cast_ms"] = ray_ms;
-        frame_list.push_back(fr);
-        if (k == 0) {
-            first_signal = decode_signal(codes);
-            first_method = texture;
-            first_patches = std::move(patches);
-            first_stats = stats;
-        }
-        if (progress) progress("curved frames", double(k + 1) / double(frames.size() + 2));
-    }
-    o.data["frames"] = frame_list;
-
-    // Evaluation on the first frame.
-    const Vec3 eye = frames.front().eye;
-    world = flatten(scene, frames.front().t);
-    const RayCaster rc(world);
-    auto t0 = std::chrono::steady_clock::now();
-    const Image reference = ray_cast_base_texture(rc, d, eye);
-    const double ray_ms = ms_since(t0);
-    const Image mask = visibility_mask(d, eye);
-    Image tess = first_method;
-    if (d.method == Method::ray_cast) generator.render(eye, d.threshold_px, d.max_level, &tess);
-    const double tess_psnr = masked_psnr(reference, tess, mask);
-    // Without tessellation (level 1): straight edges between per-vertex ray-cast corners.
-    Image flat;
-    PatchList flat_patches;
-    const auto flat_stats = generator.render(eye, d.threshold_px, 1, &flat, &flat_patches, 64);
-    const double flat_psnr = masked_psnr(reference, flat, mask);
-    const Projector proj(d, eye);
-    const EdgeDeviation dev = measure_edge_deviation(first_patches, proj, d.threshold_px, d.max_level);
-    const EdgeDeviation flat_dev = measure_edge_deviation(flat_patches, proj, d.threshold_px, 1);
-    if (progress) progress("curved evaluation", double(frames.size() + 1) / double(frames.size() + 2));
-
-    write_png(perceived / "base_texture_reference.png", preview(reference));
-    write_png(perceived / "base_texture_untessellated.png", preview(flat));
-    o.figures.push_back({(prefix.empty() ? "signals" : "signals/" + prefix) +
-                             (frames.size() == 1 ? std::string("/base_texture.png") : std::string("/frame00000/base_texture.png")),
-                         "base texture (" + method_name(d.method) + ") for the eye " + fmt_eye(eye)});
-    o.figures.push_back({rel_perceived + "/base_texture_reference.png", "reference: per-texel ray casting"});
-    o.figures.push_back({rel_perceived + "/base_texture_untessellated.png", "without tessellation (straight edges between projected vertices)"});
-
-    // What the eye sees of the display, and the scene itself through the same pixels.
-    const PinholeCamera cam = viewer_camera(d, eye, world, d.simulate_size);
-    Image view_mask;
-    const Image seen = simulate_view(gl, d, first_signal, cam, d.supersample, &view_mask);
-    const Image seen_ideal = simulate_view(gl, d, decode_signal(encode_signal(reference, d.panel_bits)), cam, d.supersample);
-    const Image seen_truth = rc.render_masked_view(cam, view_mask, d.supersample, d.near_z);
-    const double view_psnr = masked_psnr(seen_ideal, seen, view_mask);
-    const double scene_psnr = masked_psnr(seen_truth, seen, view_mask);
-    write_exr(perceived / "viewer.exr", seen);
-    write_png(perceived / "viewer.png", preview(seen));
-    write_png(perceived / "ground_truth.png", preview(seen_truth));
-    o.figures.push_back({rel_perceived + "/viewer.png", "seen from the eye " + fmt_eye(eye)});
-    o.figures.push_back({rel_perceived + "/ground_truth.png", "ground truth: the scene ray-cast from the eye"});
-    const PinholeCamera cam3 = third_person_camera(d, d.simulate_size);
-    write_png(perceived / "third_person.png", preview(simulate_view(gl, d, first_signal, cam3, d.supersample)));
-    o.figures.push_back({rel_perceived + "/third_person.png", "third person: the display from " + fmt_eye(cam3.eye)});
-
-    std::size_t visible = 0;
-    for (float v : mask.values()) visible += v > 0.5f;
-    o.data["evaluation"] = {
-        {"threshold_px", d.threshold_px},
-        {"max_level", d.max_level},
-        {"visible_texels", visible},
-        {"base_texture_psnr_db", tess_psnr},
-        {"base_texture_psnr_untessellated_db", flat_psnr},
-        {"edge_deviation_max_px", dev.max_px},
-        {"edge_deviation_rms_px", dev.rms_px},
-        {"edge_deviation_untessellated_max_px", flat_dev.max_px},
-        {"edge_deviation_untessellated_rms_px", flat_dev.rms_px},
-        {"edges_measured", dev.edges},
-        {"mean_edge_level", dev.mean_level},
-        {"triangles_scene", first_patches.source_triangles},
-        {"patches", first_patches.patches},
-        {"pole_fans", first_patches.pole_fans},
-        {"size_splits", first_patches.size_splits},
-        {"miss_splits", first_patches.miss_splits},
-        {"dropped", first_patches.dropped},
-        {"triangles_after_tessellation", first_stats.primitives_generated},
-        {"triangles_untessellated", flat_stats.primitives_generated},
-        {"viewer_psnr_db", view_psnr},
-        {"viewer_psnr_vs_scene_db", scene_psnr},
-        {"viewer_psnr_ideal_vs_scene_db", masked_psnr(seen_truth, seen_ideal, view_mask)},
-        {"tessellation_wall_ms", first_stats.wall_ms},
-        {"tessellation_gpu_ms", first_stats.gpu_ms},
-        {"tessellation_prepass_ms", first_stats.prepass_ms},
-        {"ray_cast_ms", ray_ms},
-    };
-    o.rows.push_back({"tessellation", format_number(tess_psnr, 4), format_number(dev.max_px, 3), format_number(dev.rms_px, 3),
-                      std::to_string(first_patches.patches), std::to_string(first_stats.primitives_generated),
-                      format_number(view_psnr, 4)});
-    o.rows.push_back({"no tessellation (level 1)", format_number(flat_psnr, 4), format_number(flat_dev.max_px, 3),
-                      format_number(flat_dev.rms_px, 3), std::to_string(flat_patches.patches),
-                      std::to_string(flat_stats.primitives_generated), "-"});
-    o.timing_rows.push_back({"tessellation (GL)", format_number(first_stats.prepass_ms, 3), format_number(first_stats.gpu_ms, 3),
-                             format_number(first_stats.wall_ms, 3)});
-    o.timing_rows.push_back({"per-texel ray casting (CPU)", "-", "-", format_number(ray_ms, 4)});
-    return o;
 }
 
 Table errors_table(const std::vector<std::vector<std::string>>& rows) {
@@ -233,95 +90,325 @@ Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& bu
     return scene;
 }
 
-void run(const Config& display, const std::optional<fs::path>& scene_path, const RunOptions& opts, OutputDir& out,
-         Report& report, ProgressCallback progress) {
-    CurvedDisplay d = parse_display(display.root());
-    d.viewer.apply(opts.viewer);
-    Scene scene;
-    if (scene_path && scene_path->string().rfind("builtin:", 0) == 0) scene = default_scene(d, scene_path->string().substr(8));
-    else if (scene_path) scene = load_user_scene(d, *scene_path, opts.scene_fit);
-    else if (d.scene_node) scene = parse_scene(*d.scene_node);
-    else if (d.scene && d.scene->is_string()) scene = load_user_scene(d, display.root().file_path("scene"), opts.scene_fit);
-    else scene = default_scene(d);
 
-    auto gl = create_headless_context();
-    const Outcome o = process(*gl, d, scene, out, "", progress);
-    ReportSection& section = report.add_section(fmt::format("Curved display: {}, scene {}", display_label(d), scene.name));
-    const auto& e = o.data["evaluation"];
-    section.paragraph(fmt::format(
-        "{} triangles; base texture by {} ({}-bit sRGB PNG). Tessellation threshold {} px: edges deviate from the exact "
-        "curves by at most {:.3f} px (RMS {:.3f} px; {:.3f} px without tessellation); base-texture PSNR against per-texel "
-        "ray casting {:.2f} dB ({:.2f} dB without tessellation). Renderer: {}.",
-        scene.triangle_count(), method_name(d.method), d.panel_bits, d.threshold_px, e["edge_deviation_max_px"].get<double>(),
-        e["edge_deviation_rms_px"].get<double>(), e["edge_deviation_untessellated_max_px"].get<double>(),
-        e["base_texture_psnr_db"].get<double>(), e["base_texture_psnr_untessellated_db"].get<double>(), gl->info().renderer));
-    section.table(errors_table(o.rows));
-    section.table(timing_table(o.timing_rows));
-    section.figures(o.figures);
-    section.data() = o.data;
-    section.data()["surface"] = surface_name(d.surface->kind());
-    section.data()["mapping"] = mapping_name(d.mapping);
-    section.data()["view"] = d.side == ViewSide::inside ? "inside" : "outside";
-    section.data()["triangles"] = scene.triangle_count();
-    section.data()["renderer"] = gl->info().renderer;
+namespace {
+std::shared_ptr<render::GlContext> new_context() { return std::shared_ptr<render::GlContext>(create_headless_context()); }
+std::string cell(const Json& m, const std::string& key, int digits) {
+    return m.contains(key) ? format_number(m[key].get<double>(), digits) : std::string("-");
+}
+}  // namespace
+
+const FamilyInfo& Family::info() {
+    static const FamilyInfo info = [] {
+        FamilyInfo i;
+        i.type = "curved";
+        i.summary = "view-dependent base textures for curved displays (per-vertex ray casting + tessellation)";
+        i.input = "scene: JSON description, OBJ mesh, or builtin:depths / builtin:checker_room; "
+                  "default: the display's \"scene\", else a built-in one sized to the display";
+        i.display = "display description (JSON, \"type\": \"curved\"), required";
+        i.methods = {{"tessellation", "Harish & Narayanan 2011: per-vertex ray casting with tessellation shaders (default)"},
+                     {"ray_cast", "per-texel ray casting on the CPU (the reference, as a method)"}};
+        i.flags = viewer_flags();
+        i.eval_none = true;
+        return i;
+    }();
+    return info;
 }
 
-void demo(DemoContext& ctx) {
-    auto gl = create_headless_context();
-    const int tex = ctx.quick ? 128 : 512;
-    ReportSection& section = ctx.report.add_section("Curved displays: a sphere seen from three eyes");
-    section.paragraph(
-        "A 0.2 m spherical display (equirectangular base texture) showing the built-in 'depths' scene inside it, "
-        "perspective-correct for each of three eye positions. Base textures come from per-vertex ray casting with "
-        "tessellation shaders (threshold 1 px); the reference is per-texel ray casting in double precision.");
-    std::vector<std::vector<std::string>> rows;
+void Family::apply_extras(Params& p, const Json& extras) { p.viewer.apply(viewer_override(extras)); }
+
+void Family::set_method(Params& p, const std::string& method) {
+    p.method = method == "ray_cast" ? Method::ray_cast : Method::tessellation;
+}
+
+std::vector<Family::Params> Family::comparison(const Params& p) {
+    std::vector<Params> set;
+    for (Method m : {Method::tessellation, Method::ray_cast}) {
+        Params v = p;
+        v.method = m;
+        set.push_back(std::move(v));
+    }
+    return set;
+}
+
+void Family::validate(const Params& p) { (void)viewer_frames(p); }
+
+Family::Content Family::load(const ContentRequest& request, const Params& d) {
+    const SceneFit fit = request.options.scene_fit;
+    const auto& path = request.path;
+    Scene scene;
+    if (path && path->string().rfind("builtin:", 0) == 0) scene = default_scene(d, path->string().substr(8));
+    else if (path) scene = load_user_scene(d, *path, fit);
+    else if (d.inline_scene) scene = *d.inline_scene;
+    else if (d.scene_file) scene = load_user_scene(d, *d.scene_file, fit);
+    else scene = default_scene(d);
+    return {std::make_shared<const Scene>(std::move(scene)), new_context()};
+}
+
+Family::Signals Family::generate(const Content& content, const Params& d) {
+    const auto frames = viewer_frames(d);  // checks every eye before anything is rendered
+    const Scene& scene = *content.scene;
+    Signals s;
+    s.scene = content.scene;
+    s.gl = content.gl;
+    auto first = std::make_shared<FirstFrame>();
+    WorldScene world = flatten(scene, frames.front().t);
+    TessellationGenerator generator(*content.gl, world, d);  // keeps a reference to `world`
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+        if (k > 0) world = flatten(scene, frames[k].t);
+        const Vec3& eye = frames[k].eye;
+        Image texture;
+        PatchList patches;
+        const auto stats = generator.render(eye, d.threshold_px, d.max_level, &texture, &patches);
+        double ray_ms = 0;
+        if (d.method == Method::ray_cast) {
+            const auto t0 = std::chrono::steady_clock::now();
+            const RayCaster rc(world);
+            texture = ray_cast_base_texture(rc, d, eye);
+            ray_ms = ms_since(t0);
+        }
+        s.textures.push_back(encode_signal(texture, d.panel_bits));
+        Json fr = {{"t", frames[k].t},
+                   {"eye", {eye.x(), eye.y(), eye.z()}},
+                   {"tessellation", {{"prepass_ms", stats.prepass_ms}, {"gpu_ms", stats.gpu_ms}, {"wall_ms", stats.wall_ms},
+                                     {"readback_ms", stats.readback_ms}, {"patches", stats.patches},
+                                     {"triangles_after_tessellation", stats.primitives_generated}}}};
+        if (d.method == Method::ray_cast) fr["ray_cast_ms"] = ray_ms;
+        s.frame_list.push_back(fr);
+        if (k == 0) {
+            first->t = frames[k].t;
+            first->eye = eye;
+            first->method = texture;
+            first->patches = std::move(patches);
+            first->stats = stats;
+        }
+    }
+    // The first frame again: the tessellation's texture (when the method is
+    // ray_cast) and the untessellated baseline (level 1).
+    world = flatten(scene, frames.front().t);
+    first->tessellated = first->method;
+    if (d.method == Method::ray_cast) generator.render(first->eye, d.threshold_px, d.max_level, &first->tessellated);
+    first->flat_stats = generator.render(first->eye, d.threshold_px, 1, &first->untessellated, &first->flat_patches, 64);
+    s.first = std::move(first);
+    return s;
+}
+
+Family::Perceived Family::simulate(const Signals& s, const Params& d) {
+    Perceived q;
+    q.first = s.first;
+    const FirstFrame& f = *s.first;
+    const WorldScene world = flatten(*s.scene, f.t);
+    const RayCaster rc(world);
+    const auto t0 = std::chrono::steady_clock::now();
+    q.reference = ray_cast_base_texture(rc, d, f.eye);
+    q.ray_cast_ms = ms_since(t0);
+    q.shown = decode_signal(s.textures.front());
+    // What the eye sees of the display, and the scene itself through the same pixels.
+    q.camera = viewer_camera(d, f.eye, world, d.simulate_size);
+    q.viewer = simulate_view(*s.gl, d, q.shown, q.camera, d.supersample, &q.mask);
+    q.ground_truth = rc.render_masked_view(q.camera, q.mask, d.supersample, d.near_z);
+    const PinholeCamera cam3 = third_person_camera(d, d.simulate_size);
+    q.third_person_eye = cam3.eye;
+    q.third_person = simulate_view(*s.gl, d, q.shown, cam3, d.supersample);
+    return q;
+}
+
+Metrics Family::evaluate(const Perceived& q, const Content& content, const Params& d, EvalMode mode) {
+    const FirstFrame& f = *q.first;
+    const Image mask = visibility_mask(d, f.eye);
+    Metrics m = Json::object();
+    std::size_t visible = 0;
+    for (float v : mask.values()) visible += v > 0.5f;
+    m["visible_texels"] = visible;
+    m["base_texture_psnr_db"] = masked_psnr(q.reference, f.tessellated, mask);
+    m["base_texture_psnr_untessellated_db"] = masked_psnr(q.reference, f.untessellated, mask);
+    m["viewer_psnr_vs_scene_db"] = masked_psnr(q.ground_truth, q.viewer, q.mask);
+    m["ray_cast_ms"] = q.ray_cast_ms;
+    if (mode == EvalMode::fast) return m;
+    const Projector proj(d, f.eye);
+    const EdgeDeviation dev = measure_edge_deviation(f.patches, proj, d.threshold_px, d.max_level);
+    const EdgeDeviation flat_dev = measure_edge_deviation(f.flat_patches, proj, d.threshold_px, 1);
+    const Image seen_ideal =
+        simulate_view(*content.gl, d, decode_signal(encode_signal(q.reference, d.panel_bits)), q.camera, d.supersample);
+    m["edge_deviation_max_px"] = dev.max_px;
+    m["edge_deviation_rms_px"] = dev.rms_px;
+    m["edge_deviation_untessellated_max_px"] = flat_dev.max_px;
+    m["edge_deviation_untessellated_rms_px"] = flat_dev.rms_px;
+    m["edges_measured"] = dev.edges;
+    m["mean_edge_level"] = dev.mean_level;
+    m["viewer_psnr_db"] = masked_psnr(seen_ideal, q.viewer, q.mask);
+    m["viewer_psnr_ideal_vs_scene_db"] = masked_psnr(q.ground_truth, seen_ideal, q.mask);
+    return m;
+}
+
+std::vector<Figure> Family::write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files) {
     std::vector<Figure> figs;
-    Json data = Json::array();
+    const bool track = s.textures.size() != 1;
+    for (std::size_t k = 0; k < s.textures.size(); ++k) {
+        const fs::path file = files.signal(track ? fmt::format("frame{:05}/base_texture.png", k) : "base_texture.png");
+        write_png(file, s.textures[k]);
+        if (k == 0)
+            figs.push_back({files.relative(file), "base texture (" + label(p) + ") for the eye " + fmt_eye(s.first->eye)});
+    }
+    if (!q) return figs;
+    const fs::path ref = files.perceived("base_texture_reference.png");
+    const fs::path flat = files.perceived("base_texture_untessellated.png");
+    write_png(ref, preview(q->reference));
+    write_png(flat, preview(s.first->untessellated));
+    figs.push_back({files.relative(ref), "reference: per-texel ray casting"});
+    figs.push_back({files.relative(flat), "without tessellation (straight edges between projected vertices)"});
+    write_exr(files.perceived("viewer.exr"), q->viewer);
+    const fs::path viewer = files.perceived("viewer.png"), truth = files.perceived("ground_truth.png");
+    write_png(viewer, preview(q->viewer));
+    write_png(truth, preview(q->ground_truth));
+    figs.push_back({files.relative(viewer), "seen from the eye " + fmt_eye(s.first->eye)});
+    figs.push_back({files.relative(truth), "ground truth: the scene ray-cast from the eye"});
+    const fs::path third = files.perceived("third_person.png");
+    write_png(third, preview(q->third_person));
+    figs.push_back({files.relative(third), "third person: the display from " + fmt_eye(q->third_person_eye)});
+    return figs;
+}
+
+Json Family::details(const Signals& s, const Params& d) {
+    const FirstFrame& f = *s.first;
+    Json g = {{"threshold_px", d.threshold_px},
+              {"max_level", d.max_level},
+              {"triangles_scene", f.patches.source_triangles},
+              {"patches", f.patches.patches},
+              {"patches_untessellated", f.flat_patches.patches},
+              {"pole_fans", f.patches.pole_fans},
+              {"size_splits", f.patches.size_splits},
+              {"miss_splits", f.patches.miss_splits},
+              {"dropped", f.patches.dropped},
+              {"triangles_after_tessellation", f.stats.primitives_generated},
+              {"triangles_untessellated", f.flat_stats.primitives_generated},
+              {"tessellation_wall_ms", f.stats.wall_ms},
+              {"tessellation_gpu_ms", f.stats.gpu_ms},
+              {"tessellation_prepass_ms", f.stats.prepass_ms}};
+    Json out = Json::object();
+    out["frames"] = s.frame_list;
+    out["generation"] = g;
+    out["surface"] = surface_name(d.surface->kind());
+    out["mapping"] = mapping_name(d.mapping);
+    out["view"] = d.side == ViewSide::inside ? "inside" : "outside";
+    out["triangles"] = s.scene->triangle_count();
+    out["renderer"] = s.gl->info().renderer;
+    return out;
+}
+
+namespace {
+
+// report.json's "evaluation" as before the port: the metrics and the generation's statistics.
+Json evaluation_of(const MethodRun& r) {
+    Json e = r.details["generation"];
+    e.erase("patches_untessellated");
+    const Json& m = r.metrics;
+    for (auto it = m.begin(); it != m.end(); ++it) e[it.key()] = it.value();
+    return e;
+}
+
+Json run_data(const MethodRun& r) {
+    Json data = Json::object();
+    data["frames"] = r.details["frames"];
+    data["evaluation"] = evaluation_of(r);
+    for (const char* k : {"surface", "mapping", "view", "triangles", "renderer"}) data[k] = r.details[k];
+    return data;
+}
+
+void add_rows(const MethodRun& r, const std::string& prefix, std::vector<std::vector<std::string>>& rows) {
+    const Json& g = r.details["generation"];
+    const Json& m = r.metrics;
+    const bool tess = r.method == "tessellation";
+    rows.push_back({prefix + (tess ? std::string("tessellation") : r.method + " (its tessellation)"),
+                    cell(m, "base_texture_psnr_db", 4), cell(m, "edge_deviation_max_px", 3),
+                    cell(m, "edge_deviation_rms_px", 3), std::to_string(g["patches"].get<std::size_t>()),
+                    std::to_string(g["triangles_after_tessellation"].get<std::size_t>()), cell(m, "viewer_psnr_db", 4)});
+    rows.push_back({prefix + "no tessellation (level 1)", cell(m, "base_texture_psnr_untessellated_db", 4),
+                    cell(m, "edge_deviation_untessellated_max_px", 3), cell(m, "edge_deviation_untessellated_rms_px", 3),
+                    std::to_string(g["patches_untessellated"].get<std::size_t>()),
+                    std::to_string(g["triangles_untessellated"].get<std::size_t>()), "-"});
+}
+
+void add_timing_rows(const MethodRun& r, std::vector<std::vector<std::string>>& rows) {
+    const Json& g = r.details["generation"];
+    rows.push_back({"tessellation (GL)", format_number(g["tessellation_prepass_ms"].get<double>(), 3),
+                    format_number(g["tessellation_gpu_ms"].get<double>(), 3),
+                    format_number(g["tessellation_wall_ms"].get<double>(), 3)});
+    if (r.metrics.contains("ray_cast_ms"))
+        rows.push_back({"per-texel ray casting (CPU)", "-", "-", format_number(r.metrics["ray_cast_ms"].get<double>(), 4)});
+}
+
+}  // namespace
+
+void Family::report(const Params& d, const Content& content, const RunSummary& summary, ReportSection& section) {
+    const Scene& scene = *content.scene;
+    if (section.title() == "curved")
+        section.set_title(fmt::format("Curved display: {}, scene {}", display_label(d), scene.name));
+    const MethodRun& first = summary.runs.front();
+    const std::string renderer = first.details["renderer"].get<std::string>();
+    const Json& m = first.metrics;
+    if (summary.eval == EvalMode::full && !summary.comparison) {
+        section.paragraph(fmt::format(
+            "{} triangles; base texture by {} ({}-bit sRGB PNG). Tessellation threshold {} px: edges deviate from the "
+            "exact curves by at most {:.3f} px (RMS {:.3f} px; {:.3f} px without tessellation); base-texture PSNR "
+            "against per-texel ray casting {:.2f} dB ({:.2f} dB without tessellation). Renderer: {}.",
+            scene.triangle_count(), method_name(d.method), d.panel_bits, d.threshold_px,
+            m["edge_deviation_max_px"].get<double>(), m["edge_deviation_rms_px"].get<double>(),
+            m["edge_deviation_untessellated_max_px"].get<double>(), m["base_texture_psnr_db"].get<double>(),
+            m["base_texture_psnr_untessellated_db"].get<double>(), renderer));
+    } else {
+        section.paragraph(fmt::format("{} triangles; base texture by {} ({}-bit sRGB PNG), tessellation threshold {} px. "
+                                      "Renderer: {}.",
+                                      scene.triangle_count(),
+                                      summary.comparison ? std::string("each method") : method_name(d.method),
+                                      d.panel_bits, d.threshold_px, renderer));
+    }
+    if (summary.eval == EvalMode::none)
+        section.paragraph("Not simulated nor evaluated (--eval none): signals only.");
+    else if (summary.eval == EvalMode::fast)
+        section.paragraph("--eval fast: edge deviation and the ideal display's view are not computed; the PSNRs "
+                          "against the per-texel ray-cast reference remain.");
+    std::vector<std::vector<std::string>> rows, timing;
+    for (const auto& r : summary.runs) {
+        if (summary.eval != EvalMode::none) add_rows(r, summary.comparison ? r.method + ": " : "", rows);
+        if (&r == &first) add_timing_rows(r, timing);
+    }
+    if (!rows.empty()) section.table(errors_table(rows));
+    section.table(timing_table(timing));
+    std::vector<Figure> figs;
+    for (const auto& r : summary.runs) figs.insert(figs.end(), r.figures.begin(), r.figures.end());
+    section.figures(figs);
+    Json& data = section.data();
+    if (!summary.comparison) {
+        const Json run = run_data(first);
+        for (auto it = run.begin(); it != run.end(); ++it) data[it.key()] = it.value();
+        return;
+    }
+    for (const auto& r : summary.runs) data["compare"]["methods"][r.method] = run_data(r);
+}
+
+std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
+    const std::shared_ptr<render::GlContext> gl = new_context();
+    const int tex = quick ? 128 : 512;
     const std::vector<Vec3> eyes = {{0.1, 0.15, 0.7}, {-0.5, 0.25, 0.45}, {0.45, 0.5, 0.3}};
+    std::vector<DemoCase> cases;
     for (std::size_t i = 0; i < eyes.size(); ++i) {
         const Config cfg = Config::parse(
             fmt::format(R"({{"type": "curved", "surface": {{"shape": "sphere", "radius": 0.2}}, "mapping": "equirectangular",
                 "texture": {{"width": {}, "height": {}}}, "viewer": {{"eye": [{}, {}, {}]}}, "simulate": {{"image_size": {}, "mesh_segments": {}}}}})",
-                        tex, tex / 2, eyes[i].x(), eyes[i].y(), eyes[i].z(), ctx.quick ? 64 : 256, ctx.quick ? 64 : 256),
+                        tex, tex / 2, eyes[i].x(), eyes[i].y(), eyes[i].z(), quick ? 64 : 256, quick ? 64 : 256),
             "built-in sphere display");
-        const CurvedDisplay d = parse_display(cfg.root());
-        const Scene scene = default_scene(d);
-        const Outcome o = process(*gl, d, scene, ctx.output, fmt::format("curved/eye{}", i), nullptr);
-        for (auto row : o.rows) {
-            row[0] = fmt::format("eye {} {}: {}", i, fmt_eye(eyes[i]), row[0]);
-            rows.push_back(row);
-        }
-        figs.push_back(o.figures[0]);
-        figs.push_back(o.figures[3]);
-        if (i == 0) figs.push_back(o.figures[4]);
-        figs.push_back(o.figures.back());
-        data.push_back(o.data);
-        if (ctx.progress) ctx.progress("curved demo", double(i + 1) / 3.0);
+        DemoCase c;
+        c.params = parse_display(cfg.root());
+        c.params.scene = nullptr;  // the Config is local: nothing may point into it
+        c.params.scene_node.reset();
+        c.title = fmt::format("Curved displays: a sphere seen from eye {} {}", i, fmt_eye(eyes[i]));
+        c.subdir = fmt::format("curved/eye{}", i);
+        c.content = {std::make_shared<const Scene>(default_scene(c.params)), gl};
+        c.compare_all = false;
+        cases.push_back(std::move(c));
     }
-    section.table(errors_table(rows));
-    section.figures(figs);
-    section.data()["sphere"] = data;
-}
-
-void register_family() {
-    FamilyInfo info;
-    info.type = "curved";
-    info.summary = "view-dependent base textures for curved displays (per-vertex ray casting + tessellation)";
-    info.input = "scene: JSON description, OBJ mesh, or builtin:depths / builtin:checker_room; "
-                 "default: the display's \"scene\", else a built-in one sized to the display";
-    info.display = "display description (JSON, \"type\": \"curved\"), required";
-    info.methods = {{"per_vertex", "Harish & Narayanan 2011: per-vertex ray casting with tessellation shaders"}};
-    info.flags = viewer_flags();
-    info.eval_none = false;
-    FamilyRegistry::instance().add(
-        {info,
-         [](const RunContext& ctx) {
-             RunOptions o;
-             o.viewer = viewer_override(ctx.request.extras);
-             o.scene_fit = ctx.request.content.options.scene_fit;
-             run(ctx.display, ctx.request.content.path, o, ctx.output, ctx.report, ctx.progress);
-         },
-         [](DemoContext& ctx) { demo(ctx); }});
+    return cases;
 }
 
 }  // namespace compdisp::curved

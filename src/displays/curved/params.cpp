@@ -87,6 +87,8 @@ CurvedDisplay parse_display(const ConfigNode& root) {
     if (sim.has("third_person_eye")) d.third_person_eye = vec3(sim.numbers("third_person_eye", {}, 3));
     d.scene = root.raw("scene");
     if (d.scene && d.scene->is_object()) d.scene_node = root.child("scene");
+    if (d.scene_node) d.inline_scene = std::make_shared<const render::Scene>(render::parse_scene(*d.scene_node));
+    else if (d.scene && d.scene->is_string()) d.scene_file = root.file_path("scene");
     if (d.viewer.eye) check_eye(d, *d.viewer.eye, d.viewer.source_field);
     return d;
 }

@@ -11,6 +11,10 @@
 
 #include "core/config.h"
 #include "displays/curved/surface.h"
+#include <filesystem>
+#include <memory>
+
+#include "render/scene.h"
 #include "render/viewer.h"
 
 namespace compdisp::curved {
@@ -35,6 +39,10 @@ struct CurvedDisplay {
     std::optional<Vec3> third_person_eye;
     const Json* scene = nullptr;
     std::optional<ConfigNode> scene_node;
+    // The "scene" resolved by parse_display, so the params outlive the Config:
+    // a file name relative to the description, or the inline scene parsed.
+    std::optional<std::filesystem::path> scene_file;
+    std::shared_ptr<const render::Scene> inline_scene;
     std::string source;
 
     TextureMapping texture_mapping() const { return TextureMapping(mapping, *surface, fisheye_fov_deg); }

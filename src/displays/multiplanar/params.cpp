@@ -92,6 +92,8 @@ MultiplanarDisplay parse_display(const ConfigNode& root) {
     d.evaluate.seam_band = e.integer("seam_band", 6, 3, 32);
     d.scene = root.raw("scene");
     if (d.scene && d.scene->is_object()) d.scene_node = root.child("scene");
+    if (d.scene_node) d.inline_scene = std::make_shared<const render::Scene>(render::parse_scene(*d.scene_node));
+    else if (d.scene && d.scene->is_string()) d.scene_file = root.file_path("scene");
     return d;
 }
 

@@ -10,6 +10,10 @@
 
 #include "core/config.h"
 #include "displays/multiplanar/facets.h"
+#include <filesystem>
+#include <memory>
+
+#include "render/scene.h"
 #include "render/viewer.h"
 
 namespace compdisp::multiplanar {
@@ -42,6 +46,10 @@ struct MultiplanarDisplay {
     EvaluateSettings evaluate;
     const Json* scene = nullptr;  // "scene": an object, or a file name (string); null: built-in
     std::optional<ConfigNode> scene_node;
+    // The "scene" resolved by parse_display, so the params outlive the Config:
+    // a file name relative to the description, or the inline scene parsed.
+    std::optional<std::filesystem::path> scene_file;
+    std::shared_ptr<const render::Scene> inline_scene;
     std::string source;
 };
 
