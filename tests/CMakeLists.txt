@@ -70,8 +70,8 @@ else()
 endif()
 set_tests_properties(window_tests PROPERTIES LABELS unit ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 300)
 
-compdisp_test(multiplanar_tests SOURCES multiplanar/generate_test.cpp LIBS compdisp::multiplanar)
+compdisp_test(multiplanar_tests SOURCES multiplanar/generate_test.cpp multiplanar/family_test.cpp LIBS compdisp::multiplanar)
 target_include_directories(multiplanar_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
-compdisp_test(curved_tests SOURCES curved/curved_test.cpp LIBS compdisp::curved)
+compdisp_test(curved_tests SOURCES curved/curved_test.cpp curved/family_test.cpp LIBS compdisp::curved)
 target_include_directories(curved_tests PRIVATE ${PROJECT_SOURCE_DIR})
