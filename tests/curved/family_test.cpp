@@ -2,6 +2,7 @@
 // with a 128 x 64 equirectangular base texture seen from outside.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <memory>
 
 #include "core/config.h"
@@ -29,7 +30,7 @@ Family::Params sphere() {
 Family::Content content(const Family::Params& p) {
     Family::Content c;
     c.scene = std::make_shared<const render::Scene>(default_scene(p));
-    c.gl = std::shared_ptr<render::GlContext>(&gl_context(), [](render::GlContext*) {});
+    c.gl = std::shared_ptr<render::GlContext>(&test_util::gl_context(), [](render::GlContext*) {});
     return c;
 }
 
@@ -93,7 +94,9 @@ TEST(CurvedFamily, RayCastMethodMatchesTheReference) {
     const auto s = Family::generate(c, p);
     const auto q = Family::simulate(s, p);
     // The method's texture is the per-texel ray cast, as the reference.
-    EXPECT_EQ(s.first->method.values(), q.reference.values());
+    const auto a = s.first->method.values(), b = q.reference.values();
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin()));
 }
 
 TEST(CurvedFamily, ApplyExtrasReplacesTheEye) {

@@ -28,7 +28,7 @@ Family::Params cube(const std::string& viewer = R"({"eye": [0.15, 0.25, 0.9]})",
 Family::Content content(const Family::Params& p) {
     Family::Content c;
     c.scene = std::make_shared<const render::Scene>(load_content(std::nullopt, p.center, p.radius));
-    c.gl = std::shared_ptr<render::GlContext>(&gl_context(), [](render::GlContext*) {});
+    c.gl = std::shared_ptr<render::GlContext>(&test_util::gl_context(), [](render::GlContext*) {});
     return c;
 }
 
