@@ -30,14 +30,8 @@ Family::Params sphere() {
 Family::Content content(const Family::Params& p) {
     Family::Content c;
     c.scene = std::make_shared<const render::Scene>(default_scene(p));
-    c.gl = std::shared_ptr<render::GlContext>(&test_util::gl_context(), [](render::GlContext*) {});
+    c.gl = test_util::shared_gl_context();
     return c;
-}
-
-double mean(const Image& img) {
-    double s = 0;
-    for (float v : img.values()) s += v;
-    return s / double(img.values().size());
 }
 
 }  // namespace
@@ -63,10 +57,10 @@ TEST(CurvedFamily, SimulateSeesTheSphereFromTheEyeAndAThirdPerson) {
     const auto p = sphere();
     const auto q = Family::simulate(Family::generate(content(p), p), p);
     EXPECT_EQ(q.viewer.width(), 64);
-    EXPECT_GT(mean(q.mask), 0.05);
-    EXPECT_GT(mean(q.viewer), 0.0);
-    EXPECT_GT(mean(q.ground_truth), 0.0);
-    EXPECT_GT(mean(q.third_person), 0.0);
+    EXPECT_GT(test_util::mean_value(q.mask), 0.05);
+    EXPECT_GT(test_util::mean_value(q.viewer), 0.0);
+    EXPECT_GT(test_util::mean_value(q.ground_truth), 0.0);
+    EXPECT_GT(test_util::mean_value(q.third_person), 0.0);
     EXPECT_EQ(q.reference.width(), 128);
 }
 

@@ -28,14 +28,8 @@ Family::Params cube(const std::string& viewer = R"({"eye": [0.15, 0.25, 0.9]})",
 Family::Content content(const Family::Params& p) {
     Family::Content c;
     c.scene = std::make_shared<const render::Scene>(load_content(std::nullopt, p.center, p.radius));
-    c.gl = std::shared_ptr<render::GlContext>(&test_util::gl_context(), [](render::GlContext*) {});
+    c.gl = test_util::shared_gl_context();
     return c;
-}
-
-double mean(const Image& img) {
-    double s = 0;
-    for (float v : img.values()) s += v;
-    return s / double(img.values().size());
 }
 
 }  // namespace
@@ -87,10 +81,10 @@ TEST(MultiplanarFamily, SimulateSeesTheLitFacetsFromTheEyeAndAThirdPerson) {
     const auto s = Family::generate(content(p), p);
     const auto q = Family::simulate(s, p);
     EXPECT_EQ(q.viewer.width(), 64);
-    EXPECT_GT(mean(q.mask), 0.05);  // the facets cover part of the view
-    EXPECT_GT(mean(q.viewer), 0.0);
-    EXPECT_GT(mean(q.ground_truth), 0.0);
-    EXPECT_GT(mean(q.third_person), 0.0);
+    EXPECT_GT(test_util::mean_value(q.mask), 0.05);  // the facets cover part of the view
+    EXPECT_GT(test_util::mean_value(q.viewer), 0.0);
+    EXPECT_GT(test_util::mean_value(q.ground_truth), 0.0);
+    EXPECT_GT(test_util::mean_value(q.third_person), 0.0);
     EXPECT_TRUE(q.raskar);
     EXPECT_EQ(q.raskar_shown.size(), 5u);
 }

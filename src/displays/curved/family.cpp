@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/quantize.h"
+#include "displays/common/view_signals.h"
 #include "displays/common/viewer_options.h"
 #include "displays/curved/generate.h"
 #include "displays/curved/simulate.h"
@@ -20,21 +21,13 @@ namespace compdisp::curved {
 
 namespace fs = std::filesystem;
 using namespace render;
+using view::decode_signal;
+using view::encode_signal;
+using view::fmt_eye;
+using view::preview;
 
 namespace {
 
-CodeImage encode_signal(const Image& linear, int bits) {
-    Image clamped = linear;
-    for (auto& v : clamped.values()) v = std::clamp(v, 0.0f, 1.0f);
-    return quantize(from_linear(clamped, Encoding::srgb), bits);
-}
-Image decode_signal(const CodeImage& codes) { return to_linear(dequantize(codes, Encoding::srgb)); }
-Image preview(const Image& linear) {
-    Image c = linear;
-    for (auto& v : c.values()) v = std::clamp(v, 0.0f, 1.0f);
-    return from_linear(c, Encoding::srgb);
-}
-std::string fmt_eye(const Vec3& e) { return fmt::format("({:.3f}, {:.3f}, {:.3f})", e.x(), e.y(), e.z()); }
 double ms_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -92,10 +85,6 @@ Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& bu
 
 
 namespace {
-std::shared_ptr<render::GlContext> new_context() { return std::shared_ptr<render::GlContext>(create_headless_context()); }
-std::string cell(const Json& m, const std::string& key, int digits) {
-    return m.contains(key) ? format_number(m[key].get<double>(), digits) : std::string("-");
-}
 }  // namespace
 
 const FamilyInfo& Family::info() {
@@ -142,7 +131,7 @@ Family::Content Family::load(const ContentRequest& request, const Params& d) {
     else if (d.inline_scene) scene = *d.inline_scene;
     else if (d.scene_file) scene = load_user_scene(d, *d.scene_file, fit);
     else scene = default_scene(d);
-    return {std::make_shared<const Scene>(std::move(scene)), new_context()};
+    return {std::make_shared<const Scene>(std::move(scene)), view::new_gl_context()};
 }
 
 Family::Signals Family::generate(const Content& content, const Params& d) {
@@ -320,11 +309,11 @@ void add_rows(const MethodRun& r, const std::string& prefix, std::vector<std::ve
     const Json& m = r.metrics;
     const bool tess = r.method == "tessellation";
     rows.push_back({prefix + (tess ? std::string("tessellation") : r.method + " (its tessellation)"),
-                    cell(m, "base_texture_psnr_db", 4), cell(m, "edge_deviation_max_px", 3),
-                    cell(m, "edge_deviation_rms_px", 3), std::to_string(g["patches"].get<std::size_t>()),
-                    std::to_string(g["triangles_after_tessellation"].get<std::size_t>()), cell(m, "viewer_psnr_db", 4)});
-    rows.push_back({prefix + "no tessellation (level 1)", cell(m, "base_texture_psnr_untessellated_db", 4),
-                    cell(m, "edge_deviation_untessellated_max_px", 3), cell(m, "edge_deviation_untessellated_rms_px", 3),
+                    view::metric_cell(m, "base_texture_psnr_db", 4), view::metric_cell(m, "edge_deviation_max_px", 3),
+                    view::metric_cell(m, "edge_deviation_rms_px", 3), std::to_string(g["patches"].get<std::size_t>()),
+                    std::to_string(g["triangles_after_tessellation"].get<std::size_t>()), view::metric_cell(m, "viewer_psnr_db", 4)});
+    rows.push_back({prefix + "no tessellation (level 1)", view::metric_cell(m, "base_texture_psnr_untessellated_db", 4),
+                    view::metric_cell(m, "edge_deviation_untessellated_max_px", 3), view::metric_cell(m, "edge_deviation_untessellated_rms_px", 3),
                     std::to_string(g["patches_untessellated"].get<std::size_t>()),
                     std::to_string(g["triangles_untessellated"].get<std::size_t>()), "-"});
 }
@@ -388,7 +377,7 @@ void Family::report(const Params& d, const Content& content, const RunSummary& s
 }
 
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
-    const std::shared_ptr<render::GlContext> gl = new_context();
+    const std::shared_ptr<render::GlContext> gl = view::new_gl_context();
     const int tex = quick ? 128 : 512;
     const std::vector<Vec3> eyes = {{0.1, 0.15, 0.7}, {-0.5, 0.25, 0.45}, {0.45, 0.5, 0.3}};
     std::vector<DemoCase> cases;

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/quantize.h"
+#include "displays/common/view_signals.h"
 #include "displays/common/viewer_options.h"
 #include "displays/multiplanar/evaluate.h"
 #include "displays/multiplanar/generate.h"
@@ -21,6 +22,10 @@ namespace compdisp::multiplanar {
 
 namespace fs = std::filesystem;
 using namespace render;
+using view::decode_signal;
+using view::encode_signal;
+using view::fmt_eye;
+using view::preview;
 
 namespace {
 
@@ -35,23 +40,8 @@ std::string facet_name(std::size_t i, std::size_t count) {
     return fmt::format("facet{:0{}}", i, digits);
 }
 
-CodeImage encode_signal(const Image& linear, int bits) {
-    Image clamped = linear;
-    for (auto& v : clamped.values()) v = std::clamp(v, 0.0f, 1.0f);
-    return quantize(from_linear(clamped, Encoding::srgb), bits);
-}
-Image decode_signal(const CodeImage& codes) {
-    Image e = dequantize(codes, Encoding::srgb);
-    return to_linear(e);
-}
 
-Image preview(const Image& linear) {
-    Image c = linear;
-    for (auto& v : c.values()) v = std::clamp(v, 0.0f, 1.0f);
-    return from_linear(c, Encoding::srgb);
-}
 
-std::string fmt_eye(const Vec3& e) { return fmt::format("({:.3f}, {:.3f}, {:.3f})", e.x(), e.y(), e.z()); }
 
 Json errors_json(const FacetErrors& e) {
     return {{"facet_psnr_min_db", e.psnr_min},       {"facet_psnr_mean_db", e.psnr_mean},
@@ -89,19 +79,15 @@ Scene load_content(const std::optional<fs::path>& path, const Vec3& center, doub
 
 namespace {
 
-// A metric of `m` (prefix + key) as a table cell, "-" when not computed (--eval fast).
-std::string cell(const Json& m, const std::string& key, int digits) {
-    return m.contains(key) ? format_number(m[key].get<double>(), digits) : std::string("-");
-}
 std::vector<std::string> metrics_row(const std::string& name, const Json& m, const std::string& prefix) {
     return {name,
-            cell(m, prefix + "facet_psnr_min_db", 4),
-            cell(m, prefix + "facet_psnr_mean_db", 4),
-            cell(m, prefix + "seam_error_max_px", 3),
-            cell(m, prefix + "seam_error_rms_px", 3),
-            cell(m, prefix + "seam_psnr_db", 4),
-            cell(m, prefix + "reprojection_rms_px", 3),
-            cell(m, prefix + "viewer_psnr_db", 4)};
+            view::metric_cell(m, prefix + "facet_psnr_min_db", 4),
+            view::metric_cell(m, prefix + "facet_psnr_mean_db", 4),
+            view::metric_cell(m, prefix + "seam_error_max_px", 3),
+            view::metric_cell(m, prefix + "seam_error_rms_px", 3),
+            view::metric_cell(m, prefix + "seam_psnr_db", 4),
+            view::metric_cell(m, prefix + "reprojection_rms_px", 3),
+            view::metric_cell(m, prefix + "viewer_psnr_db", 4)};
 }
 
 constexpr const char* kIdeal = "ideal_panels_";
@@ -119,7 +105,6 @@ Json errors_of(const std::string& method, const Json& m) {
     return e;
 }
 
-std::shared_ptr<render::GlContext> new_context() { return std::shared_ptr<render::GlContext>(create_headless_context()); }
 
 }  // namespace
 
@@ -168,7 +153,7 @@ Family::Content Family::load(const ContentRequest& request, const Params& d) {
     else if (d.inline_scene) scene = *d.inline_scene;
     else if (d.scene_file) scene = load_content(d.scene_file, d.center, d.radius, fit);
     else scene = load_content(std::nullopt, d.center, d.radius);
-    return {std::make_shared<const Scene>(std::move(scene)), new_context()};
+    return {std::make_shared<const Scene>(std::move(scene)), view::new_gl_context()};
 }
 
 Family::Signals Family::generate(const Content& content, const Params& d) {
@@ -435,7 +420,7 @@ void Family::report(const Params& d, const Content& content, const RunSummary& s
 }
 
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
-    const std::shared_ptr<render::GlContext> gl = new_context();
+    const std::shared_ptr<render::GlContext> gl = view::new_gl_context();
     const int pixels = quick ? 48 : 160;
     const std::vector<Vec3> eyes = {{0.15, 0.25, 0.9}, {-0.6, 0.35, 0.6}, {0.5, 0.6, 0.5}};
     std::vector<DemoCase> cases;
