@@ -83,7 +83,6 @@ Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& bu
     return scene;
 }
 
-
 namespace {
 }  // namespace
 
@@ -307,8 +306,9 @@ Json run_data(const MethodRun& r) {
 void add_rows(const MethodRun& r, const std::string& prefix, std::vector<std::vector<std::string>>& rows) {
     const Json& g = r.details["generation"];
     const Json& m = r.metrics;
-    const bool tess = r.method == "tessellation";
-    rows.push_back({prefix + (tess ? std::string("tessellation") : r.method + " (its tessellation)"),
+    // The first row is the tessellation's texture whatever the method (with
+    // ray_cast the method's texture is the reference itself).
+    rows.push_back({prefix + "tessellation",
                     view::metric_cell(m, "base_texture_psnr_db", 4), view::metric_cell(m, "edge_deviation_max_px", 3),
                     view::metric_cell(m, "edge_deviation_rms_px", 3), std::to_string(g["patches"].get<std::size_t>()),
                     std::to_string(g["triangles_after_tessellation"].get<std::size_t>()), view::metric_cell(m, "viewer_psnr_db", 4)});

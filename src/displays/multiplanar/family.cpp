@@ -40,9 +40,6 @@ std::string facet_name(std::size_t i, std::size_t count) {
     return fmt::format("facet{:0{}}", i, digits);
 }
 
-
-
-
 Json errors_json(const FacetErrors& e) {
     return {{"facet_psnr_min_db", e.psnr_min},       {"facet_psnr_mean_db", e.psnr_mean},
             {"seam_error_max_px", e.seam_max_px},    {"seam_error_rms_px", e.seam_rms_px}, {"seam_error_p95_px", e.seam_p95_px},
@@ -76,7 +73,6 @@ Scene load_content(const std::optional<fs::path>& path, const Vec3& center, doub
     return s;
 }
 
-
 namespace {
 
 std::vector<std::string> metrics_row(const std::string& name, const Json& m, const std::string& prefix) {
@@ -104,7 +100,6 @@ Json errors_of(const std::string& method, const Json& m) {
     }
     return e;
 }
-
 
 }  // namespace
 
