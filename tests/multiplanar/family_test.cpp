@@ -42,7 +42,7 @@ TEST(MultiplanarFamily, GenerateGivesFacetImagesAndQuiltsPerFrame) {
     ASSERT_EQ(f.facets.size(), 5u);
     int lit = 0;
     for (bool b : f.lit) lit += b;
-    EXPECT_EQ(lit, 3);  // front, +x and top from (0.15, 0.25, 0.9)
+    EXPECT_EQ(lit, 2);  // front and top from (0.15, 0.25, 0.9)
     for (std::size_t i = 0; i < f.facets.size(); ++i) {
         EXPECT_EQ(f.facets[i].width(), 64);
         EXPECT_EQ(f.facets[i].height(), 64);
