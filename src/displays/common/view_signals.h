@@ -4,8 +4,10 @@
 #pragma once
 
 #include <algorithm>
+#include <initializer_list>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -41,6 +43,18 @@ inline std::shared_ptr<render::GlContext> new_gl_context() {
 // A metric of `m` as a table cell, "-" when it was not computed (--eval fast).
 inline std::string metric_cell(const Json& m, const std::string& key, int digits) {
     return m.contains(key) ? format_number(m[key].get<double>(), digits) : std::string("-");
+}
+
+// --compare-all: `p` once per method (the methods have no parameters of their own).
+template <class Params, class Method>
+std::vector<Params> each_method(const Params& p, std::initializer_list<Method> methods) {
+    std::vector<Params> set;
+    for (Method m : methods) {
+        Params v = p;
+        v.method = m;
+        set.push_back(std::move(v));
+    }
+    return set;
 }
 
 }  // namespace compdisp::view

@@ -110,13 +110,7 @@ void Family::set_method(Params& p, const std::string& method) {
 }
 
 std::vector<Family::Params> Family::comparison(const Params& p) {
-    std::vector<Params> set;
-    for (Method m : {Method::tessellation, Method::ray_cast}) {
-        Params v = p;
-        v.method = m;
-        set.push_back(std::move(v));
-    }
-    return set;
+    return view::each_method(p, {Method::tessellation, Method::ray_cast});
 }
 
 void Family::validate(const Params& p) { (void)viewer_frames(p); }

@@ -128,13 +128,7 @@ void Family::set_method(Params& p, const std::string& method) {
 }
 
 std::vector<Family::Params> Family::comparison(const Params& p) {
-    std::vector<Params> set;
-    for (Method m : {Method::single_pass, Method::multi_pass}) {
-        Params v = p;
-        v.method = m;
-        set.push_back(std::move(v));
-    }
-    return set;
+    return view::each_method(p, {Method::single_pass, Method::multi_pass});
 }
 
 void Family::validate(const Params& p) {
