@@ -18,8 +18,8 @@ void register_builtin_families() {
     register_family<hdr::Family>();
     register_family<tonemap::Family>();
     register_family<lightfield::Family>();
-    multiplanar::register_family();
-    curved::register_family();
+    register_family<multiplanar::Family>();
+    register_family<curved::Family>();
 }
 
 }  // namespace compdisp
