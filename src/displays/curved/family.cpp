@@ -83,9 +83,6 @@ Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& bu
     return scene;
 }
 
-namespace {
-}  // namespace
-
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;
