@@ -13,7 +13,7 @@ void register_builtin_families() {
     static bool done = false;
     if (done) return;
     done = true;
-    // One line per display family (docs/architecture.md, "How a display family plugs in").
+    // One line per display family (docs/architecture.md, "Adding a family").
     register_family<bitdepth::Family>();
     register_family<hdr::Family>();
     register_family<tonemap::Family>();
