@@ -470,6 +470,11 @@ void validate_mesh(const Mesh& m, const std::string& file, const std::string& la
                              std::to_string(m.indices[i]), "mesh does not load: an index refers to a vertex that does not exist");
 }
 
+void translate_scene(Scene& scene, const Vec3& offset) {
+    const Mat4 t = translation(offset);
+    for (Object& o : scene.objects) o.transform = t * o.transform;
+}
+
 SceneFitResult fit_scene_to_volume(Scene& scene, const Vec3& center, double radius, double fill) {
     CD_ASSERT(radius > 0 && fill > 0, "fit_scene_to_volume: radius {} fill {}", radius, fill);
     const WorldScene w = flatten(scene, 0.0);

@@ -124,6 +124,9 @@ void validate_mesh(const Mesh& mesh, const std::string& file, const std::string&
 // every object's transform from the left, so animations keep their shape
 // (translations scale with the model). A model of zero size is only moved.
 constexpr double kSceneFill = 0.8;
+// Moves every object by `offset` (its transform multiplied from the left, as
+// fit_scene_to_volume does): a built-in scene placed at a display's centre.
+void translate_scene(Scene& scene, const Vec3& offset);
 struct SceneFitResult {
     double scale = 1.0;           // applied uniform scale
     Vec3 model_center{0, 0, 0};   // the bounds' centre before fitting

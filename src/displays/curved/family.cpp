@@ -47,15 +47,6 @@ Table timing_table(const std::vector<std::vector<std::string>>& rows) {
     return {{"generation", "CPU pre-pass (ms)", "GPU (ms)", "wall (ms)"}, rows};
 }
 
-void shift_scene(Scene& s, const Vec3& offset) {
-    Mat4 t = Mat4::Identity();
-    t.block<3, 1>(0, 3) = offset;
-    for (auto& obj : s.objects) obj.transform = t * obj.transform;
-}
-
-}  // namespace
-
-namespace {
 // The radius of the largest ball around the surface's centre inside it.
 double inner_radius(const ParametricSurface& s) {
     double inner = s.bounding_radius();
@@ -79,7 +70,7 @@ Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& bu
     // Outside: the scene fits inside the display (its corners within 0.95 of the inner radius);
     // inside: a room around the viewer, beyond the surface.
     Scene scene = builtin_scene(name, d.side == ViewSide::inside ? 2.0 * s.bounding_radius() : 0.55 * inner);
-    shift_scene(scene, s.center());
+    translate_scene(scene, s.center());
     return scene;
 }
 

@@ -29,12 +29,6 @@ using view::preview;
 
 namespace {
 
-void shift_scene(Scene& s, const Vec3& offset) {
-    Mat4 t = Mat4::Identity();
-    t.block<3, 1>(0, 3) = offset;
-    for (auto& o : s.objects) o.transform = t * o.transform;
-}
-
 std::string facet_name(std::size_t i, std::size_t count) {
     const int digits = std::max(2, int(std::to_string(count - 1).size()));
     return fmt::format("facet{:0{}}", i, digits);
@@ -65,7 +59,7 @@ Scene load_content(const std::optional<fs::path>& path, const Vec3& center, doub
     if (!path || path->string().rfind("builtin:", 0) == 0) {
         const std::string name = path ? path->string().substr(8) : "depths";
         Scene s = builtin_scene(name, 0.8 * radius);
-        shift_scene(s, center);
+        translate_scene(s, center);
         return s;
     }
     Scene s = load_scene(*path);
