@@ -279,6 +279,16 @@ void finish_sequence(const RunContext& ctx, const std::string& family, const Seq
 
 // --- execution --------------------------------------------------------------------
 
+namespace {
+// The end of every run: the report, then the staged directory moved into place.
+void finish_output(const Report& report, OutputDir& out, ProgressReporter& progress, bool quiet) {
+    report.write(out.root());
+    out.commit();
+    progress.finish();
+    if (!quiet) fmt::print(stderr, "wrote {} (open report.html)\n", out.target().string());
+}
+}  // namespace
+
 Config load_display(const FamilyEntry& family, const RunRequest& request) {
     const FamilyInfo& info = family.info;
     if (!request.display_file && info.default_display.empty())
@@ -329,10 +339,7 @@ void execute(const FamilyEntry& family, const RunRequest& request, ProgressRepor
     RunContext ctx{display, request, out, report, progress.callback()};
     family.run(ctx);
     display.require_all_keys_known();
-    report.write(out.root());
-    out.commit();
-    progress.finish();
-    if (!quiet) fmt::print(stderr, "wrote {} (open report.html)\n", out.target().string());
+    finish_output(report, out, progress, quiet);
 }
 
 std::vector<std::string> demo_sections() {
@@ -358,10 +365,7 @@ void execute_demo(const std::vector<std::string>& only, const fs::path& output, 
     if (wanted("metrics")) metrics_demo(ctx);
     for (const auto& family : FamilyRegistry::instance().families())
         if (family.demo && wanted(family.info.type)) family.demo(ctx);
-    report.write(out.root());
-    out.commit();
-    progress.finish();
-    if (!quiet) fmt::print(stderr, "wrote {} (open report.html)\n", out.target().string());
+    finish_output(report, out, progress, quiet);
 }
 
 }  // namespace compdisp
