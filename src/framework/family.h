@@ -221,4 +221,21 @@ concept StreamingFamily =
         { F::load_frame(frame, cparams) } -> std::same_as<typename F::Content>;
     };
 
+// The optional state of a stream, for a StreamingFamily whose frame depends on
+// the frames before it (hdr's temporal LED filter) or on its place in the
+// sequence (bitdepth's pattern phase, counted in sub-frames from frame 0).
+// Without it run_sequence calls F::generate per frame. With it, start_stream
+// makes the state once per run (what is costly to build per frame, too: a
+// model, tables) and generate_next generates frame `index` with it; frames
+// come in order. After a gap (--resume regenerating frame i but not i - 1),
+// the runner first passes frame i - 1 through generate_next, its signals
+// discarded, so that a filter starts from its neighbour (for a recursive
+// filter that is close to, not the same as, the uninterrupted run).
+template <class F>
+concept HasStream = StreamingFamily<F> && requires(const typename F::Content& c, const typename F::Params& cparams,
+                                                   typename F::Stream& stream, std::size_t index) {
+    { F::start_stream(cparams) } -> std::same_as<typename F::Stream>;
+    { F::generate_next(c, cparams, stream, index) } -> std::same_as<typename F::Signals>;
+};
+
 }  // namespace compdisp

@@ -157,6 +157,9 @@ SequencePlan plan_sequence(const fs::path& input, const fs::path& root, bool res
     plan.width = first.width;
     plan.height = first.height;
     plan.channels = first.channels;
+    // Every frame's header (a millisecond each), so that a frame of another
+    // size is refused before anything is written.
+    for (std::size_t i = 1; i < files.size(); ++i) check_frame_shape(plan, files[i]);
     return plan;
 }
 

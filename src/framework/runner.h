@@ -77,6 +77,13 @@ void discard_frame(const std::filesystem::path& root, std::size_t index) noexcep
 std::vector<Figure> committed_figures(std::vector<Figure> figures, std::size_t index);
 // signals/frames.json and the report section with per-stage timings and frames/s.
 void finish_sequence(const RunContext& ctx, const std::string& family, const SequencePlan& plan, double wall_ms);
+// F's stream state (family.h, HasStream), or nothing for a family without one.
+struct NoStream {};
+template <class F>
+auto start_stream(const typename F::Params& params) {
+    if constexpr (HasStream<F>) return F::start_stream(params);
+    else return NoStream{};
+}
 }  // namespace detail
 
 // The params a run executes: every method's for --compare-all, else its own.
@@ -179,6 +186,14 @@ void run_sequence(const RunContext& ctx, const typename F::Params& params) {
         return w;
     };
 
+    // Per frame F::generate, or F::generate_next with the stream's state (family.h, HasStream).
+    auto generate = [&params, stream = detail::start_stream<F>(params)](const typename F::Content& c,
+                                                                       std::size_t index) mutable {
+        if constexpr (HasStream<F>) return F::generate_next(c, params, stream, index);
+        else return F::generate(c, params);
+    };
+    std::optional<std::size_t> generated;  // the index generate saw last
+
     std::optional<typename F::Content> last_content;
     MethodRun last;
     last.method = F::label(params);
@@ -193,8 +208,16 @@ void run_sequence(const RunContext& ctx, const typename F::Params& params) {
         if (k + 1 < todo) next = read(plan.todo[k + 1]);
         detail::FrameRecord& rec = plan.frames[index];
         rec.read_ms = cur.ms;
+        if constexpr (HasStream<F>) {
+            if (index > 0 && generated != index - 1) {  // a gap: warm the state on the frame before
+                ContentRequest before = ctx.request.content;
+                before.path = plan.frames[index - 1].input;
+                (void)generate(F::load_frame(before, params), index - 1);
+            }
+        }
         auto t0 = clock::now();
-        typename F::Signals signals = F::generate(cur.content, params);
+        typename F::Signals signals = generate(cur.content, index);
+        generated = index;
         rec.generate_ms = detail::ms_since(t0);
         std::optional<typename F::Perceived> perceived;
         if (eval != EvalMode::none) {

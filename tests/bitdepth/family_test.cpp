@@ -48,6 +48,42 @@ TEST(Family, GenerateGivesKPanelSubframesPerFrameInDisplayOrder) {
     }
 }
 
+// The production path streams a sequence frame by frame (framework/runner.h):
+// frame i through generate_next is sub-frames i*K .. i*K+K-1 of the whole
+// sequence's generate, for a pattern whose phase runs on across frames.
+TEST(Family, StreamedFramesEqualTheWholeSequence) {
+    static_assert(HasStream<Family>);
+    for (const Method m : {Method::spatio_temporal, Method::temporal_blue_noise}) {
+        const BitDepthDisplay d = display(m);
+        Content whole = full_ramp(10, 2);
+        Content second = whole;
+        CodeImage& inv = second.frames[0];
+        for (std::size_t i = 0; i < inv.value_count(); ++i) inv.data()[i] = std::uint16_t(1023 - inv.data()[i]);  // another frame
+        whole.frames.push_back(second.frames[0]);
+        const Family::Signals all = Family::generate(whole, d);
+        Family::Stream stream = Family::start_stream(d);
+        const int k = all.subframes_per_frame;
+        for (std::size_t i = 0; i < 2; ++i) {
+            Content one = whole;
+            one.frames = {whole.frames[i]};
+            const Family::Signals s = Family::generate_next(one, d, stream, i);
+            ASSERT_EQ(int(s.subframes.size()), k);
+            for (int j = 0; j < k; ++j) {
+                EXPECT_EQ(s.subframes[std::size_t(j)], all.subframes[i * std::size_t(k) + std::size_t(j)])
+                    << method_name(m) << " frame " << i << " sub-frame " << j;
+            }
+        }
+        // And not the same as restarting the phase: frame 1 as frame 0 differs
+        // (spatio_temporal's pattern repeats every K sub-frames, so only for
+        // the blue-noise sequence, whose period is longer than K).
+        if (m != Method::temporal_blue_noise) continue;
+        Content one = whole;
+        one.frames = {whole.frames[1]};
+        const Family::Signals restarted = Family::generate(one, d);
+        EXPECT_NE(restarted.subframes[0], all.subframes[std::size_t(k)]) << method_name(m);
+    }
+}
+
 TEST(Family, TemporalMixingAveragesToTheTargetWithinItsBound) {
     // A 10-bit ramp on a 6-bit panel at 960 Hz: K = 16 sub-frames, 16 levels
     // between two panel codes. The time average of generate's sub-frames lies

@@ -57,14 +57,18 @@ TEST(BitdepthCli, OverridesAndContentFiles) {
     EXPECT_EQ(read_codes(out / "signals" / "subframe_00000.png").bits(), 6);
     const auto doc = report(out);
     EXPECT_EQ(doc["sections"][0]["data"]["method"]["name"], "temporal");
-    // A sequence: a folder of frames, phase continuous (sub-frames numbered on).
+    // A sequence: a folder of frames, streamed (signals/frame_NNNNN/, 4 sub-frames each).
     fs::create_directories(dir / "seq");
     write_content(dir / "seq", "f0.png", 32, 4);
     write_content(dir / "seq", "f1.png", 32, 4);
     const Result s = run("bitdepth " + (dir / "seq").string() + " -o " + (dir / "s").string());
     ASSERT_EQ(s.code, 0) << s.out;
-    EXPECT_TRUE(fs::exists(dir / "s" / "signals" / "subframe_00007.png"));  // 2 frames x 4 sub-frames
-    EXPECT_TRUE(fs::exists(dir / "s" / "perceived" / "frame_00001.exr"));
+    EXPECT_TRUE(fs::exists(dir / "s" / "signals" / "frame_00001" / "subframe_00003.png"));
+    EXPECT_FALSE(fs::exists(dir / "s" / "signals" / "frame_00001" / "subframe_00004.png"));
+    EXPECT_TRUE(fs::exists(dir / "s" / "perceived" / "frame_00001" / "frame_00000.exr"));
+    const auto seq_doc = report(dir / "s");
+    EXPECT_EQ(seq_doc["sections"][0]["data"]["generated"], 2);
+    EXPECT_TRUE(seq_doc["sections"][0]["data"]["mean_metrics"].contains("flicker"));
 }
 
 TEST(BitdepthCli, CompareAllRanksEveryMethod) {
@@ -143,7 +147,7 @@ TEST(BitdepthCli, BadInputIsOneErrorAndNoOutput) {
         {"bitdepth --set /panel/bits=40", "(--set /panel/bits): /panel/bits: value out of range; allowed: an integer in [2, 12]"},
         {"bitdepth --set /panel/bitz=6", "(--set /panel/bitz): /panel/bitz: unknown key"},
         {"bitdepth --bogus-flag", "usage: The following argument was not expected: --bogus-flag"},
-        {"bitdepth " + (dir / "mixed").string(), "b.png: size: image size or channel count differs"},
+        {"bitdepth " + (dir / "mixed").string(), "b.png: frame size: every frame of a sequence must have the same size"},
     };
     expect_bad_inputs(cases, dir / "out");
 }

@@ -98,15 +98,30 @@ TEST(HdrCli, ContentFilesSequencesAndRunDispatch) {
     for (int f = 0; f < 3; ++f) write_exr_content(dir / "seq" / fmt::format("f{}.exr", f), 160, 96, 5.0f, 20 + 30 * f);
     const Result r = run("hdr " + (dir / "seq").string() + " --display " + (dir / "d.json").string() + " --no-flip -o " + (dir / "s").string());
     ASSERT_EQ(r.code, 0) << r.out;
+    // Streamed: signals/frame_NNNNN/ per frame, the temporal filter carried from frame to frame.
     for (int f = 0; f < 3; ++f) {
-        EXPECT_TRUE(fs::exists(dir / "s" / "signals" / fmt::format("led_{:05}.png", f)));
-        EXPECT_TRUE(fs::exists(dir / "s" / "signals" / fmt::format("lcd_{:05}.png", f)));
+        EXPECT_TRUE(fs::exists(dir / "s" / "signals" / fmt::format("frame_{:05}", f) / "led.png"));
+        EXPECT_TRUE(fs::exists(dir / "s" / "signals" / fmt::format("frame_{:05}", f) / "lcd.png"));
     }
     const auto doc = report(dir / "s");
-    const auto& m = doc["sections"][0]["data"]["metrics"];
-    EXPECT_EQ(m["frames"].size(), 3u);
+    const auto& seq = doc["sections"][0]["data"];
+    EXPECT_EQ(seq["generated"], 3);
+    const auto manifest = nlohmann::json::parse(compdisp::test_util::read_bytes(dir / "s" / "signals" / "frames.json"));
+    EXPECT_FALSE(manifest["frames"][0]["metrics"].contains("led_change_mean"));  // no frame before the first
+    EXPECT_TRUE(manifest["frames"][1]["metrics"].contains("led_change_mean"));
+    const auto& m = seq["mean_metrics"];
     // The filter slows the LEDs' fall: smaller frame-to-frame changes than the unfiltered solve.
     EXPECT_LT(m["led_change_mean"].get<double>(), m["led_change_unfiltered_mean"].get<double>());
+    // --resume after frame 1 was lost: the stream is warmed on frame 0 first, so
+    // frame 1's temporal filter starts where the uninterrupted run's did.
+    const fs::path led1 = dir / "s" / "signals" / "frame_00001" / "led.png";
+    const CodeImage led_before = read_codes(led1), lcd_before = read_codes(led1.parent_path() / "lcd.png");
+    fs::remove_all(led1.parent_path());
+    const Result resumed = run("hdr " + (dir / "seq").string() + " --display " + (dir / "d.json").string() +
+                               " --no-flip --resume -o " + (dir / "s").string());
+    ASSERT_EQ(resumed.code, 0) << resumed.out;
+    EXPECT_EQ(read_codes(led1), led_before);
+    EXPECT_EQ(read_codes(led1.parent_path() / "lcd.png"), lcd_before);
     // compdisp run dispatches on "type", with a content file and a measured PSF.
     Image psf(61, 61, 1);
     for (int y = 0; y < 61; ++y)

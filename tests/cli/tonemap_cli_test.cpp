@@ -261,6 +261,10 @@ TEST(TonemapCli, SequenceBadFrameIsOneErrorAndLeavesCompleteFrames) {
         EXPECT_TRUE(contains(r.out, bad.string())) << r.out;
         EXPECT_TRUE(contains(r.out, png ? "floating-point" : "same size")) << r.out;
         EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+        if (!png) {  // every frame's header is checked first: nothing was written
+            EXPECT_FALSE(fs::exists(out)) << out;
+            continue;
+        }
         // Only complete frames: frame 0, nothing partial, nothing of frames 1 and 2.
         EXPECT_TRUE(fs::exists(out / "signals" / "frame_00000" / "tonemapped.png"));
         std::vector<std::string> names;

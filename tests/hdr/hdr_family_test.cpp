@@ -64,6 +64,40 @@ TEST(HdrFamily, SimulateOfGenerateStaysInTheDisplaysRange) {
     }
 }
 
+// The production path streams a sequence frame by frame (framework/runner.h):
+// the stream carries the temporal LED filter, so frame by frame gives the
+// same bits as the whole sequence at once, and the same LED-change metrics.
+TEST(HdrFamily, StreamedFramesEqualTheWholeSequence) {
+    static_assert(HasStream<Family>);
+    const Family::Params p = params_from(kSmall);
+    std::vector<Image> frames;
+    for (int f = 0; f < 3; ++f) {  // a bright square moving over a dim background
+        Image im(64, 36, 1);
+        for (int y = 0; y < 36; ++y)
+            for (int x = 0; x < 64; ++x) im.at(x, y, 0) = (x >= 8 + 16 * f && x < 24 + 16 * f && y >= 10 && y < 26) ? 800.0f : 2.0f;
+        frames.push_back(std::move(im));
+    }
+    const Family::Content whole = frames_content(frames);
+    const Family::Signals all = Family::generate(whole, p);
+    const Metrics all_m = Family::evaluate(Family::simulate(all, p), whole, p, EvalMode::fast);
+    Family::Stream stream = Family::start_stream(p);
+    double change = 0;
+    for (std::size_t f = 0; f < 3; ++f) {
+        const Family::Content one = frames_content({frames[f]});
+        const Family::Signals s = Family::generate_next(one, p, stream, f);
+        ASSERT_EQ(s.frame_count(), 1u);
+        EXPECT_EQ(s.frame(0).leds.codes, all.frame(f).leds.codes) << f;
+        EXPECT_EQ(s.frame(0).fused.lcd, all.frame(f).fused.lcd) << f;
+        const Metrics m = Family::evaluate(Family::simulate(s, p), one, p, EvalMode::fast);
+        EXPECT_EQ(m.contains("led_change_mean"), f > 0) << f;
+        if (f > 0) change += m["led_change_mean"].get<double>();
+    }
+    EXPECT_NEAR(change / 2, all_m["led_change_mean"].get<double>(), 1e-12);
+    // The filter changed something: without the stream, frame 1 alone differs.
+    const Family::Signals alone = Family::generate(frames_content({frames[1]}), p);
+    EXPECT_NE(alone.frame(0).leds.codes, all.frame(1).leds.codes);
+}
+
 TEST(HdrFamily, EvaluateFastSkipsHdrFlipAndAPerfectResultIsLossless) {
     const Family::Params p = params_from(kSmall);
     const Family::Content content = Family::load(ContentRequest{}, p);

@@ -142,8 +142,13 @@ const std::vector<MetricColumn>& metric_columns(bool ramp) {
 
 // --- the verbs ---------------------------------------------------------------
 
-Family::Signals Family::generate(const Content& content, const Params& d) {
-    SubframeGenerator gen(d);
+Family::Stream Family::start_stream(const Params& d) { return Stream{std::make_shared<SubframeGenerator>(d)}; }
+
+// The frames of `content` as content frames `first`, `first` + 1, ...: the
+// sub-frames are numbered from the sequence's first, so patterns stay
+// continuous across frames (and across the frames of a streamed sequence).
+Family::Signals Family::generate_next(const Content& content, const Params& d, Stream& stream, std::size_t first) {
+    SubframeGenerator& gen = *stream.generator;
     const int k = gen.subframes_per_frame();
     Signals s;
     s.subframes_per_frame = k;
@@ -157,13 +162,18 @@ Family::Signals Family::generate(const Content& content, const Params& d) {
         gen.set_frame(codes);  // the generator reads `codes` until the next set_frame
         for (int j = 0; j < k; ++j) {
             CodeImage sf(codes.width(), codes.height(), codes.channels(), d.panel_bits);
-            gen.generate(std::int64_t(fi) * k + j, sf);
+            gen.generate(std::int64_t(first + fi) * k + j, sf);
             s.subframes.push_back(std::move(sf));
         }
         seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
     s.generate_ms = 1000.0 * seconds;
     return s;
+}
+
+Family::Signals Family::generate(const Content& content, const Params& d) {
+    Stream stream = start_stream(d);
+    return generate_next(content, d, stream, 0);
 }
 
 Family::Perceived Family::simulate(const Signals& s, const Params& d) {

@@ -10,12 +10,12 @@
 //
 // Memory: Signals hold every sub-frame of the content (frames x K code images)
 // and Perceived, per content frame, the K sub-frames' light plus three float
-// images. For F frames of P values that is about F·P·(K·(2 + 4) + 12) bytes:
-// fine for the ramps, gradients and short sequences this family is run on;
-// a long sequence should be cut into frame ranges (run per range: the
-// sub-frame numbering, and so the patterns' phase, restarts at 0 per run).
+// images: about F·P·(K·(2 + 4) + 12) bytes for F frames of P values. A
+// sequence INPUT (a folder or a %0Nd pattern) is streamed (framework/runner.h,
+// run_sequence), one content frame at a time, so memory is that of one frame.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,6 +23,7 @@
 #include "core/image.h"
 #include "core/quantize.h"
 #include "displays/bitdepth/evaluate.h"
+#include "displays/bitdepth/mixing.h"
 #include "displays/bitdepth/params.h"
 #include "framework/family.h"
 
@@ -52,6 +53,11 @@ struct Family {
     struct Perceived {
         std::vector<FramePercept> frames;
     };
+    // A streamed sequence's state (framework/family.h, HasStream): the
+    // generator with its tables, built once per run.
+    struct Stream {
+        std::shared_ptr<SubframeGenerator> generator;
+    };
     using DemoCase = DemoCaseOf<Params, Content>;
 
     static const FamilyInfo& info();
@@ -66,7 +72,13 @@ struct Family {
     // without one, the built-in full ramp (16 rows).
     static Content load(const ContentRequest& request, const Params& p);
 
+    // One frame of a sequence (a folder or a %0Nd pattern), streamed.
+    static Content load_frame(const ContentRequest& frame, const Params& p) { return load(frame, p); }
+
     static Signals generate(const Content& content, const Params& p);
+    static Stream start_stream(const Params& p);
+    // generate with `content`'s first frame as content frame `index` of the sequence.
+    static Signals generate_next(const Content& content, const Params& p, Stream& stream, std::size_t index);
     static Perceived simulate(const Signals& s, const Params& p);
     // full: every metric of metric_columns() but ms_per_subframe (a property of
     // generate: details() and the report). fast: skips csf_noise, flicker and

@@ -316,32 +316,61 @@ Family::Content Family::load(const ContentRequest& request, const Params& p) {
     return out;
 }
 
-Family::Signals Family::generate(const Content& content, const Params& p) {
-    Signals s;
-    auto model = std::make_shared<const DualModulation>(p.display);
-    const DualModulation& dm = *model;
-    const MethodParams& method = p.display.method;
-    auto frames = std::make_shared<std::vector<SignalFrame>>(content.frame_count());
-    std::vector<float> previous;
-    for (std::size_t f = 0; f < content.frame_count(); ++f) {
-        const Image& target = content.frame(f);
-        SignalFrame& out = (*frames)[f];
-        auto t0 = Clock::now();
-        out.leds = dm.solve(target, method);
-        out.unfiltered = out.leds.drive;
-        if (f > 0) temporal_filter(p.display.temporal, previous, out.leds.drive);
-        previous = out.leds.drive;
-        dm.finalize(out.leds);
-        s.solve_ms += ms_since(t0);
-        t0 = Clock::now();
-        dm.compensate_into(target, out.leds, out.fused);
-        s.compensate_ms += ms_since(t0);
-        s.iterations += out.leds.iterations;
+Family::Stream Family::start_stream(const Params& p) {
+    Stream st;
+    st.model = std::make_shared<const DualModulation>(p.display);
+    return st;
+}
+
+// One frame through the stream: the LED solve, the temporal filter against
+// the frame before (none for the first), the power cap and quantization, the
+// LCD compensation; the frame-to-frame change of the drive values for evaluate.
+Family::SignalFrame Family::next_frame(const Image& target, const Params& p, Stream& st, double& solve_ms,
+                                       double& compensate_ms) {
+    const DualModulation& dm = *st.model;
+    SignalFrame out;
+    auto t0 = Clock::now();
+    out.leds = dm.solve(target, p.display.method);
+    out.unfiltered = out.leds.drive;
+    if (st.has_previous) {
+        temporal_filter(p.display.temporal, st.previous, out.leds.drive);
+        LedChange& c = out.change.emplace();
+        for (std::size_t i = 0; i < out.leds.drive.size(); ++i) {
+            const double dd = std::abs(double(out.leds.drive[i]) - double(st.previous[i]));
+            c.mean += dd;
+            c.max = std::max(c.max, dd);
+            c.unfiltered_mean += std::abs(double(out.unfiltered[i]) - double(st.previous_unfiltered[i]));
+        }
+        c.mean /= double(out.leds.drive.size());
+        c.unfiltered_mean /= double(out.leds.drive.size());
     }
-    s.model = std::move(model);
+    st.previous = out.leds.drive;
+    st.previous_unfiltered = out.unfiltered;
+    st.has_previous = true;
+    dm.finalize(out.leds);
+    solve_ms += ms_since(t0);
+    t0 = Clock::now();
+    dm.compensate_into(target, out.leds, out.fused);
+    compensate_ms += ms_since(t0);
+    return out;
+}
+
+Family::Signals Family::generate_next(const Content& content, const Params& p, Stream& st, std::size_t) {
+    Signals s;
+    auto frames = std::make_shared<std::vector<SignalFrame>>();
+    for (std::size_t f = 0; f < content.frame_count(); ++f) {
+        frames->push_back(next_frame(content.frame(f), p, st, s.solve_ms, s.compensate_ms));
+        s.iterations += frames->back().leds.iterations;
+    }
+    s.model = st.model;
     s.frames = std::move(frames);
     s.target = content.frames;
     return s;
+}
+
+Family::Signals Family::generate(const Content& content, const Params& p) {
+    Stream st = start_stream(p);
+    return generate_next(content, p, st, 0);
 }
 
 Family::Perceived Family::simulate(const Signals& s, const Params&) {
@@ -354,24 +383,17 @@ Metrics Family::evaluate(const Perceived& q, const Content& content, const Param
     const bool with_hdr_flip = mode == EvalMode::full;
     const std::size_t frames = q.frame_count();
     double flicker = 0, flicker_raw = 0, flicker_max = 0;
+    int changes = 0;  // frames with a frame before them (in this content or, streamed, the one before)
     Json per_frame = Json::array();
     double sum_psnr = 0, sum_ssim = 0, sum_flip = 0, sum_clip = 0, sum_power = 0;
     FrameMetrics first;
     for (std::size_t f = 0; f < frames; ++f) {
         const SignalFrame& sf = (*q.frames)[f];
-        if (f > 0) {
-            // Frame-to-frame change of the drive values: as shown (filtered, quantized) and as solved.
-            const SignalFrame& prev = (*q.frames)[f - 1];
-            const std::vector<float>& drive = sf.leds.drive;
-            double s = 0, sr = 0;
-            for (std::size_t i = 0; i < drive.size(); ++i) {
-                const double dd = std::abs(double(drive[i]) - double(prev.leds.drive[i]));
-                s += dd;
-                flicker_max = std::max(flicker_max, dd);
-                sr += std::abs(double(sf.unfiltered[i]) - double(prev.unfiltered[i]));
-            }
-            flicker += s / double(drive.size());
-            flicker_raw += sr / double(drive.size());
+        if (sf.change) {
+            flicker += sf.change->mean;
+            flicker_raw += sf.change->unfiltered_mean;
+            flicker_max = std::max(flicker_max, sf.change->max);
+            ++changes;
         }
         const FrameMetrics m = evaluate_frame(dm, content.frame(f), sf.fused, sf.leds, with_hdr_flip);
         if (f == 0) first = m;
@@ -399,10 +421,10 @@ Metrics Family::evaluate(const Perceived& q, const Content& content, const Param
     r["solve_ms_per_frame"] = q.solve_ms / n;
     r["compensate_simulate_ms_per_frame"] = q.compensate_ms / n;
     r["solver_iterations_per_frame"] = double(q.iterations) / n;
-    if (frames > 1) {
-        r["frames"] = per_frame;
-        r["led_change_mean"] = flicker / (n - 1);
-        r["led_change_unfiltered_mean"] = flicker_raw / (n - 1);
+    if (frames > 1) r["frames"] = per_frame;
+    if (changes > 0) {
+        r["led_change_mean"] = flicker / changes;
+        r["led_change_unfiltered_mean"] = flicker_raw / changes;
         r["led_change_max"] = flicker_max;
     }
     return r;

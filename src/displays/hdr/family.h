@@ -54,10 +54,16 @@ struct Family {
     // `fused.backlight_grid` and `fused.stats` are only a cache of the simulation
     // of these signals, which simulate() returns (it does no work) and nothing
     // else reads.
+    // Mean and largest absolute change of the drive values from the frame
+    // before: as shown (filtered) and as solved.
+    struct LedChange {
+        double mean = 0, max = 0, unfiltered_mean = 0;
+    };
     struct SignalFrame {
         LedFrame leds;                    // after the temporal filter, power cap and quantization
         std::vector<float> unfiltered;    // the solve's drive values before the temporal filter
         FrameResult fused;                // lcd: the LCD codes; the rest: the simulation cache
+        std::optional<LedChange> change;  // none for the first frame of a run
     };
     struct Signals {
         std::shared_ptr<const DualModulation> model;
@@ -80,6 +86,13 @@ struct Family {
         const Image& luminance(std::size_t f) const { return (*frames)[f].fused.perceived; }
         std::size_t frame_count() const { return frames->size(); }
     };
+    // A streamed sequence's state (framework/family.h, HasStream): the model,
+    // built once, and the drive values of the frame before, for the temporal filter.
+    struct Stream {
+        std::shared_ptr<const DualModulation> model;
+        std::vector<float> previous, previous_unfiltered;
+        bool has_previous = false;
+    };
     using DemoCase = DemoCaseOf<Params, Content>;
 
     static const FamilyInfo& info();
@@ -93,9 +106,17 @@ struct Family {
     // into the display's range (the description's "content_mapping").
     static Content load(const ContentRequest& request, const Params& p);
 
+    // One frame of a sequence (a folder or a %0Nd pattern), streamed: load
+    // maps each frame into the display's range on its own (a whole-sequence
+    // load maps with the maximum over all frames).
+    static Content load_frame(const ContentRequest& frame, const Params& p) { return load(frame, p); }
+
     // Per frame: the LED solve, the temporal filter (from the second frame on),
     // the power cap and quantization, the LCD compensation.
     static Signals generate(const Content& content, const Params& p);
+    static Stream start_stream(const Params& p);
+    // generate for the frames of `content` after those the stream has seen.
+    static Signals generate_next(const Content& content, const Params& p, Stream& stream, std::size_t index);
     // B(x) (leak + (1 - leak) r(LCD code)) + reflected ambient light, per frame.
     static Perceived simulate(const Signals& s, const Params& p);
     // Means over the frames of PU21-PSNR/SSIM, HDR-FLIP (full only: --eval fast
@@ -109,6 +130,10 @@ struct Family {
     // Both built-in scenes on a SIM2-like display, every method compared
     // (quick: 240x135, --eval fast).
     static std::vector<DemoCase> demo_cases(bool quick);
+
+private:
+    static SignalFrame next_frame(const Image& target, const Params& p, Stream& stream, double& solve_ms,
+                                  double& compensate_ms);
 };
 
 // The demo display: SIM2 HDR47-like (2202 LEDs in 37 hex rows of 60/59, 4250
