@@ -18,3 +18,7 @@ target_link_libraries(bench_multiplanar PRIVATE compdisp::multiplanar benchmark:
 
 add_executable(bench_curved bench_curved.cpp)
 target_link_libraries(bench_curved PRIVATE compdisp::curved benchmark::benchmark compdisp::warnings)
+
+# The production benchmark's kernel rate (bench/bench_production.sh).
+add_executable(bench_generate bench_generate.cpp)
+target_link_libraries(bench_generate PRIVATE compdisp::tonemap_family compdisp::hdr compdisp::bitdepth compdisp::warnings)
