@@ -186,15 +186,25 @@ HdrCleanReport clean_hdr_values(Image& img, NegativePolicy policy, double tolera
                            i % std::size_t(ch));
     };
     HdrCleanReport r;
-    // Pass 1: non-finite values anywhere (alpha included), the peak and the most negative colour value.
-    for (std::size_t i = 0; i < n; ++i) {
-        if (!std::isfinite(v[i]))
-            throw_user_error(file, where(i), "finite values", fmt::format("{}", v[i]),
-                             std::isnan(v[i]) ? "NaN in the content" : "infinite value in the content");
-        if (ch == 4 && i % 4 == 3) continue;
-        r.peak = std::max(r.peak, double(v[i]));
-        r.most_negative = std::min(r.most_negative, double(v[i]));
+    // Pass 1: non-finite values anywhere (alpha included), the peak and the
+    // most negative colour value. Per pixel, in float, with no index
+    // arithmetic in the loop: it runs on every frame read (a modulo per value
+    // made it 6 % of a streamed tone-mapping run's CPU time).
+    const int colour = ch == 4 ? 3 : ch;
+    float peak = 0.0f, lowest = 0.0f;
+    for (std::size_t i = 0; i < n; i += std::size_t(ch)) {
+        const float* px = v + i;
+        for (int c = 0; c < ch; ++c)
+            if (!std::isfinite(px[c]))
+                throw_user_error(file, where(i + std::size_t(c)), "finite values", fmt::format("{}", px[c]),
+                                 std::isnan(px[c]) ? "NaN in the content" : "infinite value in the content");
+        for (int c = 0; c < colour; ++c) {
+            peak = std::max(peak, px[c]);
+            lowest = std::min(lowest, px[c]);
+        }
     }
+    r.peak = peak;
+    r.most_negative = lowest;
     if (r.most_negative == 0) return r;
     r.tolerance_abs = policy == NegativePolicy::clamp ? tolerance * r.peak : 0.0;
     const float limit = float(-r.tolerance_abs);
