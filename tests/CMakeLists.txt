@@ -13,8 +13,8 @@ endfunction()
 compdisp_test(core_tests
   SOURCES core/image_test.cpp core/color_test.cpp core/quantize_test.cpp core/image_io_test.cpp
           core/config_test.cpp core/lightfield_test.cpp core/parallel_test.cpp core/output_dir_test.cpp
-          core/cpu_dispatch_test.cpp core/content_options_test.cpp
-  LIBS compdisp::core)
+          core/cpu_dispatch_test.cpp core/content_options_test.cpp core/codecs_test.cpp
+  LIBS compdisp::core OpenImageIO::OpenImageIO)  # OpenImageIO: files the tests make, and the codecs' reference
 
 compdisp_test(perception_tests
   SOURCES perception/pu21_test.cpp perception/gsdf_test.cpp perception/metrics_test.cpp perception/flip_test.cpp

@@ -5,14 +5,10 @@
 #include <cmath>
 #include <limits>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-
+#include "core/codecs/oiio_plugin.h"
 #include "core/color.h"
 
 namespace compdisp {
-
-namespace OIIO = OIIO_NAMESPACE;
 
 // --- transfer ---
 
@@ -86,14 +82,11 @@ namespace {
 // (and alpha to [0, 1]).
 Image resample_linear(const Image& lin, int w, int h) {
     const int ch = lin.channels();
-    OIIO::ImageSpec spec(lin.width(), lin.height(), ch, OIIO::TypeDesc::FLOAT);
-    OIIO::ImageBuf src(spec, const_cast<float*>(lin.data()));
-    const OIIO::ROI roi(0, w, 0, h, 0, 1, 0, ch);
-    OIIO::ImageBuf dst = OIIO::ImageBufAlgo::resize(src, "lanczos3", 0.0f, roi);
-    CD_ASSERT(!dst.has_error(), "resize failed: {}", dst.geterror());
     Image out(w, h, ch, 0.0f, Encoding::linear);
-    const bool ok = dst.get_pixels(roi, OIIO::TypeDesc::FLOAT, out.data());
-    CD_ASSERT(ok, "resize: get_pixels failed: {}", dst.geterror());
+    char error[512] = "";
+    const bool ok = codecs::oiio_plugin().resize(lin.data(), lin.width(), lin.height(), ch, out.data(), w, h, error,
+                                                 sizeof error);
+    CD_ASSERT(ok, "resize failed: {}", error);
     float* v = out.data();
     for (std::size_t i = 0; i < out.value_count(); ++i) {
         v[i] = std::max(v[i], 0.0f);

@@ -48,7 +48,7 @@ std::string to_string(Fit f);
 Fit parse_fit(const std::string& text, const std::string& file, const std::string& field);
 
 // An image of exactly w x h from `img` by `fit` (the same image when it already
-// is w x h). Resampling is Lanczos-3 (OpenImageIO's ImageBufAlgo::resize) in
+// is w x h). Resampling is Lanczos-3 (OpenImageIO's ImageBufAlgo::resize, through the module of core/codecs/oiio_plugin.h) in
 // linear light: encoded images are decoded, resampled and encoded again; the
 // filter's ringing is clipped (linear values at 0, encoded values to [0, 1]).
 // Encoding and nits per unit are kept; padding is black (alpha 1).

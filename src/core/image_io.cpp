@@ -11,18 +11,15 @@
 #include <set>
 #include <sstream>
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include "core/codecs/exr.h"
+#include "core/codecs/png.h"
+#include "core/codecs/reader.h"
 
 namespace compdisp {
 
 namespace fs = std::filesystem;
-namespace OIIO = OIIO_NAMESPACE;
 
 namespace {
-
-// PNG text attribute that records the significant bits of codes in a larger container.
-constexpr const char* kBitsAttribute = "compdisp:significant_bits";
 
 std::mutex g_inputs_mutex;
 std::set<std::string> g_inputs;
@@ -127,31 +124,12 @@ std::string one_line(std::string text) {
     return nl == std::string::npos ? text : text.substr(0, nl);
 }
 
-std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
+std::unique_ptr<codecs::Reader> open_input(const fs::path& path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw_file_error(path.string(), "no such file");
     if (fs::is_directory(path, ec)) throw_file_error(path.string(), "is a directory, expected an image file");
-    // Keep alpha as stored: no premultiplication on read (codes must round-trip).
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    std::unique_ptr<OIIO::ImageInput> in;
-    {
-        QuietStderr quiet;
-        in = OIIO::ImageInput::open(path.string(), &config);
-    }
-    if (!in) {
-        std::string err = one_line(OIIO::geterror());
-        throw_file_error(path.string(), "cannot read image: " + (err.empty() ? std::string("unknown format") : err));
-    }
-    return in;
-}
-
-int significant_bits(const OIIO::ImageSpec& spec) {
-    const int container = int(spec.format.size()) * 8;
-    int bits = spec.get_int_attribute("oiio:BitsPerSample", container);
-    const std::string ours = spec.get_string_attribute(kBitsAttribute);
-    if (!ours.empty()) bits = std::atoi(ours.c_str());
-    return (bits >= 1 && bits <= container) ? bits : container;
+    QuietStderr quiet;  // the OpenImageIO module's format libraries may print their own copy of an error
+    return codecs::open_reader(path);
 }
 
 void check_channels(const fs::path& path, int n) {
@@ -160,16 +138,14 @@ void check_channels(const fs::path& path, int n) {
                          "unsupported channel count");
 }
 
-ImageFileInfo info_from_spec(const OIIO::ImageInput& in) {
-    const OIIO::ImageSpec& spec = in.spec();
+ImageFileInfo info_from_header(const codecs::Header& h) {
     ImageFileInfo info;
-    info.format = in.format_name();
-    info.width = spec.width;
-    info.height = spec.height;
-    info.channels = spec.nchannels;
-    info.is_float = spec.format.basetype == OIIO::TypeDesc::HALF || spec.format.basetype == OIIO::TypeDesc::FLOAT ||
-                    spec.format.basetype == OIIO::TypeDesc::DOUBLE;
-    info.bits_per_sample = info.is_float ? int(spec.format.size()) * 8 : significant_bits(spec);
+    info.format = h.format;
+    info.width = h.width;
+    info.height = h.height;
+    info.channels = h.channels;
+    info.is_float = h.is_float;
+    info.bits_per_sample = h.is_float ? h.container_bits : h.significant_bits;
     return info;
 }
 
@@ -185,32 +161,11 @@ std::uint16_t replicate_bits(std::uint32_t code, int bits, int container) {
     return static_cast<std::uint16_t>(v);
 }
 
-OIIO::ImageSpec png_spec(const CodeImage& codes) {
-    const bool wide = codes.bits() > 8;
-    OIIO::ImageSpec spec(codes.width(), codes.height(), codes.channels(),
-                         wide ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8);
-    spec.attribute(kBitsAttribute, std::to_string(codes.bits()));
-    spec.attribute("oiio:UnassociatedAlpha", 1);  // alpha is stored as given, never un-premultiplied
-    // No per-row filter search (libpng's PNG_FILTER_NONE = 0x08): on tone-mapped
-    // 1080p codes it writes 3.4x faster than the adaptive default and the file
-    // is smaller (82 ms / 317 kB against 280 ms / 378 kB, docs/performance.md
-    // "Production path").
-    spec.attribute("png:filter", 0x08);
-    return spec;
-}
-
 std::vector<std::uint16_t> container_values(const CodeImage& codes) {
     const int container = codes.bits() > 8 ? 16 : 8;
     std::vector<std::uint16_t> v(codes.value_count());
     for (std::size_t i = 0; i < v.size(); ++i) v[i] = replicate_bits(codes.data()[i], codes.bits(), container);
     return v;
-}
-
-bool write_codes(OIIO::ImageOutput& out, const CodeImage& codes) {
-    const auto v = container_values(codes);
-    if (codes.bits() > 8) return out.write_image(OIIO::TypeDesc::UINT16, v.data());
-    std::vector<std::uint8_t> b(v.begin(), v.end());
-    return out.write_image(OIIO::TypeDesc::UINT8, b.data());
 }
 
 }  // namespace
@@ -221,30 +176,24 @@ void register_input(const fs::path& path) {
 }
 
 ImageFileInfo probe_image(const fs::path& path) {
-    auto in = open_input(path);
-    ImageFileInfo info = info_from_spec(*in);
-    in->close();
-    return info;
+    return info_from_header(open_input(path)->header());
 }
 
 Image read_image(const fs::path& path, ImageFileInfo* info_out, ReadOptions opts) {
     auto in = open_input(path);
-    const ImageFileInfo info = info_from_spec(*in);
+    const ImageFileInfo info = info_from_header(in->header());
     check_channels(path, info.channels);
     if (info.width <= 0 || info.height <= 0)
         throw_user_error(path.string(), "size", "at least 1x1", fmt::format("{}x{}", info.width, info.height),
                          "empty image");
     Image img(info.width, info.height, info.channels, 0.0f, info.is_float ? Encoding::linear : Encoding::srgb);
-    bool ok;
+    std::string err;
     {
         QuietStderr quiet;
-        ok = in->read_image(0, 0, 0, info.channels, OIIO::TypeDesc::FLOAT, img.data());
+        err = in->read(codecs::Sample::f32, img.data());
     }
-    if (!ok) {
-        std::string err = one_line(in->geterror());
-        throw_file_error(path.string(), "cannot read image data (truncated or corrupt file?): " + err);
-    }
-    in->close();
+    if (!err.empty())
+        throw_file_error(path.string(), "cannot read image data (truncated or corrupt file?): " + one_line(err));
     if (!opts.allow_nonfinite) require_finite(img, path.string());
     if (opts.encoding) apply_encoding(img, *opts.encoding);
     register_input(path);
@@ -254,25 +203,25 @@ Image read_image(const fs::path& path, ImageFileInfo* info_out, ReadOptions opts
 
 CodeImage read_codes(const fs::path& path) {
     auto in = open_input(path);
-    const ImageFileInfo info = info_from_spec(*in);
+    const codecs::Header& h = in->header();
+    const ImageFileInfo info = info_from_header(h);
     check_channels(path, info.channels);
-    const auto base = in->spec().format.basetype;
-    if (info.is_float || (base != OIIO::TypeDesc::UINT8 && base != OIIO::TypeDesc::UINT16))
-        throw_user_error(path.string(), "sample type", "8- or 16-bit unsigned integer", in->spec().format.c_str(),
+    if (h.is_float || (h.container_bits != 8 && h.container_bits != 16))
+        throw_user_error(path.string(), "sample type", "8- or 16-bit unsigned integer", h.sample_type,
                          "expected integer code values");
-    const int container = base == OIIO::TypeDesc::UINT16 ? 16 : 8;
+    const int container = h.container_bits;
     CodeImage codes(info.width, info.height, info.channels, info.bits_per_sample);
     std::vector<std::uint16_t> raw(codes.value_count());
-    bool ok;
+    std::string err;
     QuietStderr quiet;
     if (container == 16) {
-        ok = in->read_image(0, 0, 0, info.channels, OIIO::TypeDesc::UINT16, raw.data());
+        err = in->read(codecs::Sample::u16, raw.data());
     } else {
         std::vector<std::uint8_t> b(raw.size());
-        ok = in->read_image(0, 0, 0, info.channels, OIIO::TypeDesc::UINT8, b.data());
+        err = in->read(codecs::Sample::u8, b.data());
         std::copy(b.begin(), b.end(), raw.begin());
     }
-    if (!ok) throw_file_error(path.string(), "cannot read image data (truncated or corrupt file?): " + one_line(in->geterror()));
+    if (!err.empty()) throw_file_error(path.string(), "cannot read image data (truncated or corrupt file?): " + one_line(err));
     const int shift = container - info.bits_per_sample;
     for (std::size_t i = 0; i < raw.size(); ++i) codes.data()[i] = static_cast<std::uint16_t>(raw[i] >> shift);
     register_input(path);
@@ -280,11 +229,12 @@ CodeImage read_codes(const fs::path& path) {
 }
 
 void write_png(const fs::path& path, const CodeImage& codes) {
+    const std::string bytes = encode_png_bytes(codes);
     write_atomically(path, [&](const fs::path& tmp) {
-        auto out = OIIO::ImageOutput::create(tmp.string());
-        if (!out) throw_file_error(path.string(), "cannot write PNG: " + OIIO::geterror());
-        if (!out->open(tmp.string(), png_spec(codes)) || !write_codes(*out, codes) || !out->close())
-            throw_file_error(path.string(), "cannot write PNG: " + out->geterror());
+        std::ofstream f(tmp, std::ios::binary);
+        f.write(bytes.data(), std::streamsize(bytes.size()));
+        f.close();
+        if (!f) throw_file_error(path.string(), "cannot write PNG");
     });
 }
 
@@ -295,15 +245,10 @@ void write_png(const fs::path& path, const Image& normalized, int bits) {
 
 void write_exr(const fs::path& path, const Image& img, ExrPixelType type) {
     write_atomically(path, [&](const fs::path& tmp) {
-        auto out = OIIO::ImageOutput::create(tmp.string());
-        if (!out) throw_file_error(path.string(), "cannot write EXR: " + OIIO::geterror());
-        OIIO::ImageSpec spec(img.width(), img.height(), img.channels(),
-                             type == ExrPixelType::half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
-        if (img.channels() == 1) spec.channelnames = {"Y"};
-        spec.attribute("compression", "zip");
-        if (img.nits_per_unit()) spec.attribute("whiteLuminance", *img.nits_per_unit());
-        if (!out->open(tmp.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, img.data()) || !out->close())
-            throw_file_error(path.string(), "cannot write EXR: " + out->geterror());
+        const std::string err =
+            codecs::write_exr_file(tmp, img.data(), img.width(), img.height(), codecs::default_channel_names(img.channels()),
+                                   type == ExrPixelType::half, img.nits_per_unit().value_or(0.0));
+        if (!err.empty()) throw_file_error(path.string(), "cannot write EXR: " + err);
     });
 }
 
@@ -328,15 +273,63 @@ std::string read_text_file(const fs::path& path) {
     return ss.str();
 }
 
+ChannelImage read_channels(const fs::path& path) {
+    auto in = open_input(path);
+    const codecs::Header& h = in->header();
+    if (h.width <= 0 || h.height <= 0)
+        throw_user_error(path.string(), "size", "at least 1x1", fmt::format("{}x{}", h.width, h.height), "empty image");
+    ChannelImage c;
+    c.path = path;
+    c.width = h.width;
+    c.height = h.height;
+    c.names = h.channel_names;
+    c.values.resize(std::size_t(h.width) * std::size_t(h.height) * c.names.size());
+    std::string err;
+    {
+        QuietStderr quiet;
+        err = in->read(codecs::Sample::f32, c.values.data());
+    }
+    if (!err.empty())
+        throw_file_error(path.string(), "cannot read image data (truncated or corrupt file?): " + one_line(err));
+    register_input(path);
+    return c;
+}
+
+void write_channels(const fs::path& path, const ChannelImage& c, ExrPixelType type) {
+    CD_ASSERT(c.values.size() == std::size_t(c.width) * std::size_t(c.height) * c.names.size(), "channel data size");
+    write_atomically(path, [&](const fs::path& tmp) {
+        const std::string err =
+            codecs::write_exr_file(tmp, c.values.data(), c.width, c.height, c.names, type == ExrPixelType::half, 0.0);
+        if (!err.empty()) throw_file_error(path.string(), "cannot write EXR: " + err);
+    });
+}
+
+CodeImage decode_image_bytes(const std::string& bytes, const std::string& name) {
+    std::unique_ptr<codecs::Reader> in;
+    {
+        QuietStderr quiet;
+        in = codecs::open_reader(name, &bytes);
+    }
+    const codecs::Header& h = in->header();
+    if (h.width < 1 || h.height < 1 || h.channels < 1 || h.channels > 4)
+        throw_user_error(name, "size", "1x1 or more, 1 to 4 channels", fmt::format("{}x{}x{}", h.width, h.height, h.channels),
+                         "unsupported image");
+    CodeImage codes(h.width, h.height, h.channels, 8);
+    std::vector<std::uint8_t> b(codes.value_count());
+    std::string err;
+    {
+        QuietStderr quiet;
+        err = in->read(codecs::Sample::u8, b.data());
+    }
+    if (!err.empty()) throw_file_error(name, "cannot decode image data: " + one_line(err));
+    std::copy(b.begin(), b.end(), codes.data());
+    return codes;
+}
+
 std::string encode_png_bytes(const CodeImage& codes) {
-    std::vector<unsigned char> buffer;
-    OIIO::Filesystem::IOVecOutput proxy(buffer);
-    auto out = OIIO::ImageOutput::create("memory.png");
-    CD_ASSERT(out != nullptr, "no PNG writer in OpenImageIO");
-    out->set_ioproxy(&proxy);
-    const bool ok = out->open("memory.png", png_spec(codes)) && write_codes(*out, codes) && out->close();
-    CD_ASSERT(ok, "PNG encoding to memory failed: {}", out->geterror());
-    return std::string(buffer.begin(), buffer.end());
+    CD_ASSERT(codes.channels() >= 1 && codes.channels() <= 4, "PNG of {} channels", codes.channels());
+    const auto v = container_values(codes);
+    return codecs::encode_png(v.data(), codes.width(), codes.height(), codes.channels(), codes.bits() > 8, codes.bits());
 }
 
 }  // namespace compdisp

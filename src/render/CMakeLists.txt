@@ -1,5 +1,5 @@
 # OpenGL 4.5 core through EGL (no window) and GLFW (a window with vsync), glvnd's libOpenGL;
-# meshes through tinyobjloader (OBJ) and Assimp (glTF); embedded glTF images decoded by OpenImageIO.
+# meshes through tinyobjloader (OBJ) and Assimp (glTF); embedded glTF images decoded by core/image_io.h.
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(tinyobjloader CONFIG REQUIRED)
 find_package(glfw3 3.3 CONFIG REQUIRED)
@@ -11,4 +11,4 @@ add_library(compdisp_render context.cpp window_context.cpp shader.cpp framebuffe
 add_library(compdisp::render ALIAS compdisp_render)
 target_link_libraries(compdisp_render
   PUBLIC compdisp::core Eigen3::Eigen OpenGL::OpenGL OpenGL::EGL Threads::Threads ${CMAKE_DL_LIBS}
-  PRIVATE tinyobjloader::tinyobjloader glfw assimp::assimp OpenImageIO::OpenImageIO compdisp::warnings)
+  PRIVATE tinyobjloader::tinyobjloader glfw assimp::assimp compdisp::warnings)

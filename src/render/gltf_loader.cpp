@@ -8,10 +8,9 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <fmt/format.h>
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
 
 #include "core/error.h"
+#include "core/image_io.h"
 
 namespace compdisp::render {
 
@@ -39,21 +38,20 @@ Texture texture_from_rgba_top_down(std::string name, int width, int height, cons
     return t;
 }
 
-// Decodes an image file (from disk, or in memory with `ioproxy`) to 8-bit RGBA.
-// Returns the reason on failure.
-std::string decode_image(const std::string& name, OIIO::Filesystem::IOProxy* ioproxy, Texture& out) {
-    auto in = OIIO::ImageInput::open(name, nullptr, ioproxy);
-    if (!in) return one_line(OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    const int w = spec.width, h = spec.height, nc = spec.nchannels;
-    if (w < 1 || h < 1 || nc < 1) return "empty image";
-    std::vector<std::uint8_t> pixels(static_cast<std::size_t>(w) * h * nc);
-    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::UINT8, pixels.data())) return one_line(in->geterror());
-    // PNG, JPEG are display-encoded (sRGB); a float file would be linear, but
-    // glTF base-colour images are PNG or JPEG by the specification.
+// Decodes an image file held in memory to 8-bit RGBA. Returns the reason on failure.
+std::string decode_image(const std::string& name, const std::string& bytes, Texture& out) {
+    CodeImage codes(1, 1, 1, 8);
+    try {
+        codes = decode_image_bytes(bytes, name);
+    } catch (const UserError& e) {
+        return e.what();
+    }
+    // PNG, JPEG are display-encoded (sRGB); glTF base-colour images are PNG or
+    // JPEG by the specification.
+    const int w = codes.width(), h = codes.height(), nc = codes.channels();
     std::vector<std::uint8_t> rgba(static_cast<std::size_t>(w) * h * 4, 255);
     for (std::size_t i = 0; i < std::size_t(w) * h; ++i)
-        for (int c = 0; c < 3; ++c) rgba[i * 4 + c] = pixels[i * nc + std::size_t(nc >= 3 ? c : 0)];
+        for (int c = 0; c < 3; ++c) rgba[i * 4 + c] = std::uint8_t(codes.data()[i * nc + std::size_t(nc >= 3 ? c : 0)]);
     out = texture_from_rgba_top_down(name, w, h, rgba);
     return {};
 }
@@ -65,9 +63,9 @@ Texture load_texture(const aiScene& scene, const std::string& uri, const std::fi
     if (const aiTexture* embedded = scene.GetEmbeddedTexture(uri.c_str())) {
         if (embedded->mHeight == 0) {
             // A compressed image (PNG/JPEG bytes), mWidth bytes long.
-            OIIO::Filesystem::IOMemReader reader(embedded->pcData, embedded->mWidth);
+            const std::string bytes(reinterpret_cast<const char*>(embedded->pcData), embedded->mWidth);
             const std::string hint = embedded->achFormatHint[0] ? embedded->achFormatHint : "png";
-            why = decode_image("embedded." + hint, &reader, t);
+            why = decode_image("embedded." + hint, bytes, t);
             t.name = fmt::format("{} (embedded)", uri);
         } else {
             const int w = int(embedded->mWidth), h = int(embedded->mHeight);
@@ -89,7 +87,7 @@ Texture load_texture(const aiScene& scene, const std::string& uri, const std::fi
     if (!std::filesystem::is_regular_file(file))
         throw_user_error(gltf.string(), field, "an image file beside the glTF file", file.string(),
                          "texture does not load: no such file");
-    why = decode_image(file.string(), nullptr, t);
+    why = decode_image(file.string(), read_text_file(file), t);
     if (!why.empty())
         throw_user_error(gltf.string(), field, "a readable image (PNG, JPEG)", file.string(), "texture does not load: " + why);
     t.name = file.filename().string();
