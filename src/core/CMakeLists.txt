@@ -1,6 +1,6 @@
 add_library(compdisp_core
   error.cpp memory.cpp image.cpp image_io.cpp quantize.cpp color.cpp config.cpp
-  cpu_dispatch.cpp parallel.cpp progress.cpp output_dir.cpp lightfield.cpp sequence.cpp test_patterns.cpp hdr_scenes.cpp
+  cpu_dispatch.cpp limits.cpp parallel.cpp progress.cpp output_dir.cpp lightfield.cpp sequence.cpp test_patterns.cpp hdr_scenes.cpp
   content_options.cpp)
 add_library(compdisp::core ALIAS compdisp_core)
 target_include_directories(compdisp_core PUBLIC ${PROJECT_SOURCE_DIR}/src)

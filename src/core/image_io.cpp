@@ -9,10 +9,13 @@
 #include <fstream>
 #include <mutex>
 #include <set>
+#include <string_view>
 #include <sstream>
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+
+#include "core/limits.h"
 
 namespace compdisp {
 
@@ -127,10 +130,71 @@ std::string one_line(std::string text) {
     return nl == std::string::npos ? text : text.substr(0, nl);
 }
 
+// An OpenEXR header attribute: its name, type and value bytes.
+struct ExrAttribute {
+    std::string name, type;
+    std::string_view value;
+};
+
+std::int32_t le_i32(std::string_view b, std::size_t at) {
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = v << 8 | static_cast<unsigned char>(b[at + i]);
+    return static_cast<std::int32_t>(v);
+}
+
+// The attributes of the first header of an OpenEXR file ("name\0type\0" size
+// value, up to an empty name); stops quietly where the bytes end, OpenEXR will
+// then name the damage.
+std::vector<ExrAttribute> exr_attributes(std::string_view b) {
+    std::vector<ExrAttribute> out;
+    std::size_t at = 8;  // magic, version
+    while (at < b.size() && b[at] != '\0') {
+        const std::size_t name_end = b.find('\0', at);
+        const std::size_t type_end = name_end == b.npos ? b.npos : b.find('\0', name_end + 1);
+        if (type_end == b.npos || type_end + 4 > b.size()) break;
+        const std::int32_t size = le_i32(b, type_end + 1);
+        const std::size_t value = type_end + 5;
+        if (size < 0 || value + std::size_t(size) > b.size()) break;
+        out.push_back({std::string(b.substr(at, name_end - at)), std::string(b.substr(name_end + 1, type_end - name_end - 1)),
+                       b.substr(value, std::size_t(size))});
+        at = value + std::size_t(size);
+    }
+    return out;
+}
+
+// An EXR's claimed size, checked before OpenEXR opens it: OpenEXR allocates
+// its table of chunk offsets from the dataWindow while it opens the file, so
+// a header claiming 2^31 rows costs gigabytes before OpenImageIO returns.
+void check_exr_header(const fs::path& path) {
+    std::ifstream f(path, std::ios::binary);
+    std::string head(1 << 16, '\0');
+    f.read(head.data(), std::streamsize(head.size()));
+    head.resize(std::size_t(f.gcount()));
+    if (head.size() < 8 || le_i32(head, 0) != 20000630) return;  // not OpenEXR: the magic number
+    std::int64_t width = 0, height = 0, channels = 0;
+    for (const ExrAttribute& a : exr_attributes(head)) {
+        if (a.name == "dataWindow" && a.type == "box2i" && a.value.size() == 16) {
+            width = std::int64_t(le_i32(a.value, 8)) - le_i32(a.value, 0) + 1;
+            height = std::int64_t(le_i32(a.value, 12)) - le_i32(a.value, 4) + 1;
+        } else if (a.name == "channels" && a.type == "chlist") {
+            // name\0 then 16 bytes per channel, an empty name at the end.
+            for (std::size_t at = 0; at < a.value.size() && a.value[at] != '\0'; ++channels) {
+                const std::size_t end = a.value.find('\0', at);
+                if (end == a.value.npos) break;
+                at = end + 17;
+            }
+        }
+    }
+    if (width <= 0 || height <= 0) return;  // OpenEXR refuses it with its own message
+    const std::uint64_t values = std::uint64_t(width) * std::uint64_t(height) * std::uint64_t(std::max<std::int64_t>(channels, 1));
+    require_within_limit(Limit::image_values, values, path.string(), fmt::format("size {}x{}x{}", width, height, channels));
+}
+
 std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw_file_error(path.string(), "no such file");
     if (fs::is_directory(path, ec)) throw_file_error(path.string(), "is a directory, expected an image file");
+    check_exr_header(path);
     // Keep alpha as stored: no premultiplication on read (codes must round-trip).
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
@@ -152,6 +216,16 @@ int significant_bits(const OIIO::ImageSpec& spec) {
     const std::string ours = spec.get_string_attribute(kBitsAttribute);
     if (!ours.empty()) bits = std::atoi(ours.c_str());
     return (bits >= 1 && bits <= container) ? bits : container;
+}
+
+// The header's claimed size against the limit, before any pixel buffer exists
+// (a damaged header can claim 2^31 rows). Computed in 64 bits: w * h * c of
+// two ints and a channel count overflows int.
+void check_claimed_size(const fs::path& path, const ImageFileInfo& info) {
+    const std::uint64_t values = std::uint64_t(std::max(info.width, 0)) * std::uint64_t(std::max(info.height, 0)) *
+                                 std::uint64_t(std::max(info.channels, 0));
+    require_within_limit(Limit::image_values, values, path.string(),
+                         fmt::format("size {}x{}x{}", info.width, info.height, info.channels));
 }
 
 void check_channels(const fs::path& path, int n) {
@@ -231,6 +305,7 @@ Image read_image(const fs::path& path, ImageFileInfo* info_out, ReadOptions opts
     auto in = open_input(path);
     const ImageFileInfo info = info_from_spec(*in);
     check_channels(path, info.channels);
+    check_claimed_size(path, info);
     if (info.width <= 0 || info.height <= 0)
         throw_user_error(path.string(), "size", "at least 1x1", fmt::format("{}x{}", info.width, info.height),
                          "empty image");
@@ -256,6 +331,7 @@ CodeImage read_codes(const fs::path& path) {
     auto in = open_input(path);
     const ImageFileInfo info = info_from_spec(*in);
     check_channels(path, info.channels);
+    check_claimed_size(path, info);
     const auto base = in->spec().format.basetype;
     if (info.is_float || (base != OIIO::TypeDesc::UINT8 && base != OIIO::TypeDesc::UINT16))
         throw_user_error(path.string(), "sample type", "8- or 16-bit unsigned integer", in->spec().format.c_str(),
@@ -320,12 +396,23 @@ std::string read_text_file(const fs::path& path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw_file_error(path.string(), "no such file");
     if (fs::is_directory(path, ec)) throw_file_error(path.string(), "is a directory, expected a file");
+    // The size is checked before reading, and the read stops one byte past the
+    // limit anyway: a device or a pipe (/dev/zero) reports no size.
+    const std::uint64_t limit = input_limit(Limit::text_bytes);
+    if (const auto size = fs::file_size(path, ec); !ec) require_within_limit(Limit::text_bytes, size, path.string(), "file size");
     std::ifstream f(path, std::ios::binary);
     if (!f) throw_file_error(path.string(), "cannot open file for reading");
-    std::ostringstream ss;
-    ss << f.rdbuf();
+    std::string text(std::size_t(std::min<std::uint64_t>(limit + 1, 1 << 16)), '\0');
+    std::size_t used = 0;
+    while (f && used <= limit) {
+        if (used == text.size()) text.resize(std::size_t(std::min<std::uint64_t>(limit + 1, 2 * text.size())));
+        f.read(text.data() + used, std::streamsize(text.size() - used));
+        used += std::size_t(f.gcount());
+    }
+    require_within_limit(Limit::text_bytes, used, path.string(), "file size");
+    text.resize(used);
     register_input(path);
-    return ss.str();
+    return text;
 }
 
 std::string encode_png_bytes(const CodeImage& codes) {

@@ -1,5 +1,6 @@
 #include "core/lightfield.h"
 
+#include <charconv>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -7,6 +8,7 @@
 
 #include "core/config.h"
 #include "core/image_io.h"
+#include "core/limits.h"
 #include "core/parallel.h"
 #include "core/sequence.h"
 
@@ -37,12 +39,27 @@ std::optional<std::pair<int, int>> parse_view_name(const std::string& filename) 
     std::smatch m;
     const std::string stem = fs::path(filename).stem().string();
     if (!std::regex_match(stem, m, re)) return std::nullopt;
-    return std::make_pair(std::stoi(m[1]), std::stoi(m[2]));
+    // from_chars, not stoi: digits beyond int ("view_99999999999_0") are no
+    // view name rather than an escaping std::out_of_range.
+    const auto number = [](const std::ssub_match& digits) -> std::optional<int> {
+        int v = 0;
+        const char* end = &*digits.second;
+        const auto [ptr, ec] = std::from_chars(&*digits.first, end, v);
+        if (ec != std::errc() || ptr != end) return std::nullopt;
+        return v;
+    };
+    const auto row = number(m[1]), col = number(m[2]);
+    if (!row || !col) return std::nullopt;
+    return std::make_pair(*row, *col);
 }
 
 namespace {
 LightField assemble(const std::map<std::pair<int, int>, fs::path>& files, int rows, int cols,
                     const LightFieldGeometry& geometry, const std::string& source, const ReadOptions& read) {
+    // Before the grid is walked or reserved: a file named view_40000_40000.png
+    // (or a manifest's rows x cols) claims 1.6e9 views.
+    require_within_limit(Limit::lightfield_views, std::uint64_t(rows) * std::uint64_t(cols), source,
+                         fmt::format("views {}x{}", rows, cols));
     std::vector<fs::path> paths;
     paths.reserve(std::size_t(rows) * cols);
     for (int r = 0; r < rows; ++r)
@@ -69,7 +86,7 @@ LightField load_lightfield_folder(const fs::path& folder, LightFieldGeometry geo
     std::error_code ec;
     if (!fs::is_directory(folder, ec)) throw_file_error(folder.string(), "not a folder of light field views");
     std::map<std::pair<int, int>, fs::path> files;
-    int rows = 0, cols = 0;
+    std::int64_t rows = 0, cols = 0;
     for (const auto& e : fs::directory_iterator(folder)) {
         const std::string name = e.path().filename().string();
         if (!e.is_regular_file() || name[0] == '.' || !is_image_file(e.path())) continue;
@@ -80,11 +97,14 @@ LightField load_lightfield_folder(const fs::path& folder, LightFieldGeometry geo
         if (!files.emplace(*rc, e.path()).second)
             throw_user_error(e.path().string(), "file name", "one file per (row, col)", name,
                              fmt::format("second file for view ({}, {})", rc->first, rc->second));
-        rows = std::max(rows, rc->first + 1);
-        cols = std::max(cols, rc->second + 1);
+        // 64-bit: a name may carry any int, and the grid it implies is checked as the names come.
+        rows = std::max<std::int64_t>(rows, std::int64_t(rc->first) + 1);
+        cols = std::max<std::int64_t>(cols, std::int64_t(rc->second) + 1);
+        require_within_limit(Limit::lightfield_views, std::uint64_t(rows * cols), e.path().string(),
+                             fmt::format("views {}x{} (from the file names)", rows, cols));
     }
     if (files.empty()) throw_file_error(folder.string(), "no view images found");
-    return assemble(files, rows, cols, geometry, folder.string(), read);
+    return assemble(files, int(rows), int(cols), geometry, folder.string(), read);
 }
 
 namespace {
