@@ -14,6 +14,7 @@ compdisp_test(core_tests
   SOURCES core/image_test.cpp core/color_test.cpp core/quantize_test.cpp core/image_io_test.cpp
           core/config_test.cpp core/lightfield_test.cpp core/parallel_test.cpp core/output_dir_test.cpp
           core/cpu_dispatch_test.cpp core/content_options_test.cpp core/input_limits_test.cpp
+          core/fault_paths_test.cpp
   LIBS compdisp::core)
 
 compdisp_test(perception_tests

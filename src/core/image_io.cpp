@@ -3,7 +3,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 
 #include <atomic>
 #include <fstream>
@@ -58,6 +60,16 @@ fs::path temporary_for(const fs::path& target) {
     const std::string name = "." + target.stem().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
                              std::to_string(counter++) + target.extension().string();
     return target.parent_path() / name;
+}
+
+// Writes bytes to `tmp`; a short write or a failed close (a full disk, a file
+// size limit) is an error naming `target`, the file the user asked for.
+void write_checked(const fs::path& tmp, const std::string& bytes, const fs::path& target) {
+    errno = 0;
+    std::ofstream f(tmp, std::ios::binary);
+    f.write(bytes.data(), std::streamsize(bytes.size()));
+    f.close();
+    if (!f) throw_file_error(target.string(), std::string("cannot write file: ") + (errno ? std::strerror(errno) : "write failed"));
 }
 
 template <class WriteFn>
@@ -356,12 +368,11 @@ CodeImage read_codes(const fs::path& path) {
 }
 
 void write_png(const fs::path& path, const CodeImage& codes) {
-    write_atomically(path, [&](const fs::path& tmp) {
-        auto out = OIIO::ImageOutput::create(tmp.string());
-        if (!out) throw_file_error(path.string(), "cannot write PNG: " + OIIO::geterror());
-        if (!out->open(tmp.string(), png_spec(codes)) || !write_codes(*out, codes) || !out->close())
-            throw_file_error(path.string(), "cannot write PNG: " + out->geterror());
-    });
+    // Encoded in memory, then written with checked writes: OpenImageIO's PNG
+    // writer reports success when the disk fills mid-file (the write error is
+    // lost in libpng's stdio callback), which left truncated PNGs in outputs.
+    const std::string bytes = encode_png_bytes(codes);
+    write_atomically(path, [&](const fs::path& tmp) { write_checked(tmp, bytes, path); });
 }
 
 void write_png(const fs::path& path, const Image& normalized, int bits) {
@@ -384,12 +395,7 @@ void write_exr(const fs::path& path, const Image& img, ExrPixelType type) {
 }
 
 void write_text_file(const fs::path& path, const std::string& text) {
-    write_atomically(path, [&](const fs::path& tmp) {
-        std::ofstream f(tmp, std::ios::binary);
-        f << text;
-        f.close();
-        if (!f) throw_file_error(path.string(), "cannot write file");
-    });
+    write_atomically(path, [&](const fs::path& tmp) { write_checked(tmp, text, path); });
 }
 
 std::string read_text_file(const fs::path& path) {
