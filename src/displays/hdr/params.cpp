@@ -1,5 +1,7 @@
 #include "displays/hdr/params.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -9,6 +11,7 @@
 #include "core/color.h"
 #include "core/error.h"
 #include "core/image_io.h"
+#include "core/limits.h"
 #include "core/named_table.h"
 
 namespace compdisp::hdr {
@@ -77,20 +80,36 @@ double Viewing::reflected_nits() const { return ambient_lux * reflectivity / std
 
 namespace {
 
-constexpr Named<Method> kMethods[] = {
-    {Method::seetzen2004, "seetzen2004"},
-    {Method::zerman2016, "zerman2016"},
-    {Method::global_dimming, "global_dimming"},
-    {Method::full_backlight, "full_backlight"},
-};
+// One LUT entry: the whole token must be a finite number.
+double lut_entry(const std::string& tok, const std::string& file, std::size_t index) {
+    try {
+        std::size_t used = 0;
+        const double x = std::stod(tok, &used);
+        if (used == tok.size() && std::isfinite(x)) return x;
+    } catch (const std::exception&) {
+    }
+    throw_user_error(file, fmt::format("entry {}", index), "a finite number", tok, "LCD LUT entry is not a number");
+}
 
-std::vector<double> read_lut_file(const fs::path& path, const std::string& source, const std::string& field, int bits) {
-    std::ifstream f(path);
-    if (!f) throw_user_error(source, field, "a readable text file of numbers", path.string(), "cannot read the LCD LUT file");
-    register_input(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    std::string text = ss.str();
+void check_lut_shape(const std::vector<double>& v, std::size_t n, int bits, const std::string& file) {
+    if (v.size() != n)
+        throw_user_error(file, "entries", fmt::format("{} values (one per {}-bit code)", n, bits),
+                         std::to_string(v.size()), "LCD LUT has the wrong number of entries");
+    for (std::size_t i = 1; i < n; ++i)
+        if (v[i] < v[i - 1])
+            throw_user_error(file, fmt::format("entry {}", i), fmt::format(">= entry {} ({})", i - 1, v[i - 1]),
+                             fmt::format("{}", v[i]), "LCD LUT must be non-decreasing");
+    if (!(v.back() > v.front()))
+        throw_user_error(file, "entries", "last entry above the first", fmt::format("{} .. {}", v.front(), v.back()),
+                         "LCD LUT is flat");
+}
+
+}  // namespace
+
+std::vector<double> parse_lut_text(const std::string& text_in, const std::string& file, int bits) {
+    CD_ASSERT(bits >= 1 && bits <= 16, "LUT for {} bits", bits);
+    const std::size_t n = std::size_t(1) << bits;
+    std::string text = text_in;
     for (char& c : text)
         if (c == ',' || c == ';') c = ' ';
     std::istringstream in(text);
@@ -102,30 +121,34 @@ std::vector<double> read_lut_file(const fs::path& path, const std::string& sourc
             std::getline(in, rest);
             continue;
         }
-        try {
-            std::size_t used = 0;
-            const double x = std::stod(tok, &used);
-            if (used != tok.size() || !std::isfinite(x)) throw std::invalid_argument(tok);
-            v.push_back(x);
-        } catch (const std::exception&) {
-            throw_user_error(path.string(), fmt::format("entry {}", v.size()), "a finite number", tok, "LCD LUT entry is not a number");
-        }
+        // Checked before the entry is stored: a file of millions of numbers is refused at the first extra one.
+        require_within_limit(Limit::lut_entries, v.size() + 1, file, "entries");
+        if (v.size() == n)
+            throw_user_error(file, "entries", fmt::format("{} values (one per {}-bit code)", n, bits),
+                             fmt::format("more than {}", n), "LCD LUT has the wrong number of entries");
+        v.push_back(lut_entry(tok, file, v.size()));
     }
-    const std::size_t n = std::size_t(1) << bits;
-    if (v.size() != n)
-        throw_user_error(path.string(), "entries", fmt::format("{} values (one per {}-bit code)", n, bits),
-                         std::to_string(v.size()), "LCD LUT has the wrong number of entries");
-    for (std::size_t i = 1; i < n; ++i)
-        if (v[i] < v[i - 1])
-            throw_user_error(path.string(), fmt::format("entry {}", i), fmt::format(">= entry {} ({})", i - 1, v[i - 1]),
-                             fmt::format("{}", v[i]), "LCD LUT must be non-decreasing");
-    if (!(v.back() > v.front()))
-        throw_user_error(path.string(), "entries", "last entry above the first", fmt::format("{} .. {}", v.front(), v.back()),
-                         "LCD LUT is flat");
+    check_lut_shape(v, n, bits, file);
     // Relative response: 0 at code 0, 1 at the top code (the leakage carries the black level).
     const double lo = v.front(), hi = v.back();
     for (double& x : v) x = (x - lo) / (hi - lo);
     return v;
+}
+
+namespace {
+
+constexpr Named<Method> kMethods[] = {
+    {Method::seetzen2004, "seetzen2004"},
+    {Method::zerman2016, "zerman2016"},
+    {Method::global_dimming, "global_dimming"},
+    {Method::full_backlight, "full_backlight"},
+};
+
+std::vector<double> read_lut_file(const fs::path& path, const std::string& source, const std::string& field, int bits) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec) || ::access(path.c_str(), R_OK) != 0)
+        throw_user_error(source, field, "a readable text file of numbers", path.string(), "cannot read the LCD LUT file");
+    return parse_lut_text(read_text_file(path), path.string(), bits);
 }
 
 void load_measured_psf(Psf& psf, const ConfigNode& node) {

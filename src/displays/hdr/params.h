@@ -157,4 +157,11 @@ HdrDisplay parse_display(const ConfigNode& root);
 void validate(HdrDisplay& d);
 Json to_json(const HdrDisplay& d);
 
+// An LCD response LUT from its text (`file` names it in errors): one value per
+// `bits`-bit code, separated by space, ',' or ';', '#' to the end of a line is
+// a comment; non-decreasing, not flat. Returns it normalized to 0 at code 0 and
+// 1 at the top code. More entries than the code count (or than
+// COMPDISP_MAX_LUT_ENTRIES) stop the read at the first one too many.
+std::vector<double> parse_lut_text(const std::string& text, const std::string& file, int bits);
+
 }  // namespace compdisp::hdr
