@@ -39,10 +39,13 @@ Config Config::parse(const std::string& text, const std::string& source_name) {
     c.state_->directory = fs::path(source_name).parent_path();
     try {
         c.state_->doc = Json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
-    } catch (const Json::parse_error& e) {
+    } catch (const Json::exception& e) {
+        // Json::exception, not only parse_error: a number beyond double ("1e400")
+        // is an out_of_range thrown by the parser (found by fuzz_lightfield_manifest).
         // nlohmann's message carries the line and column; keep it after ours.
         std::string what = e.what();
-        const auto pos = what.find("parse error");
+        auto pos = what.find("parse error");
+        if (pos == std::string::npos && (pos = what.find("] ")) != std::string::npos) pos += 2;  // "[json.exception...] "
         throw_file_error(source_name, "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
     }
     if (!c.state_->doc.is_object())

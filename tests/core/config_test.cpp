@@ -78,6 +78,13 @@ TEST(Config, SyntaxErrorsNameTheFileAndPosition) {
     EXPECT_NE(error_of([] { Config::load("/nonexistent/dir/x.json"); }).find("no such file"), std::string::npos);
 }
 
+// Found by fuzz_lightfield_manifest: nlohmann throws out_of_range (not
+// parse_error) for a number beyond double, which escaped as an internal error.
+TEST(Config, NumbersBeyondDoubleAreInvalidJsonNotAnInternalError) {
+    const std::string m = error_of([] { Config::parse("{\"rows\": 11e308}", "big.json"); });
+    EXPECT_NE(m.find("big.json: invalid JSON: number overflow parsing '11e308'"), std::string::npos) << m;
+}
+
 TEST(Config, FilePathsResolveAgainstTheConfigFolder) {
     const auto dir = compdisp::test_util::fresh_temp_dir();
     compdisp::test_util::write_bytes(dir / "c.json", R"({"psf": "psf.exr", "abs": "/x/y.png"})");
