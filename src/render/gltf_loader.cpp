@@ -12,6 +12,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include "core/error.h"
+#include "core/limits.h"
 
 namespace compdisp::render {
 
@@ -141,6 +142,9 @@ Scene load_gltf(const std::filesystem::path& path) {
 
     // Meshes as Assimp gives them (one material each); -1 where a mesh has no triangles.
     std::vector<int> mesh_index(ai->mNumMeshes, -1);
+    std::uint64_t vertices = 0;
+    for (unsigned i = 0; i < ai->mNumMeshes; ++i) vertices += ai->mMeshes[i]->mNumVertices;
+    require_within_limit(Limit::mesh_vertices, vertices, path.string(), "mesh vertices");
     for (unsigned i = 0; i < ai->mNumMeshes; ++i) {
         const aiMesh& am = *ai->mMeshes[i];
         if (!(am.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;

@@ -11,6 +11,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/image_io.h"
+#include "core/limits.h"
 #include "render/gltf_loader.h"
 
 namespace compdisp::render {
@@ -271,6 +272,10 @@ Scene load_obj(const std::filesystem::path& path) {
         throw_user_error(path.string(), "mesh", "a Wavefront OBJ file with at least one face", "",
                          "mesh does not load: " + why);
     }
+    // Every face corner becomes a vertex of ours; checked before any Mesh grows.
+    std::uint64_t corners = 0;
+    for (const auto& shape : reader.GetShapes()) corners += shape.mesh.indices.size();
+    require_within_limit(Limit::mesh_vertices, corners, path.string(), "mesh vertices (face corners)");
     const auto& attrib = reader.GetAttrib();
     for (std::size_t i = 0; i < attrib.vertices.size(); ++i)
         if (!std::isfinite(attrib.vertices[i]))
@@ -362,6 +367,13 @@ void add_object(Scene& s, std::string name, Mesh mesh, int material, const Mat4&
     s.objects.push_back({std::move(name), int(s.meshes.size()) - 1, material, xf, std::move(anim)});
 }
 
+// Vertices of every mesh so far, for the limit on a scene's size.
+std::uint64_t vertex_count(const Scene& s) {
+    std::uint64_t n = 0;
+    for (const Mesh& m : s.meshes) n += m.positions.size();
+    return n;
+}
+
 }  // namespace
 
 Scene parse_scene(const ConfigNode& node) {
@@ -422,8 +434,13 @@ Scene parse_scene(const ConfigNode& node) {
         const double uv_repeat = o.number("uv_repeat", 1, Range::positive());
         Mesh mesh;
         if (shape == "box" || shape == "room") mesh = make_box(vec3(o.numbers("size", {1, 1, 1}, 3, Range::positive())), shape == "room", uv_repeat);
-        else if (shape == "sphere") mesh = make_sphere(o.number("radius", 0.5, Range::positive()), o.integer("segments", 48, 3, 4096), o.integer("rings", 24, 2, 4096), uv_repeat);
-        else {
+        else if (shape == "sphere") {
+            const int segments = o.integer("segments", 48, 3, 4096), rings = o.integer("rings", 24, 2, 4096);
+            // 4096 x 4096 spheres are 16.8M vertices each: count before building.
+            require_within_limit(Limit::mesh_vertices, vertex_count(scene) + std::uint64_t(segments + 1) * (rings + 1),
+                                 node.source(), o.path() + ": scene vertices");
+            mesh = make_sphere(o.number("radius", 0.5, Range::positive()), segments, rings, uv_repeat);
+        } else {
             const auto wh = o.numbers("size", {1, 1}, 2, Range::positive());
             mesh = make_quad(wh[0], wh[1], uv_repeat);
         }

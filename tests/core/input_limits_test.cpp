@@ -9,8 +9,10 @@
 #include <string>
 
 #include "core/image_io.h"
+#include "core/lightfield.h"
 #include "core/limits.h"
 #include "core/test_patterns.h"
+#include "crafted_files.h"
 #include "test_util.h"
 
 using namespace compdisp;
@@ -18,6 +20,7 @@ using compdisp::test_util::expect_user_error;
 using compdisp::test_util::fresh_temp_dir;
 using compdisp::test_util::read_bytes;
 using compdisp::test_util::write_bytes;
+using namespace compdisp::test_util;
 
 namespace {
 
@@ -37,75 +40,6 @@ private:
     const char* name_;
     std::string old_;
 };
-
-void put_u32_le(std::string& b, std::size_t at, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) b[at + i] = char((v >> (8 * i)) & 0xff);
-}
-void put_u32_be(std::string& b, std::size_t at, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) b[at + i] = char((v >> (24 - 8 * i)) & 0xff);
-}
-
-// PNG's CRC-32 (ISO 3309), so a patched IHDR still passes libpng's check.
-std::uint32_t crc32(const std::string& bytes) {
-    std::uint32_t c = 0xffffffffu;
-    for (unsigned char ch : bytes) {
-        c ^= ch;
-        for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
-    }
-    return c ^ 0xffffffffu;
-}
-
-// A valid 8x8 EXR whose dataWindow is rewritten to claim width x height.
-std::string exr_claiming(const std::filesystem::path& dir, std::uint32_t width, std::uint32_t height) {
-    write_exr(dir / "small.exr", smooth_scene_image(8, 8), ExrPixelType::half);
-    std::string b = read_bytes(dir / "small.exr");
-    const std::string key("dataWindow\0box2i\0", 17);
-    const auto at = b.find(key);
-    EXPECT_NE(at, std::string::npos);
-    const std::size_t box = at + key.size() + 4;  // after the attribute's size field
-    put_u32_le(b, box + 8, width - 1);            // xMax (xMin = 0)
-    put_u32_le(b, box + 12, height - 1);          // yMax (yMin = 0)
-    return b;
-}
-
-// A valid 8x8 PNG whose IHDR claims width x height, with its CRC recomputed.
-std::string png_claiming(const std::filesystem::path& dir, std::uint32_t width, std::uint32_t height) {
-    write_png(dir / "small.png", smooth_scene_image(8, 8), 8);
-    std::string b = read_bytes(dir / "small.png");
-    // signature (8), IHDR length (4), "IHDR" (4), width, height, 5 more bytes, CRC.
-    put_u32_be(b, 16, width);
-    put_u32_be(b, 20, height);
-    put_u32_be(b, 29, crc32(b.substr(12, 17)));
-    return b;
-}
-
-void put_u16_le(std::string& b, std::uint16_t v) {
-    b += char(v & 0xff);
-    b += char(v >> 8);
-}
-void append_u32_le(std::string& b, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) b += char((v >> (8 * i)) & 0xff);
-}
-
-// A grey 8-bit baseline TIFF (one strip of 64 bytes) whose tags claim width x height.
-std::string tiff_claiming(std::uint32_t width, std::uint32_t height) {
-    std::string b = "II*";
-    b += '\0';
-    append_u32_le(b, 8);  // the IFD follows the header
-    const std::uint32_t strip = 8 + 2 + 9 * 12 + 4;
-    const std::uint16_t tags[9][2] = {{256, 4}, {257, 4}, {258, 3}, {259, 3}, {262, 3},
-                                      {273, 4}, {277, 3}, {278, 4}, {279, 4}};
-    const std::uint32_t values[9] = {width, height, 8, 1, 1, strip, 1, height, 64};
-    put_u16_le(b, 9);
-    for (int i = 0; i < 9; ++i) {
-        put_u16_le(b, tags[i][0]);
-        put_u16_le(b, tags[i][1]);  // 3: SHORT, 4: LONG (left-justified in the value field)
-        append_u32_le(b, 1);
-        append_u32_le(b, values[i]);
-    }
-    append_u32_le(b, 0);  // no next IFD
-    return b + std::string(64, '\x40');
-}
 
 // The one-line message of an image over the limit: file, size, the variable.
 void expect_size_message(const UserError& e, const std::string& file, const std::string& size) {
@@ -173,4 +107,31 @@ TEST(InputLimits, TextFilesOverTheLimitAreRefusedWithoutReadingThemWhole) {
     // A device reports no size: the read stops one byte past the limit.
     const UserError z = expect_user_error([&] { (void)read_text_file("/dev/zero"); });
     EXPECT_NE(std::string(z.what()).find("found: 1001 bytes"), std::string::npos) << z.what();
+}
+
+TEST(InputLimits, ViewNamesWithNumbersBeyondIntAreNoViewNames) {
+    // Found by fuzz_lightfield_manifest's view-name check: std::stoi threw
+    // std::out_of_range out of the loader (an internal error, not a message).
+    EXPECT_FALSE(parse_view_name("view_99999999999_0.png"));
+    EXPECT_FALSE(parse_view_name("view_0_2147483648.png"));
+    EXPECT_EQ(parse_view_name("view_2147483647_3.png"), std::make_pair(2147483647, 3));
+}
+
+TEST(InputLimits, LightFieldGridsOverTheViewLimitAreRefusedBeforeLoading) {
+    const auto dir = fresh_temp_dir();
+    std::filesystem::create_directories(dir / "views");
+    write_png(dir / "views" / "view_0_0.png", smooth_scene_image(4, 4), 8);
+    write_png(dir / "views" / "view_5000_5000.png", smooth_scene_image(4, 4), 8);
+    const UserError e = expect_user_error([&] { (void)load_lightfield_folder(dir / "views"); });
+    EXPECT_NE(std::string(e.what()).find("views 5001x5001 (from the file names): size over the limit"), std::string::npos)
+        << e.what();
+    // A name with INT_MAX: the grid size is computed in 64 bits (no overflow, still the limit's message).
+    write_png(dir / "views" / "view_2147483647_0.png", smooth_scene_image(4, 4), 8);
+    expect_user_error([&] { (void)load_lightfield_folder(dir / "views"); });
+
+    std::string list;
+    for (int i = 0; i < 100 * 100; ++i) list += (i ? ", " : "") + std::string("\"v.png\"");
+    write_bytes(dir / "m.json", "{\"rows\": 100, \"cols\": 100, \"views\": [" + list + "]}");
+    const UserError m = expect_user_error([&] { (void)load_lightfield_manifest(dir / "m.json"); });
+    EXPECT_NE(std::string(m.what()).find("found: 10000 views"), std::string::npos) << m.what();
 }
