@@ -155,18 +155,24 @@ std::int32_t le_i32(std::string_view b, std::size_t at) {
 }
 
 // The attributes of the first header of an OpenEXR file ("name\0type\0" size
-// value, up to an empty name); stops quietly where the bytes end, OpenEXR will
-// then name the damage.
-std::vector<ExrAttribute> exr_attributes(std::string_view b) {
+// value, up to an empty name) in its first bytes `b`; stops quietly where `b`
+// ends (OpenEXR then names any damage). An attribute longer than the whole
+// file is refused here: OpenEXR allocates and zeroes the claimed size (up to
+// 2 GiB, 15 s under ASan) before it finds the file too short (fuzz_image).
+std::vector<ExrAttribute> exr_attributes(std::string_view b, std::uint64_t file_size, const fs::path& path) {
     std::vector<ExrAttribute> out;
     std::size_t at = 8;  // magic, version
     while (at < b.size() && b[at] != '\0') {
         const std::size_t name_end = b.find('\0', at);
         const std::size_t type_end = name_end == b.npos ? b.npos : b.find('\0', name_end + 1);
-        if (type_end == b.npos || type_end + 4 > b.size()) break;
+        if (type_end == b.npos || type_end + 4 >= b.size()) break;
         const std::int32_t size = le_i32(b, type_end + 1);
         const std::size_t value = type_end + 5;
-        if (size < 0 || value + std::size_t(size) > b.size()) break;
+        if (size < 0 || std::uint64_t(size) > file_size - std::min<std::uint64_t>(value, file_size))
+            throw_user_error(path.string(), fmt::format("header attribute \"{}\"", b.substr(at, name_end - at)),
+                             fmt::format("at most the {} bytes left in the file", file_size - std::min<std::uint64_t>(value, file_size)),
+                             fmt::format("{} bytes", size), "damaged OpenEXR header");
+        if (value + std::size_t(size) > b.size()) break;
         out.push_back({std::string(b.substr(at, name_end - at)), std::string(b.substr(name_end + 1, type_end - name_end - 1)),
                        b.substr(value, std::size_t(size))});
         at = value + std::size_t(size);
@@ -178,13 +184,16 @@ std::vector<ExrAttribute> exr_attributes(std::string_view b) {
 // its table of chunk offsets from the dataWindow while it opens the file, so
 // a header claiming 2^31 rows costs gigabytes before OpenImageIO returns.
 void check_exr_header(const fs::path& path) {
+    std::error_code ec;
+    const std::uint64_t file_size = fs::file_size(path, ec);
+    if (ec) return;  // not a regular file: OpenImageIO names the problem
     std::ifstream f(path, std::ios::binary);
     std::string head(1 << 16, '\0');
     f.read(head.data(), std::streamsize(head.size()));
     head.resize(std::size_t(f.gcount()));
     if (head.size() < 8 || le_i32(head, 0) != 20000630) return;  // not OpenEXR: the magic number
     std::int64_t width = 0, height = 0, channels = 0;
-    for (const ExrAttribute& a : exr_attributes(head)) {
+    for (const ExrAttribute& a : exr_attributes(head, file_size, path)) {
         if (a.name == "dataWindow" && a.type == "box2i" && a.value.size() == 16) {
             width = std::int64_t(le_i32(a.value, 8)) - le_i32(a.value, 0) + 1;
             height = std::int64_t(le_i32(a.value, 12)) - le_i32(a.value, 4) + 1;

@@ -78,6 +78,24 @@ TEST(InputLimits, ExrHeaderClaimingAHugeSizeIsRefusedBeforeAllocation) {
     expect_user_error([&] { (void)probe_image(dir / "huge.exr"); });
 }
 
+// Found by fuzz_image: an attribute claiming 2 GiB made OpenEXR allocate and
+// zero that much before it noticed the 700-byte file ends (15 s per file).
+TEST(InputLimits, ExrAttributeLongerThanTheFileIsRefusedBeforeOpenExrReadsIt) {
+    const auto dir = fresh_temp_dir();
+    write_exr(dir / "small.exr", smooth_scene_image(8, 8), ExrPixelType::half);
+    std::string b = read_bytes(dir / "small.exr");
+    const std::string key("compression\0compression\0", 24);
+    const auto at = b.find(key);
+    ASSERT_NE(at, std::string::npos);
+    put_u32_le(b, at + key.size(), 0x7fffffffu);
+    write_bytes(dir / "long_attribute.exr", b);
+    const UserError e = expect_user_error([&] { (void)read_image(dir / "long_attribute.exr"); });
+    EXPECT_NE(std::string(e.what()).find("long_attribute.exr: header attribute \"compression\": damaged OpenEXR header"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("found: 2147483647 bytes"), std::string::npos) << e.what();
+}
+
 TEST(InputLimits, PngAndTiffHeadersClaimingAHugeSizeAreRefused) {
     const auto dir = fresh_temp_dir();
     write_bytes(dir / "huge.png", png_claiming(dir, 100000, 100000));
