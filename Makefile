@@ -2,13 +2,14 @@
 #   make demo   set up, build, run `compdisp demo -o out/demo`
 #   make test   set up, build, run the whole test suite through CTest
 # Other targets: build, test-portable (the non-AVX kernel forms), bench, sanitize
-# (ASan+UBSan build and unit tests), clean.
+# (ASan+UBSan build and unit tests), fuzz (libFuzzer harnesses, FUZZ_SECONDS
+# per harness, default 60; docs/hardening.md), clean.
 
 BUILD     ?= build
 JOBS      ?= $(shell nproc)
 CMAKE_GEN := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 
-.PHONY: deps configure build demo test test-portable bench sanitize clean
+.PHONY: deps configure build demo test test-portable bench sanitize fuzz clean
 
 deps:
 	@scripts/install-deps
@@ -56,5 +57,11 @@ sanitize: deps
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --output-on-failure -j $(JOBS)
 
+# Every parser under libFuzzer (clang, ASan + UBSan) in $(BUILD)-fuzz; skips with a
+# message where clang or libFuzzer is missing. The long run: make fuzz FUZZ_SECONDS=600
+FUZZ_SECONDS ?= 60
+fuzz:
+	FUZZ_SECONDS=$(FUZZ_SECONDS) BUILD_FUZZ=$(BUILD)-fuzz JOBS=$(JOBS) scripts/fuzz
+
 clean:
-	rm -rf $(BUILD) $(BUILD)-asan out
+	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-fuzz out
