@@ -76,11 +76,9 @@ void copy_example_files() {
 
 }  // namespace
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-    compdisp::fuzz::use_small_limits();
+void compdisp::fuzz::setup() {
     require_every_family_covered();
     copy_example_files();
-    return 0;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

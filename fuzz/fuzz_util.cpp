@@ -13,6 +13,10 @@ const fs::path& scratch_dir() {
     static const fs::path dir = [] {
         fs::path d = fs::temp_directory_path() / ("compdisp-fuzz-" + std::to_string(::getpid()));
         fs::create_directories(d);
+        std::atexit([] {  // libFuzzer ends with exit(); a crash keeps the folder for its inputs' files
+            std::error_code ec;
+            fs::remove_all(scratch_dir(), ec);
+        });
         return d;
     }();
     return dir;
@@ -34,4 +38,12 @@ void use_small_limits() {
     ::setenv("COMPDISP_MAX_LUT_ENTRIES", "65536", 0);
 }
 
+[[gnu::weak]] void setup() {}
+
 }  // namespace compdisp::fuzz
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+    compdisp::fuzz::use_small_limits();
+    compdisp::fuzz::setup();
+    return 0;
+}

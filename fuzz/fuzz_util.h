@@ -20,8 +20,12 @@ const std::filesystem::path& scratch_dir();
 std::filesystem::path write_scratch(const std::string& name, const std::uint8_t* data, std::size_t size);
 
 // Lowers every COMPDISP_MAX_* limit that is not already set, to sizes a fuzzer
-// can allocate many times a second; called from LLVMFuzzerInitialize.
+// can allocate many times a second. LLVMFuzzerInitialize (fuzz_util.cpp) calls
+// it for every harness, then setup().
 void use_small_limits();
+
+// A harness's own one-time set-up; the default (weak) one does nothing.
+void setup();
 
 // Runs `f`, swallowing UserError (a refused input) only.
 template <class F>

@@ -3,11 +3,6 @@
 #include "fuzz_util.h"
 #include "render/head_track.h"
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-    compdisp::fuzz::use_small_limits();
-    return 0;
-}
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace compdisp;
     if (size == 0) return 0;

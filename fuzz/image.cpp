@@ -9,13 +9,11 @@
 #include "core/image_io.h"
 #include "fuzz_util.h"
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-    compdisp::fuzz::use_small_limits();
+void compdisp::fuzz::setup() {
     // Only the reader the extension names: a file that it refuses would
     // otherwise go through every reader OpenImageIO has (LibRaw's set-up alone
     // costs ~50 ms under ASan), which is OpenImageIO's code, not the wrapper's.
     OIIO::attribute("try_all_readers", 0);
-    return 0;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

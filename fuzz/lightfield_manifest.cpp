@@ -25,11 +25,7 @@ void write_views() {
 
 }  // namespace
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-    compdisp::fuzz::use_small_limits();
-    write_views();
-    return 0;
-}
+void compdisp::fuzz::setup() { write_views(); }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace compdisp;

@@ -6,11 +6,6 @@
 #include "fuzz_util.h"
 #include "render/scene.h"
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-    compdisp::fuzz::use_small_limits();
-    return 0;
-}
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace compdisp;
     const std::string text(reinterpret_cast<const char*>(data), size);
