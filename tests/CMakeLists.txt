@@ -13,7 +13,8 @@ endfunction()
 compdisp_test(core_tests
   SOURCES core/image_test.cpp core/color_test.cpp core/quantize_test.cpp core/image_io_test.cpp
           core/config_test.cpp core/lightfield_test.cpp core/parallel_test.cpp core/output_dir_test.cpp
-          core/cpu_dispatch_test.cpp core/content_options_test.cpp core/codecs_test.cpp
+          core/cpu_dispatch_test.cpp core/content_options_test.cpp core/codecs_test.cpp core/input_limits_test.cpp
+          core/fault_paths_test.cpp
   LIBS compdisp::core OpenImageIO::OpenImageIO)  # OpenImageIO: files the tests make, and the codecs' reference
 
 compdisp_test(perception_tests
@@ -37,7 +38,7 @@ compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/h
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests compdisp)
 
-compdisp_test(hdr_tests SOURCES hdr/hdr_test.cpp hdr/hdr_flip_test.cpp hdr/hdr_family_test.cpp LIBS compdisp::hdr)
+compdisp_test(hdr_tests SOURCES hdr/hdr_test.cpp hdr/hdr_flip_test.cpp hdr/hdr_family_test.cpp hdr/lut_test.cpp LIBS compdisp::hdr)
 target_compile_definitions(hdr_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 compdisp_test(tonemap_tests SOURCES tonemap/operators_test.cpp tonemap/display_adaptive_test.cpp tonemap/content_test.cpp
@@ -51,6 +52,7 @@ target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(render_tests SOURCES render/camera_test.cpp render/raycaster_test.cpp render/gl_test.cpp
   render/udp_track_test.cpp render/gltf_test.cpp render/viewer_test.cpp render/content_fit_test.cpp
+  render/input_limits_test.cpp
   LIBS compdisp::render compdisp::perception)
 target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
 

@@ -3,17 +3,22 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 
 #include <atomic>
 #include <fstream>
 #include <mutex>
 #include <set>
+#include <string_view>
 #include <sstream>
 
 #include "core/codecs/exr.h"
 #include "core/codecs/png.h"
 #include "core/codecs/reader.h"
+
+#include "core/limits.h"
 
 namespace compdisp {
 
@@ -52,6 +57,16 @@ fs::path temporary_for(const fs::path& target) {
     const std::string name = "." + target.stem().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
                              std::to_string(counter++) + target.extension().string();
     return target.parent_path() / name;
+}
+
+// Writes bytes to `tmp`; a short write or a failed close (a full disk, a file
+// size limit) is an error naming `target`, the file the user asked for.
+void write_checked(const fs::path& tmp, const std::string& bytes, const fs::path& target) {
+    errno = 0;
+    std::ofstream f(tmp, std::ios::binary);
+    f.write(bytes.data(), std::streamsize(bytes.size()));
+    f.close();
+    if (!f) throw_file_error(target.string(), std::string("cannot write file: ") + (errno ? std::strerror(errno) : "write failed"));
 }
 
 template <class WriteFn>
@@ -124,12 +139,92 @@ std::string one_line(std::string text) {
     return nl == std::string::npos ? text : text.substr(0, nl);
 }
 
+// An OpenEXR header attribute: its name, type and value bytes.
+struct ExrAttribute {
+    std::string name, type;
+    std::string_view value;
+};
+
+std::int32_t le_i32(std::string_view b, std::size_t at) {
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = v << 8 | static_cast<unsigned char>(b[at + i]);
+    return static_cast<std::int32_t>(v);
+}
+
+// The attributes of the first header of an OpenEXR file ("name\0type\0" size
+// value, up to an empty name) in its first bytes `b`; stops quietly where `b`
+// ends (OpenEXR then names any damage). An attribute longer than the whole
+// file is refused here: OpenEXR allocates and zeroes the claimed size (up to
+// 2 GiB, 15 s under ASan) before it finds the file too short (fuzz_image).
+std::vector<ExrAttribute> exr_attributes(std::string_view b, std::uint64_t file_size, const fs::path& path) {
+    std::vector<ExrAttribute> out;
+    std::size_t at = 8;  // magic, version
+    while (at < b.size() && b[at] != '\0') {
+        const std::size_t name_end = b.find('\0', at);
+        const std::size_t type_end = name_end == b.npos ? b.npos : b.find('\0', name_end + 1);
+        if (type_end == b.npos || type_end + 4 >= b.size()) break;
+        const std::int32_t size = le_i32(b, type_end + 1);
+        const std::size_t value = type_end + 5;
+        if (size < 0 || std::uint64_t(size) > file_size - std::min<std::uint64_t>(value, file_size))
+            throw_user_error(path.string(), fmt::format("header attribute \"{}\"", b.substr(at, name_end - at)),
+                             fmt::format("at most the {} bytes left in the file", file_size - std::min<std::uint64_t>(value, file_size)),
+                             fmt::format("{} bytes", size), "damaged OpenEXR header");
+        if (value + std::size_t(size) > b.size()) break;
+        out.push_back({std::string(b.substr(at, name_end - at)), std::string(b.substr(name_end + 1, type_end - name_end - 1)),
+                       b.substr(value, std::size_t(size))});
+        at = value + std::size_t(size);
+    }
+    return out;
+}
+
+// An EXR's claimed size, checked before OpenEXR opens it: OpenEXR allocates
+// its table of chunk offsets from the dataWindow while it opens the file, so
+// a header claiming 2^31 rows costs gigabytes before OpenEXR returns.
+void check_exr_header(const fs::path& path) {
+    std::error_code ec;
+    const std::uint64_t file_size = fs::file_size(path, ec);
+    if (ec) return;  // not a regular file: the codec names the problem
+    std::ifstream f(path, std::ios::binary);
+    std::string head(1 << 16, '\0');
+    f.read(head.data(), std::streamsize(head.size()));
+    head.resize(std::size_t(f.gcount()));
+    if (head.size() < 8 || le_i32(head, 0) != 20000630) return;  // not OpenEXR: the magic number
+    std::int64_t width = 0, height = 0, channels = 0;
+    for (const ExrAttribute& a : exr_attributes(head, file_size, path)) {
+        if (a.name == "dataWindow" && a.type == "box2i" && a.value.size() == 16) {
+            width = std::int64_t(le_i32(a.value, 8)) - le_i32(a.value, 0) + 1;
+            height = std::int64_t(le_i32(a.value, 12)) - le_i32(a.value, 4) + 1;
+        } else if (a.name == "channels" && a.type == "chlist") {
+            // name\0 then 16 bytes per channel, an empty name at the end.
+            for (std::size_t at = 0; at < a.value.size() && a.value[at] != '\0'; ++channels) {
+                const std::size_t end = a.value.find('\0', at);
+                if (end == a.value.npos) break;
+                at = end + 17;
+            }
+        }
+    }
+    if (width <= 0 || height <= 0) return;  // OpenEXR refuses it with its own message
+    const std::uint64_t values = std::uint64_t(width) * std::uint64_t(height) * std::uint64_t(std::max<std::int64_t>(channels, 1));
+    require_within_limit(Limit::image_values, values, path.string(), fmt::format("size {}x{}x{}", width, height, channels));
+}
+
 std::unique_ptr<codecs::Reader> open_input(const fs::path& path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw_file_error(path.string(), "no such file");
     if (fs::is_directory(path, ec)) throw_file_error(path.string(), "is a directory, expected an image file");
+    check_exr_header(path);
     QuietStderr quiet;  // the OpenImageIO module's format libraries may print their own copy of an error
     return codecs::open_reader(path);
+}
+
+// The header's claimed size against the limit, before any pixel buffer exists
+// (a damaged header can claim 2^31 rows). Computed in 64 bits: w * h * c of
+// two ints and a channel count overflows int.
+void check_claimed_size(const fs::path& path, const ImageFileInfo& info) {
+    const std::uint64_t values = std::uint64_t(std::max(info.width, 0)) * std::uint64_t(std::max(info.height, 0)) *
+                                 std::uint64_t(std::max(info.channels, 0));
+    require_within_limit(Limit::image_values, values, path.string(),
+                         fmt::format("size {}x{}x{}", info.width, info.height, info.channels));
 }
 
 void check_channels(const fs::path& path, int n) {
@@ -183,6 +278,7 @@ Image read_image(const fs::path& path, ImageFileInfo* info_out, ReadOptions opts
     auto in = open_input(path);
     const ImageFileInfo info = info_from_header(in->header());
     check_channels(path, info.channels);
+    check_claimed_size(path, info);
     if (info.width <= 0 || info.height <= 0)
         throw_user_error(path.string(), "size", "at least 1x1", fmt::format("{}x{}", info.width, info.height),
                          "empty image");
@@ -206,6 +302,7 @@ CodeImage read_codes(const fs::path& path) {
     const codecs::Header& h = in->header();
     const ImageFileInfo info = info_from_header(h);
     check_channels(path, info.channels);
+    check_claimed_size(path, info);
     if (h.is_float || (h.container_bits != 8 && h.container_bits != 16))
         throw_user_error(path.string(), "sample type", "8- or 16-bit unsigned integer", h.sample_type,
                          "expected integer code values");
@@ -229,13 +326,12 @@ CodeImage read_codes(const fs::path& path) {
 }
 
 void write_png(const fs::path& path, const CodeImage& codes) {
+    // Encoded in memory, then written with checked writes: a write error
+    // (a full disk) must not leave a truncated PNG renamed into place, as
+    // OpenImageIO's PNG writer once did (it lost the error in libpng's stdio
+    // callback).
     const std::string bytes = encode_png_bytes(codes);
-    write_atomically(path, [&](const fs::path& tmp) {
-        std::ofstream f(tmp, std::ios::binary);
-        f.write(bytes.data(), std::streamsize(bytes.size()));
-        f.close();
-        if (!f) throw_file_error(path.string(), "cannot write PNG");
-    });
+    write_atomically(path, [&](const fs::path& tmp) { write_checked(tmp, bytes, path); });
 }
 
 void write_png(const fs::path& path, const Image& normalized, int bits) {
@@ -253,24 +349,30 @@ void write_exr(const fs::path& path, const Image& img, ExrPixelType type) {
 }
 
 void write_text_file(const fs::path& path, const std::string& text) {
-    write_atomically(path, [&](const fs::path& tmp) {
-        std::ofstream f(tmp, std::ios::binary);
-        f << text;
-        f.close();
-        if (!f) throw_file_error(path.string(), "cannot write file");
-    });
+    write_atomically(path, [&](const fs::path& tmp) { write_checked(tmp, text, path); });
 }
 
 std::string read_text_file(const fs::path& path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw_file_error(path.string(), "no such file");
     if (fs::is_directory(path, ec)) throw_file_error(path.string(), "is a directory, expected a file");
+    // The size is checked before reading, and the read stops one byte past the
+    // limit anyway: a device or a pipe (/dev/zero) reports no size.
+    const std::uint64_t limit = input_limit(Limit::text_bytes);
+    if (const auto size = fs::file_size(path, ec); !ec) require_within_limit(Limit::text_bytes, size, path.string(), "file size");
     std::ifstream f(path, std::ios::binary);
     if (!f) throw_file_error(path.string(), "cannot open file for reading");
-    std::ostringstream ss;
-    ss << f.rdbuf();
+    std::string text(std::size_t(std::min<std::uint64_t>(limit + 1, 1 << 16)), '\0');
+    std::size_t used = 0;
+    while (f && used <= limit) {
+        if (used == text.size()) text.resize(std::size_t(std::min<std::uint64_t>(limit + 1, 2 * text.size())));
+        f.read(text.data() + used, std::streamsize(text.size() - used));
+        used += std::size_t(f.gcount());
+    }
+    require_within_limit(Limit::text_bytes, used, path.string(), "file size");
+    text.resize(used);
     register_input(path);
-    return ss.str();
+    return text;
 }
 
 ChannelImage read_channels(const fs::path& path) {
@@ -278,6 +380,7 @@ ChannelImage read_channels(const fs::path& path) {
     const codecs::Header& h = in->header();
     if (h.width <= 0 || h.height <= 0)
         throw_user_error(path.string(), "size", "at least 1x1", fmt::format("{}x{}", h.width, h.height), "empty image");
+    check_claimed_size(path, info_from_header(h));
     ChannelImage c;
     c.path = path;
     c.width = h.width;
@@ -314,6 +417,7 @@ CodeImage decode_image_bytes(const std::string& bytes, const std::string& name) 
     if (h.width < 1 || h.height < 1 || h.channels < 1 || h.channels > 4)
         throw_user_error(name, "size", "1x1 or more, 1 to 4 channels", fmt::format("{}x{}x{}", h.width, h.height, h.channels),
                          "unsupported image");
+    check_claimed_size(name, info_from_header(h));
     CodeImage codes(h.width, h.height, h.channels, 8);
     std::vector<std::uint8_t> b(codes.value_count());
     std::string err;
