@@ -1,6 +1,7 @@
 #include "displays/bitdepth/family.h"
 #include "displays/hdr/family.h"
 #include "displays/curved/family.h"
+#include "displays/filmic/family.h"
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
 #include "framework/registry.h"
@@ -20,6 +21,7 @@ void register_builtin_families() {
     register_family<lightfield::Family>();
     register_family<multiplanar::Family>();
     register_family<curved::Family>();
+    register_family<filmic::Family>();
 }
 
 }  // namespace compdisp
