@@ -32,6 +32,8 @@ const std::vector<FamilyCase>& families() {
          "(--set /panel_bits): /panel_bits: value out of range", true},
         {"curved", kExamples + "curved/sphere_outside.json", "/surface/radius=-1",
          "(--set /surface/radius): /surface/radius: value out of range", true},
+        {"filmic", kExamples + "filmic/game_default.json", "/camera/f_number=0",
+         "(--set /camera/f_number): /camera/f_number: value out of range", true},
     };
     return cases;
 }

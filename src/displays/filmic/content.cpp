@@ -184,28 +184,32 @@ render::Scene builtin_street(bool night) {
     s.name = night ? "night street" : "street";
     s.background = night ? Vec3(0.002, 0.003, 0.008) : Vec3(0.35, 0.5, 0.9);
     s.light.direction = Vec3(0.4, 0.8, 0.45);
-    s.light.ambient = night ? 0.05 : 0.3;
-    s.light.intensity = night ? 0.15 : 1.4;
+    s.light.ambient = night ? 0.02 : 0.3;
+    s.light.intensity = night ? 0.03 : 1.4;
     s.textures.push_back(render::make_checker_texture(256, 8, {0.8, 0.78, 0.72}, {0.25, 0.25, 0.28}, "floor"));
     s.textures.push_back(render::make_checker_texture(256, 16, {0.9, 0.7, 0.45}, {0.35, 0.18, 0.12}, "wall"));
     s.textures.push_back(render::make_checker_texture(128, 4, {0.95, 0.95, 0.95}, {0.75, 0.1, 0.1}, "box"));
     const int floor = add_material(s, "floor", {1, 1, 1}, 0), wall = add_material(s, "wall", {1, 1, 1}, 1);
     const int box = add_material(s, "box", {1, 1, 1}, 2);
     const int blue = add_material(s, "blue", {0.15, 0.3, 0.85}), green = add_material(s, "green", {0.2, 0.7, 0.3});
-    add_object(s, "floor", make_quad(24, 60, 12), floor,
-               place({0, -1.2, -28}) * Eigen::Affine3d(Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitX())).matrix());
-    add_object(s, "back wall", make_quad(40, 16, 10), wall, place({0, 6.8, -30}));
-    add_object(s, "near box", make_box({0.5, 0.5, 0.5}), box, place({-0.55, -0.55, -1.6}, 25));
-    add_object(s, "focus ball", make_sphere(0.45, 48, 24), blue, place({0.35, -0.75, -4.0}));
-    add_object(s, "mid box", make_box({1.0, 2.0, 1.0}), box, place({2.2, -0.2, -9.0}, -20));
-    add_object(s, "far ball", make_sphere(1.2, 48, 24), green, place({-3.0, 0.0, -16.0}));
-    add_object(s, "post", make_box({0.12, 3.0, 0.12}), green, place({-0.9, 0.3, -6.5}));
-    // Lamps: small spheres far brighter than any lit surface (scene-linear 10..300).
+    // The camera stands 1 m above the floor; objects from 1.6 m to 30 m, the subject at 4 m.
+    add_object(s, "floor", make_quad(30, 60, 15), floor,
+               place({0, -1.0, -28}) * Eigen::Affine3d(Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitX())).matrix());
+    add_object(s, "back wall", make_quad(40, 16, 10), wall, place({0, 7.0, -30}));
+    add_object(s, "near box", make_box({0.3, 0.3, 0.3}), box, place({-0.42, -0.28, -1.6}, 25));
+    add_object(s, "subject", make_sphere(0.35, 48, 24), blue, place({0.25, -0.35, -4.0}));
+    add_object(s, "post", make_box({0.1, 3.0, 0.1}), green, place({-0.9, 0.5, -6.5}));
+    add_object(s, "mid box", make_box({1.0, 2.0, 1.0}), box, place({2.1, 0.0, -9.0}, -20));
+    add_object(s, "far ball", make_sphere(1.2, 48, 24), green, place({-3.2, 0.2, -16.0}));
+    // Lamps: small spheres far brighter than any lit surface (scene-linear 10..300),
+    // one in front of the subject (near field), the rest behind it (far field).
     const double lamp = night ? 300.0 : 60.0;
     const Vec3 warm(1.0, 0.75, 0.45);
-    const struct { Vec3 at; double r; } lamps[] = {{{-0.9, 1.9, -6.5}, 0.09},  {{1.6, 0.6, -12.0}, 0.08},
-                                                   {{-2.5, 1.5, -22.0}, 0.12}, {{3.5, 2.5, -26.0}, 0.15},
-                                                   {{0.2, 0.2, -2.6}, 0.03},   {{4.5, 0.0, -18.0}, 0.1}};
+    const struct { Vec3 at; double r; } lamps[] = {
+        {{-0.55, 0.35, -2.8}, 0.02}, {{0.9, 0.55, -7.0}, 0.05},   {{-0.9, 2.05, -6.5}, 0.07},
+        {{-2.2, 1.6, -12.0}, 0.08},  {{2.6, 2.3, -18.0}, 0.12},   {{-4.5, 2.8, -24.0}, 0.15},
+        {{0.8, 3.2, -28.0}, 0.15},   {{4.2, 1.0, -14.0}, 0.08},   {{-1.5, 1.0, -25.0}, 0.12},
+        {{1.8, -0.1, -22.0}, 0.1}};
     int k = 0;
     for (const auto& l : lamps) {
         const int m = add_material(s, fmt::format("lamp{}", k), warm * lamp * (k % 2 ? 0.6 : 1.0));

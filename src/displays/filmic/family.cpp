@@ -247,6 +247,11 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     data["look"] = to_json(p);
     data["metrics"] = own.metrics;
     data["details"] = own.details;
+    if (summary.comparison) {
+        Json cmp = Json::object();
+        for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"time_ms", r.details["timing_ms"]["total"]}};
+        data["comparison"] = cmp;
+    }
     data["metrics_note"] =
         "depth of field against the accumulation reference (the scene ray cast through reference_lens_samples points "
         "of the aperture, averaged), both seen through x/(1+x) and sRGB: PSNR over all pixels and per |CoC| bin of the "

@@ -153,7 +153,7 @@ FilmicParams look_preset(const std::string& name, const std::string& file, const
         p.flare.ghosts = 0.004;
         p.flare.halo = 0.002;
         p.grade.curve = ToneCurve::hable;
-        p.grain.intensity = 0.035;
+        p.grain.intensity = 0.02;
         p.grain.size_px = 1.5;
     } else if (name == "game_default") {
         // A real-time default: a 35 mm lens at f/4, 32 samples, a hexagonal aperture,
