@@ -122,24 +122,34 @@ Image grain_field(int width, int height, const GrainParams& g, int channels) {
     Image out(width, height, channels);
     const double cell = g.size_px;
     const std::uint64_t base = mix64((std::uint64_t(g.seed) << 32) ^ std::uint64_t(std::uint32_t(g.frame)));
-    // A standard normal value per lattice point and channel (Box–Muller on two hashes).
-    auto lattice = [&](std::int64_t i, std::int64_t j, int c) {
-        const std::uint64_t h = mix64(base ^ mix64((std::uint64_t(i) << 32) ^ std::uint64_t(std::uint32_t(j)) ^
-                                                   (std::uint64_t(c) << 61)));
-        const double u1 = unit_from_hash(h), u2 = unit_from_hash(mix64(h));
-        return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    // A standard normal value per lattice point and channel (Box–Muller on two hashes),
+    // computed once per lattice point rather than once per pixel that reads it.
+    const int lw = int(std::floor((width - 1) / cell)) + 2, lh = int(std::floor((height - 1) / cell)) + 2;
+    std::vector<float> lattice(std::size_t(lw) * std::size_t(lh) * std::size_t(channels));
+    parallel_for(0, lh, [&](std::int64_t j) {
+        for (int i = 0; i < lw; ++i)
+            for (int c = 0; c < channels; ++c) {
+                const std::uint64_t h = mix64(base ^ mix64((std::uint64_t(i) << 32) ^ std::uint64_t(j) ^
+                                                           (std::uint64_t(c) << 61)));
+                const double u1 = unit_from_hash(h), u2 = unit_from_hash(mix64(h));
+                lattice[(std::size_t(j) * std::size_t(lw) + std::size_t(i)) * std::size_t(channels) + std::size_t(c)] =
+                    float(std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2));
+            }
+    });
+    auto at = [&](int i, int j, int c) {
+        return lattice[(std::size_t(j) * std::size_t(lw) + std::size_t(i)) * std::size_t(channels) + std::size_t(c)];
     };
     parallel_for(0, height, [&](std::int64_t y) {
         for (int x = 0; x < width; ++x) {
             const double fx = x / cell, fy = double(y) / cell;
-            const std::int64_t i = std::int64_t(std::floor(fx)), j = std::int64_t(std::floor(fy));
+            const int i = int(std::floor(fx)), j = int(std::floor(fy));
             const double tx = fx - double(i), ty = fy - double(j);
             const double w[4] = {(1 - tx) * (1 - ty), tx * (1 - ty), (1 - tx) * ty, tx * ty};
             // Interpolation lowers the variance to Σw²; dividing by its root restores 1.
             const double norm = 1.0 / std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3]);
             for (int c = 0; c < channels; ++c) {
-                const double n = w[0] * lattice(i, j, c) + w[1] * lattice(i + 1, j, c) + w[2] * lattice(i, j + 1, c) +
-                                 w[3] * lattice(i + 1, j + 1, c);
+                const double n = w[0] * at(i, j, c) + w[1] * at(i + 1, j, c) + w[2] * at(i, j + 1, c) +
+                                 w[3] * at(i + 1, j + 1, c);
                 out.at(x, int(y), c) = float(n * norm);
             }
         }
