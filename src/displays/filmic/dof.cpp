@@ -97,18 +97,32 @@ Image dof_gather(const Image& rgb, const Image& depth, const CameraParams& cam, 
             Fields f;
             for (std::size_t k = 0; k < samples.size(); ++k) {
                 const ApertureSample& s = samples[k];
-                const int qx = std::clamp(int(std::floor(float(x) + 0.5f + s.x * R)), 0, w - 1);
-                const int qy = std::clamp(int(std::floor(float(y) + 0.5f + s.y * R)), 0, h - 1);
-                const Texel& q = tex[std::size_t(qy) * w + std::size_t(qx)];
-                const float rq = std::fabs(q.coc);
-                // Reach of q's bokeh towards p; behind p it is occluded beyond p's own blur.
-                const float reach = q.z > centre.z ? std::min(rq, rp) : rq;
-                if (s.rho * R > reach + 0.5f) continue;  // rejected: q's blur does not cover p
-                // q's energy over its bokeh's area, r + ½ as accepted (at least one pixel: in focus, the pixel itself).
+                // The sample's point and the polygon's stretch in its direction (gauge = distance / stretch).
+                const float sx = s.x * R, sy = s.y * R;
+                const float len = std::sqrt(sx * sx + sy * sy);
+                const float stretch = len > 0 ? len / (s.rho * R) : 1.0f;
                 const float area = k == 0 ? 1.0f : s.area * share * rest;
-                const float wgt = area / std::max(poly * (rq + 0.5f) * (rq + 0.5f), 1.0f);
-                if (q.coc < 0) add(f.near, f.near_w, q, wgt);
-                else add(f.far, f.far_w, q, wgt);
+                // Bilinear footprint: the four texels around the point, each tested and weighted on its own,
+                // so the kernel is smooth for small CoCs yet a depth edge is never averaged across.
+                const float fx = float(x) + sx, fy = float(y) + sy;
+                const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+                const float tx = fx - float(x0), ty = fy - float(y0);
+                for (int t = 0; t < 4; ++t) {
+                    const int dx = t & 1, dy = t >> 1;
+                    const float bw = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty);
+                    if (bw <= 0) continue;
+                    const int qx = x0 + dx, qy = y0 + dy;
+                    const Texel& q = tex[std::size_t(std::clamp(qy, 0, h - 1)) * w + std::size_t(std::clamp(qx, 0, w - 1))];
+                    const float rq = std::fabs(q.coc);
+                    // Reach of q's bokeh towards p; behind p it is occluded beyond p's own blur.
+                    const float reach = q.z > centre.z ? std::min(rq, rp) : rq;
+                    const float ex = float(qx - x), ey = float(qy - y);
+                    if (std::sqrt(ex * ex + ey * ey) / stretch > reach + 0.5f) continue;  // rejected: q's blur misses p
+                    // q's energy over its bokeh's area, r + ½ as accepted (at least one pixel: in focus, the pixel itself).
+                    const float wgt = bw * area / std::max(poly * (rq + 0.5f) * (rq + 0.5f), 1.0f);
+                    if (q.coc < 0) add(f.near, f.near_w, q, wgt);
+                    else add(f.far, f.far_w, q, wgt);
+                }
             }
             const float alpha = std::min(f.near_w, 1.0f);
             float* o = out.pixel(x, y);

@@ -10,7 +10,10 @@
 // energy spread over q's bokeh: weight A_k / max(P r_q², 1), where P r² is the
 // area of the polygon of radius r (pixels²) and A_k the area the sample stands
 // for (1 pixel for the centre, equal shares of P R² − 1 for the others), an
-// estimate of the scatter integral ∫ c_q / bokeh_q dq. Samples in front of
+// estimate of the scatter integral ∫ c_q / bokeh_q dq. Each sample is a
+// bilinear footprint of the four texels around its point, every texel tested
+// and weighted on its own (a smooth kernel for small CoCs, no averaging
+// across depth edges). Samples in front of
 // the focal plane form the near field, composited over the far field with the
 // coverage α = min(1, Σ near weights), so a blurred foreground spreads over
 // what is behind it.
