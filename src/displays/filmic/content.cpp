@@ -165,7 +165,7 @@ std::optional<std::array<int, 3>> find_color(const ChannelFile& f) {
 std::optional<int> find_depth(const ChannelFile& f) {
     static const std::array<const char*, 1> z{"Z"};
     if (auto r = find_group(f, {"", "depth", "ViewLayer.Depth", "RenderLayer.Depth"}, z, ".Depth")) return (*r)[0];
-    for (const char* name : {"depth.R", "depth", "Depth.V"})
+    for (const char* name : {"depth.R", "depth"})
         if (f.find(name) >= 0) return f.find(name);
     return std::nullopt;
 }

@@ -136,37 +136,47 @@ Image dof_gather(const Image& rgb, const Image& depth, const CameraParams& cam, 
     return out;
 }
 
-Image dof_gaussian(const Image& rgb, const Image& depth, const CameraParams& cam, const DofParams& dof) {
-    const int w = rgb.width(), h = rgb.height();
-    const Image coc = capped_coc(depth, cam, dof.max_coc_px);
-    // (2n+1)² taps over ±3σ: about as many taps as the gather's samples.
-    const int n = std::max(1, int((std::sqrt(double(dof.samples)) - 1) / 2));
+namespace {
+
+// One pass of the naive blur along x (dx = 1) or y: each destination pixel a
+// Gaussian of its own σ = |CoC| / 2 over whole pixels, each pixel weighted by
+// the Gaussian's integral over it (erf_as), normalised, clamped at the edges.
+Image gaussian_pass(const Image& src, const Image& coc, bool along_x) {
+    const int w = src.width(), h = src.height();
     Image out(w, h, 3);
     parallel_for(0, h, [&](std::int64_t yy) {
         const int y = int(yy);
-        std::vector<float> wt(std::size_t(2 * n + 1));
+        std::vector<float> wt;
         for (int x = 0; x < w; ++x) {
             const double sigma = 0.5 * std::fabs(coc.at(x, y, 0));
             float* o = out.pixel(x, y);
             if (sigma < 0.25) {  // narrower than a pixel: the pixel itself
-                for (int c = 0; c < 3; ++c) o[c] = rgb.at(x, y, c);
+                for (int c = 0; c < 3; ++c) o[c] = src.at(x, y, c);
                 continue;
             }
-            const double cell = 6.0 * sigma / (2 * n + 1);
+            const int n = int(std::ceil(3.0 * sigma));
+            wt.resize(std::size_t(2 * n + 1));
             double sum = 0;
-            for (int i = -n; i <= n; ++i) sum += wt[std::size_t(i + n)] = float(gaussian_integral((i - 0.5) * cell, (i + 0.5) * cell, sigma));
-            for (float& v : wt) v = float(v / sum);
+            for (int i = -n; i <= n; ++i) sum += wt[std::size_t(i + n)] = float(gaussian_integral(i - 0.5, i + 0.5, sigma));
             float acc[3] = {0, 0, 0};
-            for (int j = -n; j <= n; ++j)
-                for (int i = -n; i <= n; ++i) {
-                    const float wij = wt[std::size_t(i + n)] * wt[std::size_t(j + n)];
-                    const float sx = float(x + 0.5 + i * cell), sy = float(y + 0.5 + j * cell);
-                    for (int c = 0; c < 3; ++c) acc[c] += wij * sample_bilinear(rgb, sx, sy, c);
-                }
+            for (int i = -n; i <= n; ++i) {
+                const int qx = along_x ? std::clamp(x + i, 0, w - 1) : x, qy = along_x ? y : std::clamp(y + i, 0, h - 1);
+                const float* q = src.pixel(qx, qy);
+                const float wi = float(wt[std::size_t(i + n)] / sum);
+                for (int c = 0; c < 3; ++c) acc[c] += wi * q[c];
+            }
             for (int c = 0; c < 3; ++c) o[c] = acc[c];
         }
     });
     return out;
+}
+
+}  // namespace
+
+Image dof_gaussian(const Image& rgb, const Image& depth, const CameraParams& cam, const DofParams& dof) {
+    const Image coc = capped_coc(depth, cam, dof.max_coc_px);
+    // Separable, every tap a whole pixel: the blur a naive engine pass does, without aliasing.
+    return gaussian_pass(gaussian_pass(rgb, coc, true), coc, false);
 }
 
 Image depth_of_field(const Image& rgb, const Image& depth, const CameraParams& cam, const DofParams& dof,

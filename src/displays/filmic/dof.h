@@ -19,8 +19,9 @@
 // what is behind it.
 //
 // gaussian (the baseline): each pixel blurred by a Gaussian of σ = r_p / 2 (the
-// per-axis deviation of a disk of radius r_p), no rejection, weights the
-// Gaussian's integral over each tap's cell (erf_as).
+// per-axis deviation of a disk of radius r_p), no rejection: two separable
+// passes over whole pixels within ±3σ, each weighted by the Gaussian's
+// integral over it (erf_as). Dense, so it does not alias.
 #pragma once
 
 #include "core/image.h"

@@ -249,7 +249,7 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     data["details"] = own.details;
     if (summary.comparison) {
         Json cmp = Json::object();
-        for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"time_ms", r.details["timing_ms"]["total"]}};
+        for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"timing_ms", r.details["timing_ms"]}};
         data["comparison"] = cmp;
     }
     data["metrics_note"] =
