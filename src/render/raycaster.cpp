@@ -162,6 +162,22 @@ Image RayCaster::render_camera(const PinholeCamera& cam) const {
         [&](int x, int y) { return Vec3(cam.eye + cam.pixel_direction(x + 0.5, y + 0.5)); }, forward, cam.near_z);
 }
 
+RayCaster::ColorDepth RayCaster::render_camera_depth(const PinholeCamera& cam, double miss_depth) const {
+    const Vec3 forward = (cam.target - cam.eye).normalized();
+    ColorDepth out{Image(cam.width, cam.height, 3), Image(cam.width, cam.height, 1)};
+    parallel_for(0, cam.height, [&](std::int64_t y) {
+        for (int x = 0; x < cam.width; ++x) {
+            const Vec3 d = cam.pixel_direction(x + 0.5, double(y) + 0.5);
+            const double along = d.dot(forward);
+            const auto hit = intersect(cam.eye, d, along > 0 ? cam.near_z / along : 1e300);
+            const Vec3 c = hit ? shade_hit(*hit) : scene_.background;
+            for (int k = 0; k < 3; ++k) out.color.at(x, int(y), k) = static_cast<float>(c[k]);
+            out.depth.at(x, int(y), 0) = static_cast<float>(hit ? hit->t * along : miss_depth);
+        }
+    });
+    return out;
+}
+
 Image RayCaster::render_masked_view(const PinholeCamera& cam, const Image& mask, int ss, double near_z) const {
     Image out(cam.width, cam.height, 3, 0.0f);
     const Vec3 forward = (cam.target - cam.eye).normalized();

@@ -41,6 +41,13 @@ public:
     // Through a physical screen's pixel grid (centres at ((x+½)/w, (y+½)/h)).
     Image render_screen(const Screen& screen, int width, int height, const Vec3& eye, double near_z = 0) const;
     Image render_camera(const PinholeCamera& cam) const;
+    // The same rays with the depth of each pixel's hit: its distance along the
+    // camera's axis, t · (d · forward), as a z-buffer stores it (1 channel;
+    // `miss_depth` where nothing is hit). The colour is render_camera's.
+    struct ColorDepth {
+        Image color, depth;
+    };
+    ColorDepth render_camera_depth(const PinholeCamera& cam, double miss_depth = 1e4) const;
     // The ground truth of a simulated view: the scene through `cam`'s pixels
     // where mask > 0.5 (black elsewhere), `supersample`² rays per pixel,
     // skipping surfaces nearer than `near_z` along the camera's axis.

@@ -24,6 +24,31 @@ TEST(RayCaster, HitsAQuadAtTheRightDistanceAndShading) {
     EXPECT_NEAR(rc.trace({0, 0, 5}, {0, 0, -1}).x(), 0.5, 1e-12);
 }
 
+// Depth along the camera's axis: a quad facing the camera 5 units away reads 5
+// at every pixel it covers, the oblique rays included; the sky reads miss_depth.
+TEST(RayCaster, DepthIsAlongTheAxis) {
+    Scene s;
+    s.materials.push_back({"grey", Vec3(0.5, 0.5, 0.5), -1});
+    s.meshes.push_back(make_quad(10, 10));  // wider than the view (±3.1 x ±1.55 at 5 units)
+    s.objects.push_back({"q", 0, 0, Mat4::Identity(), {}});
+    const WorldScene w = flatten(s);
+    const RayCaster rc(w);
+    PinholeCamera cam;
+    cam.eye = Vec3(0, 0, 5);
+    cam.target = Vec3(0, 0, 0);
+    cam.width = 32;
+    cam.height = 16;
+    cam.fovy_radians = 0.6;
+    const auto cd = rc.render_camera_depth(cam, 1e4);
+    EXPECT_NEAR(cd.depth.at(0, 0, 0), 5.0f, 1e-5f);   // a corner: oblique ray, same plane
+    EXPECT_NEAR(cd.depth.at(16, 8, 0), 5.0f, 1e-5f);
+    const Image colour = rc.render_camera(cam);
+    EXPECT_EQ(colour.at(3, 3, 1), cd.color.at(3, 3, 1));
+    cam.eye = Vec3(8, 0, 5);  // now the right part of the view misses the quad
+    cam.target = Vec3(8, 0, 0);
+    EXPECT_EQ(rc.render_camera_depth(cam, 1e4).depth.at(31, 8, 0), 1e4f);
+}
+
 // The BVH must return the same nearest hit as testing every triangle.
 TEST(RayCaster, BvhAgreesWithBruteForce) {
     const Scene s = builtin_scene("depths");

@@ -221,20 +221,8 @@ render::Scene builtin_street(bool night) {
 RenderedFrame render_pinhole(const render::Scene& scene, const CameraParams& cam, int width, int height) {
     const render::WorldScene world = render::flatten(scene);
     const render::RayCaster caster(world);
-    const render::PinholeCamera pc = lens_camera(cam, width, height);
-    const Vec3 forward(0, 0, -1);
-    RenderedFrame f{Image(width, height, 3), Image(width, height, 1)};
-    parallel_for(0, height, [&](std::int64_t y) {
-        for (int x = 0; x < width; ++x) {
-            const Vec3 d = pc.pixel_direction(x + 0.5, double(y) + 0.5);
-            const auto hit = caster.intersect(pc.eye, d);
-            const Vec3 c = hit ? caster.shade_hit(*hit) : world.background;
-            for (int k = 0; k < 3; ++k) f.color.at(x, int(y), k) = float(c[k]);
-            // Depth along the optical axis, as a z-buffer (and Blender's Z pass) stores it.
-            f.depth.at(x, int(y), 0) = float(hit ? hit->t * d.dot(forward) : kSkyDepth);
-        }
-    });
-    return f;
+    auto cd = caster.render_camera_depth(lens_camera(cam, width, height), kSkyDepth);
+    return {std::move(cd.color), std::move(cd.depth)};
 }
 
 Image render_accumulation(const render::Scene& scene, const CameraParams& cam, const DofParams& dof, int width,
