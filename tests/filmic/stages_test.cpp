@@ -321,3 +321,41 @@ TEST(FilmicPipeline, NoneLookEncodesOnlyAndHalfBuffersRound) {
     p.half_buffers = false;
     EXPECT_EQ(run_pipeline(odd, Image(), p, true).stages.front().image.at(0, 0, 0), 1.0002f);
 }
+
+TEST(FilmicLens, VignetteIsCosFourOfTheFieldAngle) {
+    Image img(200, 100, 3, 1.0f);
+    LensParams lens;
+    lens.vignette = 1.0;
+    const CameraParams cam{50.0, 2.8, 4.0, 36.0};
+    vignette(img, lens, cam);
+    // The corner pixel's centre: (99.5, 49.5) px from the centre at 0.18 mm per pixel, v = 50·4000/3950 mm.
+    const double v = 50.0 * 4000.0 / 3950.0, r = std::hypot(99.5, 49.5) * 36.0 / 200.0;
+    const double cos2 = v * v / (v * v + r * r);
+    EXPECT_NEAR(img.at(0, 0, 1), cos2 * cos2, 1e-6);
+    EXPECT_NEAR(img.at(100, 50, 1), 1.0, 1e-4);
+    lens.vignette = 0.5;  // halfway towards the fall-off
+    Image half(200, 100, 3, 1.0f);
+    vignette(half, lens, cam);
+    EXPECT_NEAR(half.at(0, 0, 1), 0.5 + 0.5 * cos2 * cos2, 1e-6);
+}
+
+TEST(FilmicLens, ChromaticAberrationMagnifiesRedOutwardsAndBlueInwards) {
+    // A one-pixel white column at x = 150 of 200 (50 px right of the centre).
+    Image img(200, 20, 3, 0.0f);
+    for (int y = 0; y < 20; ++y)
+        for (int c = 0; c < 3; ++c) img.at(150, y, c) = 1.0f;
+    LensParams lens;
+    lens.radial_scale = {1.04, 1.0, 0.96};
+    chromatic_aberration(img, lens);
+    auto centroid = [&](int c) {
+        double s = 0, sx = 0;
+        for (int x = 0; x < 200; ++x) {
+            s += img.at(x, 10, c);
+            sx += img.at(x, 10, c) * (x + 0.5);
+        }
+        return sx / s;
+    };
+    EXPECT_NEAR(centroid(1), 150.5, 1e-6);                 // green is the reference
+    EXPECT_NEAR(centroid(0), 100 + 50.5 * 1.04, 0.05);     // red magnified 4 % about the centre
+    EXPECT_NEAR(centroid(2), 100 + 50.5 * 0.96, 0.05);     // blue reduced
+}
