@@ -359,3 +359,27 @@ TEST(FilmicLens, ChromaticAberrationMagnifiesRedOutwardsAndBlueInwards) {
     EXPECT_NEAR(centroid(0), 100 + 50.5 * 1.04, 0.05);     // red magnified 4 % about the centre
     EXPECT_NEAR(centroid(2), 100 + 50.5 * 0.96, 0.05);     // blue reduced
 }
+
+TEST(FilmicDof, NearBokehIsTheFarBokehTurnedForOddBlades) {
+    // A bright 5x5 spot at the same |CoC| (about 11 px) behind (4 m) and in front (4/3 m) of the focal plane (2 m).
+    const int n = 81, c = 40;
+    Image img(n, n, 3, 0.0f);
+    for (int y = c - 2; y <= c + 2; ++y)
+        for (int x = c - 2; x <= c + 2; ++x)
+            for (int k = 0; k < 3; ++k) img.at(x, y, k) = 100.0f;
+    const CameraParams cam{50.0, 1.0, 2.0, 2.4};
+    ASSERT_NEAR(coc_radius_px(cam, 4.0, n), -coc_radius_px(cam, 4.0 / 3.0, n), 1e-9);
+    DofParams dof;
+    dof.blades = 5;
+    dof.samples = 256;
+    const Image far = depth_of_field(img, constant_depth(n, n, 4.0f), cam, dof);
+    const Image near = depth_of_field(img, constant_depth(n, n, float(4.0 / 3.0)), cam, dof);
+    double diff = 0, mirrored = 0;
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            diff += std::fabs(near.at(x, y, 0) - far.at(x, y, 0));
+            mirrored += std::fabs(near.at(x, y, 0) - far.at(2 * c - x, 2 * c - y, 0));
+        }
+    EXPECT_GT(diff, 3.0 * mirrored);  // the same pentagon turned by 180° (up to the sampling pattern)
+    EXPECT_GT(total(far), 0.0);
+}

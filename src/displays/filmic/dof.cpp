@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "core/parallel.h"
 #include "displays/filmic/lens.h"
@@ -79,9 +80,23 @@ Image dof_gather(const Image& rgb, const Image& depth, const CameraParams& cam, 
     const std::vector<Texel> tex = pack(rgb, coc, depth);
     const std::vector<float> tile_r = dilated_tile_max(coc, kTile, float(dof.max_coc_px));
     const int tw = (w + kTile - 1) / kTile;
-    const auto samples = aperture_samples(dof.samples, dof.blades, dof.blade_rotation_deg);
-    const float poly = float(aperture_area(dof.blades));
+    // A far point's bokeh is the aperture upright, a near point's the aperture turned by
+    // 180° (its rays cross before the focal plane). For an odd blade count the two differ,
+    // so the pattern then covers the circumscribed disk and each texel is tested against
+    // the polygon of its own field.
+    const int pattern_blades = dof.blades % 2 ? 0 : dof.blades;
+    const auto samples = aperture_samples(dof.samples, pattern_blades, dof.blade_rotation_deg);
+    const float pattern_area = float(aperture_area(pattern_blades)), poly = float(aperture_area(dof.blades));
     const float share = 1.0f / (1.0f - samples[0].area);  // the shares of the samples after the centre sum to 1
+    // The polygon's radius in each sample's direction: for the near field (p − q = −o, turned
+    // polygon: the direction of o) and for the far field (upright polygon: the direction of −o).
+    const double rot = dof.blade_rotation_deg * std::numbers::pi / 180.0;
+    std::vector<float> stretch_near(samples.size(), 1.0f), stretch_far(samples.size(), 1.0f);
+    for (std::size_t k = 1; k < samples.size(); ++k) {
+        const double phi = std::atan2(samples[k].y, samples[k].x);
+        stretch_near[k] = float(aperture_boundary(phi, dof.blades, rot));
+        stretch_far[k] = float(aperture_boundary(phi + std::numbers::pi, dof.blades, rot));
+    }
     Image out(w, h, 3);
     parallel_for(0, h, [&](std::int64_t yy) {
         const int y = int(yy);
@@ -92,15 +107,12 @@ Image dof_gather(const Image& rgb, const Image& depth, const CameraParams& cam, 
             // Half a pixel more: a bokeh of radius r covers the pixels whose centres are within r + ½.
             const float R = std::max(tile_r[std::size_t(y / kTile) * tw + std::size_t(x / kTile)] + 0.5f, 1.0f);
             // Each sample stands for an area of the pattern (pixels²): the centre for its own
-            // pixel, the others for equal shares of the rest of the polygon of radius R.
-            const float rest = std::max(poly * R * R - 1.0f, 0.0f);
+            // pixel, the others for equal shares of the rest of the pattern of radius R.
+            const float rest = std::max(pattern_area * R * R - 1.0f, 0.0f);
             Fields f;
             for (std::size_t k = 0; k < samples.size(); ++k) {
                 const ApertureSample& s = samples[k];
-                // The sample's point and the polygon's stretch in its direction (gauge = distance / stretch).
                 const float sx = s.x * R, sy = s.y * R;
-                const float len = std::sqrt(sx * sx + sy * sy);
-                const float stretch = len > 0 ? len / (s.rho * R) : 1.0f;
                 const float area = k == 0 ? 1.0f : s.area * share * rest;
                 // Bilinear footprint: the four texels around the point, each tested and weighted on its own,
                 // so the kernel is smooth for small CoCs yet a depth edge is never averaged across.
@@ -117,6 +129,8 @@ Image dof_gather(const Image& rgb, const Image& depth, const CameraParams& cam, 
                     // Reach of q's bokeh towards p; behind p it is occluded beyond p's own blur.
                     const float reach = q.z > centre.z ? std::min(rq, rp) : rq;
                     const float ex = float(qx - x), ey = float(qy - y);
+                    // The gauge of p in q's bokeh: distance over the polygon's radius in that direction.
+                    const float stretch = q.coc < 0 ? stretch_near[k] : stretch_far[k];
                     if (std::sqrt(ex * ex + ey * ey) / stretch > reach + 0.5f) continue;  // rejected: q's blur misses p
                     // q's energy over its bokeh's area, r + ½ as accepted (at least one pixel: in focus, the pixel itself).
                     const float wgt = bw * area / std::max(poly * (rq + 0.5f) * (rq + 0.5f), 1.0f);
