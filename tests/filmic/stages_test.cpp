@@ -143,8 +143,9 @@ TEST(FilmicDof, RejectionKeepsSharpForegroundOutOfTheBlurredBackground) {
     // Two pixels left of the square: the background there must not show the sharp square.
     EXPECT_LT(gather.at(33, 32, 0), 2.0f);
     EXPECT_GT(gauss.at(33, 32, 0), 5.0f);  // the naive blur bleeds it (the halo the rejection removes)
-    // Inside the square, both keep it sharp.
+    // Inside the square, both keep it sharp (the gather's full path: the tile holds blurred pixels too).
     EXPECT_NEAR(gather.at(48, 32, 0), 50.0f, 1e-3f);
+    EXPECT_NEAR(gauss.at(48, 32, 0), 50.0f, 1e-3f);
 }
 
 TEST(FilmicDof, NearFieldSpreadsOverTheFocusedBackground) {

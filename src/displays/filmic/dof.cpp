@@ -103,9 +103,17 @@ Image dof_gather(const Image& rgb, const Image& depth, const CameraParams& cam, 
         for (int x = 0; x < w; ++x) {
             const Texel& centre = tex[std::size_t(y) * w + std::size_t(x)];
             const float rp = std::fabs(centre.coc);
+            const float tile = tile_r[std::size_t(y / kTile) * tw + std::size_t(x / kTile)];
+            if (tile < 0.5f) {  // nothing within reach blurs past its own pixel: the gather would return p
+                float* o = out.pixel(x, y);
+                o[0] = centre.r;
+                o[1] = centre.g;
+                o[2] = centre.b;
+                continue;
+            }
             // R: the largest blur that can reach this pixel; at least one pixel so the pattern has extent.
             // Half a pixel more: a bokeh of radius r covers the pixels whose centres are within r + ½.
-            const float R = std::max(tile_r[std::size_t(y / kTile) * tw + std::size_t(x / kTile)] + 0.5f, 1.0f);
+            const float R = std::max(tile + 0.5f, 1.0f);
             // Each sample stands for an area of the pattern (pixels²): the centre for its own
             // pixel, the others for equal shares of the rest of the pattern of radius R.
             const float rest = std::max(pattern_area * R * R - 1.0f, 0.0f);
