@@ -6,6 +6,7 @@ add_subdirectory(hdr)
 add_subdirectory(lightfield)
 add_subdirectory(multiplanar)
 add_subdirectory(curved)
+add_subdirectory(projector)
 
 # register_builtin_families(): links every family into the CLI.
 add_library(compdisp_families builtin_families.cpp)
@@ -13,4 +14,4 @@ add_library(compdisp::families ALIAS compdisp_families)
 target_link_libraries(compdisp_families
   PUBLIC compdisp::framework
   PRIVATE compdisp::bitdepth compdisp::hdr compdisp::tonemap_family compdisp::lightfield compdisp::multiplanar
-          compdisp::curved compdisp::warnings)
+          compdisp::curved compdisp::projector compdisp::warnings)

@@ -3,6 +3,7 @@
 #include "displays/curved/family.h"
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
+#include "displays/projector/family.h"
 #include "framework/registry.h"
 #include "displays/tonemap/family.h"
 #include "framework/runner.h"
@@ -20,6 +21,7 @@ void register_builtin_families() {
     register_family<lightfield::Family>();
     register_family<multiplanar::Family>();
     register_family<curved::Family>();
+    register_family<projector::Family>();
 }
 
 }  // namespace compdisp

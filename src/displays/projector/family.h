@@ -1,0 +1,96 @@
+// The `projector` family on the contract of src/framework/family.h
+// (docs/projector.md): computational projectors checked through a simulated
+// projector-camera system.
+//
+//   generate  runs the method against the model: structured-light calibration
+//             (every method), then blending or compensation measured through
+//             the camera; gives each projector's drive image for the content
+//             and for a flat white field
+//   simulate  the drives on the screen: what the viewer sees (radiance, cd/m²),
+//             what the camera captures, and the flat field's radiance
+//   evaluate  calibration error against the true homographies (projector px),
+//             the viewer image's PSNR against the content, the seam (PU21
+//             step across each overlap edge) and the flat field's PU21 range;
+//             full adds the viewer image's SSIM
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "displays/projector/params.h"
+#include "framework/family.h"
+
+namespace compdisp::projector {
+
+struct Family {
+    using Params = ProjectorJob;
+    struct Content {
+        Image image;  // canvas size, RGB, linear [0, 1]
+        std::string label;
+    };
+    struct Signals {
+        Method method = Method::calibration;
+        std::vector<Image> drives;  // per projector: drive values in [0, 1] (quantized to its bits)
+        std::vector<Image> flat;    // per projector: the drive for a flat white field
+        std::vector<ProjectorCalibration> calibration;
+        std::vector<Mat3> estimated;  // projector -> canvas, from structured light
+        std::vector<Image> alpha;     // blend weights (canvas), when blending or compensating
+        Image attenuation;            // the Majumder & Stevens map (blending)
+        std::vector<double> gamma;    // measured responses
+        Adaptation adaptation;        // compensation
+        int captures = 0;
+        double calibration_ms = 0, photometric_ms = 0;
+    };
+    struct Perceived {
+        Image viewer;       // screen radiance for the content, cd/m² (canvas)
+        Image flat_viewer;  // for the flat white field
+        Image camera;       // the camera's capture of the content (codes)
+        std::vector<Mat3> estimated;
+        Method method = Method::calibration;
+    };
+    using DemoCase = DemoCaseOf<Params, Content>;
+
+    static const FamilyInfo& info();
+    static Params parse(const ConfigNode& root) { return parse_job(root); }
+    static void set_method(Params& p, const std::string& method);
+    static std::string label(const Params& p) { return method_name(p.method); }
+    static std::vector<Params> comparison(const Params& p);
+    static void validate(const Params& p);
+    // An image (any format; integer files are sRGB unless --encoding) of the
+    // canvas size (or --fit), or the built-in scene at the canvas size.
+    static Content load(const ContentRequest& request, const Params& p);
+
+    static Signals generate(const Content& content, const Params& p);
+    static Perceived simulate(const Signals& s, const Params& p);
+    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
+
+    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
+    static Json details(const Signals& s, const Params& p);
+    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
+    static std::vector<DemoCase> demo_cases(bool quick);
+};
+
+// The seam across the overlaps of a flat field: the largest difference of the
+// mean PU21 value (cd/m² encoded; 1 unit ≈ 1 JND) between the overlap and the
+// singly covered canvas within `radius` pixels of each point of an overlap's
+// edge. `coverage`: how many projectors light each canvas pixel.
+struct SeamMeasure {
+    double max_pu21 = 0, mean_pu21 = 0;
+    std::size_t edge_pixels = 0;
+};
+SeamMeasure seam_pu21(const Image& radiance, const Image& coverage, int radius = 6);
+
+// The viewer's image against the content after the best gain and offset (the
+// viewer's adaptation), over the pixels where mask > 0: PSNR in dB, peak 1.
+double adapted_psnr(const Image& viewer, const Image& content, const Image& mask, Image* fitted = nullptr);
+
+// How many projectors (true geometry) light each canvas pixel.
+Image true_coverage(const Setup& s);
+
+// The built-in descriptions of the examples (used by the demo and the tests),
+// at `scale` times the size of examples/projector/wall.json and poster.json.
+std::string wall_description(double scale);
+std::string poster_description(double scale);
+
+}  // namespace compdisp::projector
