@@ -32,6 +32,7 @@ const std::vector<FamilyCase>& families() {
          "(--set /panel_bits): /panel_bits: value out of range", true},
         {"curved", kExamples + "curved/sphere_outside.json", "/surface/radius=-1",
          "(--set /surface/radius): /surface/radius: value out of range", true},
+        {"projector", "", "/screen/width=8", "(--set /screen/width): /screen/width: value out of range", true},
     };
     return cases;
 }

@@ -102,13 +102,24 @@ TEST(StructuredLight, RecoversTheWallWithDefaultNoiseToHalfAPixel) {
     }
 }
 
-TEST(StructuredLight, HeavyNoiseIsMeasuredNotHidden) {
-    // Noise at a fifth of the code range breaks many bits: the error grows and is reported.
-    const ProjectorJob job = wall(0.5, 0.2);
-    std::uint64_t counter = 0;
-    const ProjectorCalibration c = calibrate_projector(job.setup, 0, job.calibration, counter);
-    const ProjectorJob clean = wall(0.5, 0.0);
-    std::uint64_t counter2 = 0;
-    const ProjectorCalibration d = calibrate_projector(clean.setup, 0, clean.calibration, counter2);
-    EXPECT_LT(c.decoded_pixels, d.decoded_pixels);
+TEST(StructuredLight, HeavyNoiseCostsInliersAndTheRobustFitHoldsIt) {
+    // Noise at a fifth of the code range flips bits, the most significant ones
+    // too: many wrong correspondences, which plain DLT follows and RANSAC + IRLS reject.
+    auto calibrate = [](double noise, HomographyFit fit) {
+        ProjectorJob job = wall(0.5, noise);
+        job.calibration.fit = fit;
+        std::uint64_t counter = 0;
+        const ProjectorCalibration c = calibrate_projector(job.setup, 0, job.calibration, counter);
+        const double err = homography_error_px(c.to_canvas, job.setup.projectors[0], job.setup.screen.width,
+                                               job.setup.screen.height);
+        return std::pair{err, double(c.fit.inliers) / double(c.fit.points)};
+    };
+    const auto [clean_err, clean_inliers] = calibrate(0.0, HomographyFit::ransac);
+    const auto [noisy_err, noisy_inliers] = calibrate(0.2, HomographyFit::ransac);
+    const auto [dlt_err, dlt_inliers] = calibrate(0.2, HomographyFit::dlt);
+    EXPECT_LT(noisy_inliers, clean_inliers);
+    EXPECT_LE(noisy_err, 0.5);
+    EXPECT_GT(dlt_err, noisy_err);
+    RecordProperty("rms_px_noise_0_2_ransac", std::to_string(noisy_err));
+    RecordProperty("rms_px_noise_0_2_dlt", std::to_string(dlt_err));
 }

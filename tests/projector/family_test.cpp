@@ -60,7 +60,7 @@ TEST(ProjectorFamily, BlendingRemovesTheSeamOfTheWall) {
     EXPECT_NEAR(s.gamma[1], 2.4, 0.1);
     const Family::Params blend = with_method(p, Method::blending);
     const Metrics m = Family::evaluate(Family::simulate(s, blend), c, blend, EvalMode::full);
-    EXPECT_LE(m["seam_pu21_max"].get<double>(), 1.0);  // below one JND
+    EXPECT_LE(m["seam_pu21_max"].get<double>(), 1.0) << m.dump();  // below one JND
     EXPECT_LE(m["calibration_rms_px"].get<double>(), 0.5);
     EXPECT_TRUE(m.contains("viewer_ssim"));
     // Without blending the overlap is twice as bright: a seam of many JNDs.

@@ -233,9 +233,10 @@ double adapted_psnr(const Image& viewer, const Image& content, const Image& mask
 SeamMeasure seam_pu21(const Image& radiance, const Image& coverage, int radius) {
     const int w = radiance.width(), h = radiance.height();
     const Image pu = pu21_encode(luminance_of(radiance));
-    // Integral images of PU21 and counts over the overlap (≥ 2) and the single cover (1).
+    // Integral images of PU21 and counts over the overlap (≥ 2), the single
+    // cover (1) and the unlit canvas (0).
     const std::size_t W = std::size_t(w) + 1;
-    std::vector<double> so(W * (h + 1)), no(W * (h + 1)), ss(W * (h + 1)), ns(W * (h + 1));
+    std::vector<double> so(W * (h + 1)), no(W * (h + 1)), ss(W * (h + 1)), ns(W * (h + 1)), nz(W * (h + 1));
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const float c = coverage.at(x, y, 0);
@@ -245,6 +246,7 @@ SeamMeasure seam_pu21(const Image& radiance, const Image& coverage, int radius) 
             no[i] = no[up] + no[left] - no[diag] + (c >= 2 ? 1 : 0);
             ss[i] = ss[up] + ss[left] - ss[diag] + (c == 1 ? v : 0);
             ns[i] = ns[up] + ns[left] - ns[diag] + (c == 1 ? 1 : 0);
+            nz[i] = nz[up] + nz[left] - nz[diag] + (c < 1 ? 1 : 0);
         }
     auto box = [&](const std::vector<double>& t, int x0, int y0, int x1, int y1) {
         return t[std::size_t(y1) * W + x1] - t[std::size_t(y0) * W + x1] - t[std::size_t(y1) * W + x0] + t[std::size_t(y0) * W + x0];
@@ -262,12 +264,14 @@ SeamMeasure seam_pu21(const Image& radiance, const Image& coverage, int radius) 
                 edge = edge || (nx >= 0 && ny >= 0 && nx < w && ny < h && coverage.at(nx, ny, 0) == 1);
             }
             if (!edge) continue;
-            const int x0 = std::max(0, x - radius), y0 = std::max(0, y - radius);
-            const int x1 = std::min(w, x + radius + 1), y1 = std::min(h, y + radius + 1);
+            // Only seams between projectors: a window at the canvas border or
+            // touching unlit canvas is at the edge of the whole image instead.
+            const int x0 = x - radius, y0 = y - radius, x1 = x + radius + 1, y1 = y + radius + 1;
+            if (x0 < 0 || y0 < 0 || x1 > w || y1 > h || box(nz, x0, y0, x1, y1) > 0) continue;
             const double co = box(no, x0, y0, x1, y1), cs = box(ns, x0, y0, x1, y1);
             if (co < min_count || cs < min_count) continue;
             const double d = std::abs(box(so, x0, y0, x1, y1) / co - box(ss, x0, y0, x1, y1) / cs);
-            m.max_pu21 = std::max(m.max_pu21, d);
+            if (d > m.max_pu21) m.max_pu21 = d, m.max_x = x, m.max_y = y;
             sum += d;
             ++m.edge_pixels;
         }
@@ -310,6 +314,8 @@ Metrics Family::evaluate(const Perceived& q, const Content& content, const Param
     if (seam.edge_pixels > 0) {
         m["seam_pu21_max"] = seam.max_pu21;
         m["seam_pu21_mean"] = seam.mean_pu21;
+        m["seam_max_x"] = seam.max_x;
+        m["seam_max_y"] = seam.max_y;
     }
     m["flat_pu21_range"] = pu21_range(q.flat_viewer, mask);
     if (mode == EvalMode::full) m["viewer_ssim"] = ssim(luminance_of(content.image), luminance_of(fitted)).mean;

@@ -74,10 +74,13 @@ struct Family {
 // The seam across the overlaps of a flat field: the largest difference of the
 // mean PU21 value (cd/m² encoded; 1 unit ≈ 1 JND) between the overlap and the
 // singly covered canvas within `radius` pixels of each point of an overlap's
-// edge. `coverage`: how many projectors light each canvas pixel.
+// edge, for the points whose window lies inside the canvas and away from unlit
+// canvas (the outer edge of the image is no seam). `coverage`: how many
+// projectors light each canvas pixel.
 struct SeamMeasure {
     double max_pu21 = 0, mean_pu21 = 0;
     std::size_t edge_pixels = 0;
+    int max_x = -1, max_y = -1;  // where the largest step is
 };
 SeamMeasure seam_pu21(const Image& radiance, const Image& coverage, int radius = 6);
 

@@ -58,6 +58,60 @@ Image masked_blur(const Image& img, const Image& mask, double sigma) {
     return out;
 }
 
+// 1 where every pixel within `r` (Chebyshev) is inside `mask` and the image.
+Image erode(const Image& mask, int r) {
+    const int w = mask.width(), h = mask.height();
+    Image out(w, h, 1);
+    parallel_for(0, h, [&](std::int64_t yy) {
+        const int y = int(yy);
+        for (int x = 0; x < w; ++x) {
+            bool all = x >= r && y >= r && x + r < w && y + r < h;
+            for (int dy = -r; all && dy <= r; ++dy)
+                for (int dx = -r; all && dx <= r; ++dx) all = mask.at(x + dx, y + dy, 0) > 0;
+            out.at(x, y, 0) = all ? 1.0f : 0.0f;
+        }
+    });
+    return out;
+}
+
+// Extends the values of `img` where `valid` into the rest of `region`, ring
+// by ring (each new pixel the mean of its valid 8-neighbours): the camera's
+// view of a frame or canvas edge is blurred, so the band next to it is
+// measured from the interior instead.
+void fill_from(Image& img, const Image& valid, const Image& region) {
+    const int w = img.width(), h = img.height(), ch = img.channels();
+    Image known = valid;
+    for (int ring = 0; ring < 16; ++ring) {
+        Image next = known;
+        bool grew = false;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                if (known.at(x, y, 0) > 0 || !(region.at(x, y, 0) > 0)) continue;
+                double sum[4] = {0, 0, 0, 0};
+                int n = 0;
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                        const int nx = x + dx, ny = y + dy;
+                        if (nx < 0 || ny < 0 || nx >= w || ny >= h || !(known.at(nx, ny, 0) > 0)) continue;
+                        for (int c = 0; c < ch; ++c) sum[c] += img.at(nx, ny, c);
+                        ++n;
+                    }
+                if (!n) continue;
+                for (int c = 0; c < ch; ++c) img.at(x, y, c) = float(sum[c] / n);
+                next.at(x, y, 0) = 1.0f;
+                grew = true;
+            }
+        known = std::move(next);
+        if (!grew) break;
+    }
+}
+
+Image product(const Image& a, const Image& b) {
+    Image out = a;
+    for (std::size_t k = 0; k < out.value_count(); ++k) out.data()[k] *= b.data()[k];
+    return out;
+}
+
 Image minus(const Image& a, const Image& b) {
     Image out = a;
     for (std::size_t i = 0; i < out.value_count(); ++i) out.data()[i] -= b.data()[i];
@@ -85,17 +139,23 @@ Measurement measure(const Setup& s, const std::vector<Mat3>& to_canvas, double b
     // The camera's view of the canvas: a canvas pixel it cannot see is never measured.
     camera_to_canvas(s.camera, Image(s.camera.width, s.camera.height, 1, 1.0f), cw, ch, &m.seen);
     const ProjectorSpec& p0 = s.projectors[0];
+    // Measured values count only 2 pixels away from the canvas border and a
+    // frame's edge (the camera blurs both); the band is filled from inside.
+    const int margin = 2;
+    const Image seen_core = erode(m.seen, margin);
     m.ambient = measured(s, 0, Image(p0.width, p0.height, 3, 0.0f), repeats, counter);
+    fill_from(m.ambient, seen_core, m.seen);
     m.captures = repeats;
     for (std::size_t i = 0; i < s.projectors.size(); ++i) {
         const ProjectorSpec& p = s.projectors[i];
-        Image mask = footprint(to_canvas[i], p.width, p.height, cw, ch);
-        for (std::size_t k = 0; k < mask.value_count(); ++k) mask.data()[k] *= m.seen.data()[k];
+        const Image frame = footprint(to_canvas[i], p.width, p.height, cw, ch);
+        const Image mask = product(frame, m.seen), core = product(erode(frame, margin), seen_core);
         std::array<Image, 3> v;
         for (int k = 0; k < 3; ++k) {
             Image drive(p.width, p.height, 3, 0.0f);
             for (std::size_t q = 0; q < drive.pixel_count(); ++q) drive.data()[3 * q + std::size_t(k)] = 1.0f;
-            v[std::size_t(k)] = masked_blur(minus(measured(s, i, drive, repeats, counter), m.ambient), mask, blur_sigma);
+            v[std::size_t(k)] = masked_blur(minus(measured(s, i, drive, repeats, counter), m.ambient), core, blur_sigma);
+            fill_from(v[std::size_t(k)], core, mask);
         }
         // The response from grey levels against white, over the footprint.
         const std::vector<double> levels = {0.25, 0.5, 0.75};
@@ -105,7 +165,7 @@ Measurement measure(const Setup& s, const std::vector<Mat3>& to_canvas, double b
             const Image grey = minus(measured(s, i, Image(p.width, p.height, 3, float(g)), repeats, counter), m.ambient);
             double num = 0, den = 0;
             for (std::size_t q = 0; q < grey.pixel_count(); ++q)
-                if (mask.data()[q] > 0) num += luma(grey.pixel(0, 0) + 3 * q), den += luma(white.pixel(0, 0) + 3 * q);
+                if (core.data()[q] > 0) num += luma(grey.pixel(0, 0) + 3 * q), den += luma(white.pixel(0, 0) + 3 * q);
             ratios.push_back(den > 0 ? num / den : 0);
         }
         m.gamma.push_back(fit_gamma(levels, ratios));
