@@ -91,6 +91,19 @@ TEST(ProjectorFamily, CompensationOnAPosterGainsTenDecibels) {
     EXPECT_LT(run(none, c)["viewer_psnr_db"].get<double>(), comp["viewer_psnr_db"].get<double>());
 }
 
+TEST(ProjectorFamily, ConvergenceRealignsTheColourChannels) {
+    const Family::Params p = parse_text(misconverged_description(0.5));
+    const Family::Content c = scene_for(p);
+    const Metrics before = run(with_method(p, Method::calibration), c);
+    const Metrics after = run(with_method(p, Method::convergence), c);
+    RecordProperty("misregistration_before_px", std::to_string(before["misregistration_px"].get<double>()));
+    RecordProperty("misregistration_after_px", std::to_string(after["misregistration_px"].get<double>()));
+    // Red and blue sit 2 px off green; the luminance homography splits the difference.
+    EXPECT_GT(before["misregistration_px"].get<double>(), 1.0);
+    EXPECT_LE(after["misregistration_px"].get<double>(), 0.25);
+    EXPECT_GT(after["viewer_psnr_db"].get<double>(), before["viewer_psnr_db"].get<double>());
+}
+
 TEST(ProjectorFamily, AdaptedPsnrAndSeamMeasureWhatTheySay) {
     Image content(40, 20, 3, 0.0f);
     for (int y = 0; y < 20; ++y)
@@ -120,9 +133,10 @@ TEST(ProjectorFamily, MethodsAndComparison) {
     EXPECT_EQ(p.method, Method::compensation);
     EXPECT_THROW(Family::set_method(p, "nothing"), UserError);
     const auto set = Family::comparison(p);
-    ASSERT_EQ(set.size(), 3u);
+    ASSERT_EQ(set.size(), 4u);
     EXPECT_EQ(Family::label(set[0]), "calibration");
-    EXPECT_EQ(Family::info().methods.size(), 3u);
+    EXPECT_EQ(Family::label(set[3]), "convergence");
+    EXPECT_EQ(Family::info().methods.size(), 4u);
 }
 
 TEST(ProjectorFamily, GenerationIsDeterministic) {
@@ -175,7 +189,8 @@ TEST(ProjectorFamily, ReflectanceImageMustBeTheCanvasSize) {
 TEST(ProjectorFamily, ExamplesMatchTheBuiltInDescriptions) {
     const std::string dir = std::string(COMPDISP_SOURCE_DIR) + "/examples/projector/";
     const std::pair<const char*, std::string> cases[] = {{"wall.json", wall_description(1.0)},
-                                                         {"poster.json", poster_description(1.0)}};
+                                                         {"poster.json", poster_description(1.0)},
+                                                         {"misconverged.json", misconverged_description(1.0)}};
     for (const auto& [file, text] : cases) {
         const Family::Params example = Family::parse(Config::load(dir + file).root());
         const Family::Params builtin = parse_text(text);

@@ -57,9 +57,33 @@ void calibrate_all(const Family::Params& p, Family::Signals& s, std::uint64_t& c
                              "structured light found too few correspondences");
         s.captures += c.captures;
         s.estimated.push_back(c.to_canvas);
+        s.channel_estimated.push_back({c.to_canvas, c.to_canvas, c.to_canvas});
         s.calibration.push_back(std::move(c));
     }
     s.calibration_ms = ms_since(t0);
+}
+
+// Colour convergence (Farouk ch. 8): structured light in each colour channel
+// alone measures where that channel lands; each channel of the content is
+// then pre-warped by its own homography, which inverts its offset.
+void generate_convergence(const Family::Content& content, const Family::Params& p, Family::Signals& s,
+                          std::uint64_t& counter) {
+    for (std::size_t i = 0; i < p.setup.projectors.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            const ProjectorCalibration k = calibrate_projector(p.setup, i, p.calibration, counter, c);
+            if (k.to_canvas.isZero())
+                throw_user_error(p.source, fmt::format("/projectors/{}", i),
+                                 "a projector whose every colour channel the camera decodes",
+                                 fmt::format("{} decoded camera pixels in channel {}", k.decoded_pixels, c),
+                                 "structured light found too few correspondences");
+            s.channel_estimated[i][std::size_t(c)] = k.to_canvas;
+            s.captures += k.captures;
+        }
+    Image codes = content.image;
+    for (float& v : codes.values()) v = linear_to_srgb(v);
+    s.drives = warp_channels_to_projectors(p.setup, s.channel_estimated, codes);
+    s.flat = warp_channels_to_projectors(p.setup, s.channel_estimated,
+                                         Image(p.setup.screen.width, p.setup.screen.height, 3, 1.0f));
 }
 
 void generate_blending(const Family::Content& content, const Family::Params& p, Family::Signals& s,
@@ -114,7 +138,9 @@ const FamilyInfo& Family::info() {
                      {"blending", "calibration + feathered blend weights α_i = d_i / Σ d_j and a Majumder & Stevens "
                                   "luminance attenuation map (default)"},
                      {"compensation", "calibration + radiometric compensation p = clamp(V⁻¹(c − e)) of the surface's "
-                                      "reflectance and the ambient, with a clipping-aware global adaptation"}};
+                                      "reflectance and the ambient, with a clipping-aware global adaptation"},
+                     {"convergence", "calibration per colour channel (Gray codes in R, G, B alone) and each channel "
+                                     "pre-warped by its own homography: misconverged channels realigned"}};
         return i;
     }();
     return info;
@@ -178,6 +204,7 @@ Family::Signals Family::generate(const Content& content, const Params& p) {
         }
         case Method::blending: generate_blending(content, p, s, counter); break;
         case Method::compensation: generate_compensation(content, p, s, counter); break;
+        case Method::convergence: generate_convergence(content, p, s, counter); break;
     }
     s.photometric_ms = ms_since(t0);
     return s;
@@ -190,6 +217,7 @@ Family::Perceived Family::simulate(const Signals& s, const Params& p) {
     // A capture number far above the calibration's: its own noise.
     q.camera = capture(p.setup.camera, q.viewer, std::uint64_t(1) << 40);
     q.estimated = s.estimated;
+    q.channel_estimated = s.channel_estimated;
     q.method = s.method;
     return q;
 }
@@ -305,6 +333,15 @@ Metrics Family::evaluate(const Perceived& q, const Content& content, const Param
     }
     m["calibration_rms_px"] = worst;
     m["calibration_rms_px_mean"] = mean;
+    // Where each channel of a drive pixel lands against where the method put it.
+    double misregistration = 0;
+    for (std::size_t i = 0; i < s.projectors.size(); ++i)
+        for (int c = 0; c < 3; ++c)
+            misregistration = std::max(misregistration,
+                                       homography_error_px(q.channel_estimated[i][std::size_t(c)], s.projectors[i],
+                                                           s.screen.width, s.screen.height, 2,
+                                                           s.projectors[i].channel_offset[std::size_t(c)]));
+    m["misregistration_px"] = misregistration;
     const Image cov = true_coverage(s);
     Image mask(cov.width(), cov.height(), 1);
     for (std::size_t k = 0; k < cov.pixel_count(); ++k) mask.data()[k] = cov.data()[k] >= 1 ? 1.0f : 0.0f;
@@ -434,11 +471,12 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
                       "PSNR: the screen radiance against the content after the best gain and offset (the viewer's "
                       "adaptation); seam: the PU21 step across each overlap edge on a flat white field (1 unit ≈ 1 JND).");
     Table table;
-    table.header = {"method", "calibration RMS (px)", "viewer PSNR (dB)", "seam max (PU21)", "flat-field range (PU21)",
-                    "captures", "time (ms)"};
+    table.header = {"method", "calibration RMS (px)", "misregistration (px)", "viewer PSNR (dB)", "seam max (PU21)",
+                    "flat-field range (PU21)", "captures", "time (ms)"};
     for (const auto& r : summary.runs)
         table.rows.push_back({r.method == method_name(p.method) && summary.comparison ? r.method + " (chosen)" : r.method,
-                              cell(r.metrics, "calibration_rms_px", 3), cell(r.metrics, "viewer_psnr_db", 4),
+                              cell(r.metrics, "calibration_rms_px", 3), cell(r.metrics, "misregistration_px", 3),
+                              cell(r.metrics, "viewer_psnr_db", 4),
                               cell(r.metrics, "seam_pu21_max", 3), cell(r.metrics, "flat_pu21_range", 3),
                               std::to_string(r.details["captures"].get<int>()),
                               format_number(r.details["timing_ms"]["total"].get<double>(), 4)});
@@ -521,16 +559,33 @@ std::string poster_description(double k) {
                        fmt::arg("y", px(8)), fmt::arg("z", px(316)));
 }
 
+std::string misconverged_description(double k) {
+    // A three-LCD projector whose red and blue panels sit 2 px off green.
+    auto px = [k](double v) { return fmt::format("{:.2f}", v * k); };
+    return fmt::format(R"({{
+  "type": "projector", "name": "a misconverged three-LCD projector", "method": "convergence",
+  "screen": {{"width": {W}, "height": {H}, "ambient_nits": 1.0}},
+  "projectors": [
+    {{"name": "3LCD", "width": {W}, "height": {H}, "corners": [[{a},{b}],[{c},{d}],[{e},{f}],[{g},{h}]],
+      "peak_nits": 200, "channel_offsets": [[2.0, 0.0], [0.0, 0.0], [-1.2, 1.6]]}}
+  ],
+  "camera": {{"width": {W}, "height": {H}, "noise": 0.01}}
+}})",
+                       fmt::arg("W", int(480 * k)), fmt::arg("H", int(300 * k)), fmt::arg("a", px(4)),
+                       fmt::arg("b", px(3)), fmt::arg("c", px(474)), fmt::arg("d", px(-2)), fmt::arg("e", px(478)),
+                       fmt::arg("f", px(302)), fmt::arg("g", px(2)), fmt::arg("h", px(296)));
+}
+
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
     const double k = quick ? 0.5 : 1.0;
     std::vector<DemoCase> cases;
     const std::pair<const char*, std::string> setups[] = {
-        {"wall", wall_description(k)}, {"poster", poster_description(k)}};
+        {"wall", wall_description(k)}, {"poster", poster_description(k)}, {"misconverged", misconverged_description(k)}};
     for (const auto& [name, text] : setups) {
         const Config cfg = Config::parse(text, std::string("built-in ") + name);
         DemoCase c;
         c.params = parse_job(cfg.root());
-        c.title = "Projectors: " + c.params.name + " (calibration vs blending vs compensation, the camera's view)";
+        c.title = "Projectors: " + c.params.name + " (every method, the camera's view)";
         c.subdir = std::string("projector/") + name;
         c.content = {smooth_scene_image(c.params.setup.screen.width, c.params.setup.screen.height),
                      "built-in scene (procedural)"};

@@ -9,6 +9,7 @@
 //   simulate  the drives on the screen: what the viewer sees (radiance, cd/m²),
 //             what the camera captures, and the flat field's radiance
 //   evaluate  calibration error against the true homographies (projector px),
+//             the residual colour misregistration (per channel, projector px),
 //             the viewer image's PSNR against the content, the seam (PU21
 //             step across each overlap edge) and the flat field's PU21 range;
 //             full adds the viewer image's SSIM
@@ -35,6 +36,7 @@ struct Family {
         std::vector<Image> flat;    // per projector: the drive for a flat white field
         std::vector<ProjectorCalibration> calibration;
         std::vector<Mat3> estimated;  // projector -> canvas, from structured light
+        std::vector<std::array<Mat3, 3>> channel_estimated;  // per colour channel (convergence; else `estimated` x 3)
         std::vector<Image> alpha;     // blend weights (canvas), when blending or compensating
         Image attenuation;            // the Majumder & Stevens map (blending)
         std::vector<double> gamma;    // measured responses
@@ -47,6 +49,7 @@ struct Family {
         Image flat_viewer;  // for the flat white field
         Image camera;       // the camera's capture of the content (codes)
         std::vector<Mat3> estimated;
+        std::vector<std::array<Mat3, 3>> channel_estimated;
         Method method = Method::calibration;
     };
     using DemoCase = DemoCaseOf<Params, Content>;
@@ -92,8 +95,10 @@ double adapted_psnr(const Image& viewer, const Image& content, const Image& mask
 Image true_coverage(const Setup& s);
 
 // The built-in descriptions of the examples (used by the demo and the tests),
-// at `scale` times the size of examples/projector/wall.json and poster.json.
+// at `scale` times the size of examples/projector/wall.json, poster.json and
+// misconverged.json.
 std::string wall_description(double scale);
 std::string poster_description(double scale);
+std::string misconverged_description(double scale);
 
 }  // namespace compdisp::projector

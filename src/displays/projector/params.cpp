@@ -19,14 +19,15 @@ std::string method_name(Method m) {
         case Method::calibration: return "calibration";
         case Method::blending: return "blending";
         case Method::compensation: return "compensation";
+        case Method::convergence: return "convergence";
     }
     return "?";
 }
 
-std::vector<std::string> method_names() { return {"calibration", "blending", "compensation"}; }
+std::vector<std::string> method_names() { return {"calibration", "blending", "compensation", "convergence"}; }
 
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field) {
-    for (Method m : {Method::calibration, Method::blending, Method::compensation})
+    for (Method m : {Method::calibration, Method::blending, Method::compensation, Method::convergence})
         if (method_name(m) == name) return m;
     throw_user_error(file, field, "one of " + fmt::format("{}", fmt::join(method_names(), ", ")), "\"" + name + "\"",
                      "unknown projector method");

@@ -19,6 +19,7 @@ enum class Method {
     calibration,   // structured light -> homographies; content warped, no photometric correction
     blending,      // + feathered blend weights and the Majumder & Stevens attenuation map
     compensation,  // + radiometric compensation of the surface and the ambient, with global adaptation
+    convergence,   // + per-channel structured light and each channel pre-warped by its own homography
 };
 std::string method_name(Method m);
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field);

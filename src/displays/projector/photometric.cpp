@@ -279,23 +279,25 @@ Image attenuation_map(const Measurement& m, const std::vector<Image>& alpha, dou
 
 namespace {
 
-// Projector i's image of a canvas image through its estimated homography,
-// each value through `encode`, quantized to the projector's bits.
+// Projector i's image of a canvas image through its estimated homography
+// (one per colour channel), each value through `encode`, quantized to the
+// projector's bits.
 template <class Encode>
-Image warp_one(const ProjectorSpec& p, const Mat3& to_canvas, const Image& canvas, Encode encode) {
+Image warp_one(const ProjectorSpec& p, const std::array<Mat3, 3>& to_canvas, const Image& canvas, Encode encode) {
     Image out(p.width, p.height, 3);
     const float levels = float((1 << p.bits) - 1);
     parallel_for(0, p.height, [&](std::int64_t y) {
-        for (int x = 0; x < p.width; ++x) {
-            const Point2 c = apply(to_canvas, x + 0.5, double(y) + 0.5);
+        for (int x = 0; x < p.width; ++x)
             for (int k = 0; k < 3; ++k) {
+                const Point2 c = apply(to_canvas[std::size_t(k)], x + 0.5, double(y) + 0.5);
                 const float v = std::clamp(encode(sample_bilinear(canvas, c.x, c.y, k, 0.0f)), 0.0f, 1.0f);
                 out.at(x, int(y), k) = std::round(v * levels) / levels;
             }
-        }
     });
     return out;
 }
+
+std::array<Mat3, 3> same_for_all(const Mat3& h) { return {h, h, h}; }
 
 }  // namespace
 
@@ -304,13 +306,21 @@ std::vector<Image> drives_from_fractions(const Setup& s, const std::vector<Mat3>
     std::vector<Image> out;
     for (std::size_t i = 0; i < s.projectors.size(); ++i) {
         const float inv = float(1.0 / gamma[i]);
-        out.push_back(warp_one(s.projectors[i], to_canvas[i], fractions[i],
+        out.push_back(warp_one(s.projectors[i], same_for_all(to_canvas[i]), fractions[i],
                                [inv](float f) { return std::pow(std::max(f, 0.0f), inv); }));
     }
     return out;
 }
 
 std::vector<Image> warp_to_projectors(const Setup& s, const std::vector<Mat3>& to_canvas, const Image& canvas) {
+    std::vector<Image> out;
+    for (std::size_t i = 0; i < s.projectors.size(); ++i)
+        out.push_back(warp_one(s.projectors[i], same_for_all(to_canvas[i]), canvas, [](float v) { return v; }));
+    return out;
+}
+
+std::vector<Image> warp_channels_to_projectors(const Setup& s, const std::vector<std::array<Mat3, 3>>& to_canvas,
+                                               const Image& canvas) {
     std::vector<Image> out;
     for (std::size_t i = 0; i < s.projectors.size(); ++i)
         out.push_back(warp_one(s.projectors[i], to_canvas[i], canvas, [](float v) { return v; }));

@@ -71,6 +71,10 @@ std::vector<Image> drives_from_fractions(const Setup& s, const std::vector<Mat3>
 // The same canvas image for every projector, through its estimated homography
 // (no response applied: `canvas` holds drive values), quantized.
 std::vector<Image> warp_to_projectors(const Setup& s, const std::vector<Mat3>& to_canvas, const Image& canvas);
+// The same with a homography per colour channel (colour convergence: each
+// channel pre-warped by where it lands).
+std::vector<Image> warp_channels_to_projectors(const Setup& s, const std::vector<std::array<Mat3, 3>>& to_canvas,
+                                               const Image& canvas);
 
 // The global adaptation T = scale·c + offset (radiance, all channels).
 struct Adaptation {

@@ -31,7 +31,7 @@ unsigned gray_to_binary(unsigned g) {
     return g;
 }
 
-Image gray_code_pattern(int width, int height, int bit, bool columns, bool inverse) {
+Image gray_code_pattern(int width, int height, int bit, bool columns, bool inverse, int channel) {
     const int bits = gray_bits(columns ? width : height);
     Image out(width, height, 3);
     for (int y = 0; y < height; ++y)
@@ -39,23 +39,23 @@ Image gray_code_pattern(int width, int height, int bit, bool columns, bool inver
             const unsigned index = unsigned(columns ? x : y);
             const unsigned gray = index ^ (index >> 1);
             const bool on = ((gray >> (bits - 1 - bit)) & 1u) != inverse;
-            for (int c = 0; c < 3; ++c) out.at(x, y, c) = on ? 1.0f : 0.0f;
+            for (int c = 0; c < 3; ++c) out.at(x, y, c) = on && (channel < 0 || channel == c) ? 1.0f : 0.0f;
         }
     return out;
 }
 
 namespace {
 
-// Camera luminance proxy: the mean of the three code values.
-float mean_code(const Image& img, std::size_t pixel) {
+// Camera luminance proxy: the mean of the three code values, or one channel.
+float mean_code(const Image& img, std::size_t pixel, int channel = -1) {
     const float* p = img.data() + 3 * pixel;
-    return (p[0] + p[1] + p[2]) / 3.0f;
+    return channel >= 0 ? p[channel] : (p[0] + p[1] + p[2]) / 3.0f;
 }
 
 }  // namespace
 
 std::vector<int> decode_gray(const std::vector<Image>& patterns, const std::vector<Image>& inverses,
-                             const std::vector<std::uint8_t>& mask, int count, double min_contrast) {
+                             const std::vector<std::uint8_t>& mask, int count, double min_contrast, int channel) {
     CD_ASSERT(patterns.size() == inverses.size() && !patterns.empty());
     const std::size_t n = patterns[0].pixel_count();
     std::vector<int> index(n, -1);
@@ -65,7 +65,7 @@ std::vector<int> decode_gray(const std::vector<Image>& patterns, const std::vect
         for (std::size_t b = 0; b < patterns.size(); ++b) {
             // Thresholding against the inverse pattern: robust to ambient light,
             // reflectance and the projector's falloff.
-            const float d = mean_code(patterns[b], std::size_t(i)) - mean_code(inverses[b], std::size_t(i));
+            const float d = mean_code(patterns[b], std::size_t(i), channel) - mean_code(inverses[b], std::size_t(i), channel);
             if (std::abs(d) < min_contrast) return;
             gray = (gray << 1) | (d > 0 ? 1u : 0u);
         }
@@ -206,32 +206,35 @@ namespace {
 
 // Captures the patterns of one axis and decodes them.
 std::vector<int> decode_axis(const Setup& s, std::size_t index, bool columns, const std::vector<std::uint8_t>& mask,
-                             const CalibrationParams& p, std::uint64_t& counter, int& captures, Image* keep) {
+                             const CalibrationParams& p, std::uint64_t& counter, int& captures, Image* keep, int channel) {
     const ProjectorSpec& pr = s.projectors[index];
     const int bits = gray_bits(columns ? pr.width : pr.height);
     std::vector<Image> on, off;
     for (int b = 0; b < bits; ++b) {
-        on.push_back(capture_projector(s, index, gray_code_pattern(pr.width, pr.height, b, columns, false), counter));
-        off.push_back(capture_projector(s, index, gray_code_pattern(pr.width, pr.height, b, columns, true), counter));
+        on.push_back(capture_projector(s, index, gray_code_pattern(pr.width, pr.height, b, columns, false, channel), counter));
+        off.push_back(capture_projector(s, index, gray_code_pattern(pr.width, pr.height, b, columns, true, channel), counter));
         captures += 2;
         if (keep && b == 1) *keep = on.back();
     }
-    return decode_gray(on, off, mask, columns ? pr.width : pr.height, p.min_contrast);
+    return decode_gray(on, off, mask, columns ? pr.width : pr.height, p.min_contrast, channel);
 }
 
 }  // namespace
 
 ProjectorCalibration calibrate_projector(const Setup& s, std::size_t index, const CalibrationParams& p,
-                                         std::uint64_t& counter) {
+                                         std::uint64_t& counter, int channel) {
     const ProjectorSpec& pr = s.projectors[index];
     ProjectorCalibration r;
-    const Image white = capture_projector(s, index, Image(pr.width, pr.height, 3, 1.0f), counter);
+    Image full(pr.width, pr.height, 3, 0.0f);
+    for (std::size_t q = 0; q < full.value_count(); ++q) full.data()[q] = channel < 0 || int(q % 3) == channel ? 1.0f : 0.0f;
+    const Image white = capture_projector(s, index, full, counter);
     const Image black = capture_projector(s, index, Image(pr.width, pr.height, 3, 0.0f), counter);
     r.captures = 2;
     std::vector<std::uint8_t> mask(white.pixel_count());
-    for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = mean_code(white, i) - mean_code(black, i) >= p.mask_contrast;
-    const std::vector<int> col = decode_axis(s, index, true, mask, p, counter, r.captures, &r.pattern_capture);
-    const std::vector<int> row = decode_axis(s, index, false, mask, p, counter, r.captures, nullptr);
+    for (std::size_t i = 0; i < mask.size(); ++i)
+        mask[i] = mean_code(white, i, channel) - mean_code(black, i, channel) >= p.mask_contrast;
+    const std::vector<int> col = decode_axis(s, index, true, mask, p, counter, r.captures, &r.pattern_capture, channel);
+    const std::vector<int> row = decode_axis(s, index, false, mask, p, counter, r.captures, nullptr, channel);
 
     // A decoded index k means the projector coordinate lies in [k, k+1): its centre.
     std::vector<Correspondence> pts;
@@ -255,7 +258,7 @@ ProjectorCalibration calibrate_projector(const Setup& s, std::size_t index, cons
     return r;
 }
 
-double homography_error_px(const Mat3& est, const ProjectorSpec& truth, int cw, int ch, int step) {
+double homography_error_px(const Mat3& est, const ProjectorSpec& truth, int cw, int ch, int step, Point2 offset) {
     const Mat3 back = truth.to_canvas.inverse();
     double sum = 0;
     std::size_t n = 0;
@@ -265,7 +268,8 @@ double homography_error_px(const Mat3& est, const ProjectorSpec& truth, int cw, 
             if (!(t.x >= 0 && t.y >= 0 && t.x <= cw && t.y <= ch)) continue;
             const Point2 e = apply(est, x + 0.5, y + 0.5);
             const Point2 u = apply(back, e.x, e.y);
-            const double d2 = (u.x - x - 0.5) * (u.x - x - 0.5) + (u.y - y - 0.5) * (u.y - y - 0.5);
+            const double dx = u.x - x - 0.5 - offset.x, dy = u.y - y - 0.5 - offset.y;
+            const double d2 = dx * dx + dy * dy;
             sum += std::isfinite(d2) ? d2 : 1e12;
             ++n;
         }

@@ -37,16 +37,17 @@ struct Correspondence {
 // Bits of the Gray code for n columns (or rows): ceil(log2 n), at least 1.
 int gray_bits(int n);
 // The drive image (projector size, RGB 0/1) of Gray-code bit `bit` (0 = the
-// most significant) of the column index (`columns`) or the row index, or its inverse.
-Image gray_code_pattern(int width, int height, int bit, bool columns, bool inverse);
+// most significant) of the column index (`columns`) or the row index, or its
+// inverse; in channel `channel` only (0..2), or in all three (-1).
+Image gray_code_pattern(int width, int height, int bit, bool columns, bool inverse, int channel = -1);
 unsigned gray_to_binary(unsigned g);
 
 // Decodes captures (camera code values): `bits` pairs (pattern, inverse),
 // most significant first, into an index per camera pixel, -1 where a bit's
 // contrast is below `min_contrast`, the pixel is outside `mask`, or the index
-// is >= `count`.
+// is >= `count`. `channel`: the camera channel read (-1: the mean of the three).
 std::vector<int> decode_gray(const std::vector<Image>& patterns, const std::vector<Image>& inverses,
-                             const std::vector<std::uint8_t>& mask, int count, double min_contrast);
+                             const std::vector<std::uint8_t>& mask, int count, double min_contrast, int channel = -1);
 
 // Least-squares homography from a to b (normalised DLT, Hartley), with
 // optional per-point weights. Zero matrix with fewer than four points.
@@ -72,14 +73,17 @@ struct ProjectorCalibration {
 
 // Runs the whole procedure for projector `index` (the others black): white,
 // black, then every column and row pattern with its inverse. `capture_counter`
-// numbers the captures (the camera noise of each).
+// numbers the captures (the camera noise of each). `channel` 0..2 projects
+// and decodes that colour channel alone (colour convergence): the homography
+// of where that channel lands; -1 uses all three.
 ProjectorCalibration calibrate_projector(const Setup& setup, std::size_t index, const CalibrationParams& params,
-                                         std::uint64_t& capture_counter);
+                                         std::uint64_t& capture_counter, int channel = -1);
 
-// RMS distance (projector pixels) between the projector pixel centres and
-// where the estimated homography takes them, mapped back by the true one,
-// over the pixels whose true position lies on the canvas (every `step`th pixel).
+// RMS distance (projector pixels) between the projector pixel centres
+// (shifted by `offset`: a channel's misregistration) and where the estimated
+// homography takes them, mapped back by the true one, over the pixels whose
+// true position lies on the canvas (every `step`th pixel).
 double homography_error_px(const Mat3& estimated_to_canvas, const ProjectorSpec& truth, int canvas_width,
-                           int canvas_height, int step = 2);
+                           int canvas_height, int step = 2, Point2 offset = {});
 
 }  // namespace compdisp::projector
