@@ -55,7 +55,7 @@ TEST(ProjectorCli, EveryExampleRunsAndWritesItsOutputs) {
         EXPECT_LE(m["calibration_rms_px"].get<double>(), 0.5) << entry.path();
         ++n;
     }
-    EXPECT_GE(n, 3);
+    EXPECT_GE(n, 4);
     fs::remove_all(dir);
 }
 
@@ -65,7 +65,7 @@ TEST(ProjectorCli, CompareAllRunsEveryMethod) {
     const auto r = run("projector -d " + setup.string() + " --compare-all --eval fast -o " + (dir / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     const auto cmp = first_section_data(dir / "out")["comparison"];
-    for (const char* m : {"calibration", "blending", "compensation", "convergence"}) EXPECT_TRUE(cmp.contains(m)) << m;
+    for (const char* m : {"calibration", "blending", "compensation", "convergence", "defocus"}) EXPECT_TRUE(cmp.contains(m)) << m;
     EXPECT_LT(cmp["blending"]["metrics"]["seam_pu21_max"].get<double>(),
               cmp["calibration"]["metrics"]["seam_pu21_max"].get<double>());
     fs::remove_all(dir);

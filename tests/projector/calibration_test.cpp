@@ -76,50 +76,53 @@ TEST(StructuredLight, DltIsExactAndRansacIgnoresOutliers) {
     EXPECT_NEAR(double(report.inliers), double(pts.size()) * 2.0 / 3.0, 2.0);
 }
 
-TEST(StructuredLight, RecoversTheWallWithoutNoiseToATenthOfAPixel) {
-    const ProjectorJob job = wall(0.5, 0.0);
+namespace {
+
+// Structured light for projector `index` of the half-size wall, and its error against the truth.
+struct Outcome {
+    ProjectorCalibration calibration;
+    double rms_px = 0;
+};
+Outcome calibrate_wall(double noise, std::size_t index, HomographyFit fit = HomographyFit::ransac) {
+    ProjectorJob job = wall(0.5, noise);
+    job.calibration.fit = fit;
     std::uint64_t counter = 0;
-    for (std::size_t i = 0; i < job.setup.projectors.size(); ++i) {
-        const ProjectorCalibration c = calibrate_projector(job.setup, i, job.calibration, counter);
-        const double err = homography_error_px(c.to_canvas, job.setup.projectors[i], job.setup.screen.width,
-                                               job.setup.screen.height);
-        EXPECT_LE(err, 0.1) << "projector " << i;
-        EXPECT_GT(c.decoded_pixels, 5000u);
-        RecordProperty("rms_px_noise_free_" + std::to_string(i), std::to_string(err));
+    Outcome o{calibrate_projector(job.setup, index, job.calibration, counter), 0};
+    o.rms_px = homography_error_px(o.calibration.to_canvas, job.setup.projectors[index], job.setup.screen.width,
+                                   job.setup.screen.height);
+    return o;
+}
+
+double inlier_share(const Outcome& o) { return double(o.calibration.fit.inliers) / double(o.calibration.fit.points); }
+
+}  // namespace
+
+TEST(StructuredLight, RecoversTheWallWithoutNoiseToATenthOfAPixel) {
+    for (std::size_t i = 0; i < 2; ++i) {
+        const Outcome o = calibrate_wall(0.0, i);
+        EXPECT_LE(o.rms_px, 0.1) << "projector " << i;
+        EXPECT_GT(o.calibration.decoded_pixels, 5000u);
+        RecordProperty("rms_px_noise_free_" + std::to_string(i), std::to_string(o.rms_px));
     }
 }
 
 TEST(StructuredLight, RecoversTheWallWithDefaultNoiseToHalfAPixel) {
-    const ProjectorJob job = wall(0.5, CameraSpec{}.noise);
-    ASSERT_EQ(job.setup.camera.noise, 0.01);
-    std::uint64_t counter = 0;
-    for (std::size_t i = 0; i < job.setup.projectors.size(); ++i) {
-        const ProjectorCalibration c = calibrate_projector(job.setup, i, job.calibration, counter);
-        const double err = homography_error_px(c.to_canvas, job.setup.projectors[i], job.setup.screen.width,
-                                               job.setup.screen.height);
-        EXPECT_LE(err, 0.5) << "projector " << i;
-        RecordProperty("rms_px_default_noise_" + std::to_string(i), std::to_string(err));
+    ASSERT_EQ(wall(0.5, CameraSpec{}.noise).setup.camera.noise, 0.01);
+    for (std::size_t i = 0; i < 2; ++i) {
+        const Outcome o = calibrate_wall(CameraSpec{}.noise, i);
+        EXPECT_LE(o.rms_px, 0.5) << "projector " << i;
+        RecordProperty("rms_px_default_noise_" + std::to_string(i), std::to_string(o.rms_px));
     }
 }
 
 TEST(StructuredLight, HeavyNoiseCostsInliersAndTheRobustFitHoldsIt) {
     // Noise at a fifth of the code range flips bits, the most significant ones
     // too: many wrong correspondences, which plain DLT follows and RANSAC + IRLS reject.
-    auto calibrate = [](double noise, HomographyFit fit) {
-        ProjectorJob job = wall(0.5, noise);
-        job.calibration.fit = fit;
-        std::uint64_t counter = 0;
-        const ProjectorCalibration c = calibrate_projector(job.setup, 0, job.calibration, counter);
-        const double err = homography_error_px(c.to_canvas, job.setup.projectors[0], job.setup.screen.width,
-                                               job.setup.screen.height);
-        return std::pair{err, double(c.fit.inliers) / double(c.fit.points)};
-    };
-    const auto [clean_err, clean_inliers] = calibrate(0.0, HomographyFit::ransac);
-    const auto [noisy_err, noisy_inliers] = calibrate(0.2, HomographyFit::ransac);
-    const auto [dlt_err, dlt_inliers] = calibrate(0.2, HomographyFit::dlt);
-    EXPECT_LT(noisy_inliers, clean_inliers);
-    EXPECT_LE(noisy_err, 0.5);
-    EXPECT_GT(dlt_err, noisy_err);
-    RecordProperty("rms_px_noise_0_2_ransac", std::to_string(noisy_err));
-    RecordProperty("rms_px_noise_0_2_dlt", std::to_string(dlt_err));
+    const Outcome clean = calibrate_wall(0.0, 0), noisy = calibrate_wall(0.2, 0);
+    const Outcome dlt = calibrate_wall(0.2, 0, HomographyFit::dlt);
+    EXPECT_LT(inlier_share(noisy), inlier_share(clean));
+    EXPECT_LE(noisy.rms_px, 0.5);
+    EXPECT_GT(dlt.rms_px, noisy.rms_px);
+    RecordProperty("rms_px_noise_0_2_ransac", std::to_string(noisy.rms_px));
+    RecordProperty("rms_px_noise_0_2_dlt", std::to_string(dlt.rms_px));
 }

@@ -32,6 +32,15 @@ Metrics run(const Family::Params& p, const Family::Content& c) {
     return Family::evaluate(Family::simulate(Family::generate(c, p), p), c, p, EvalMode::fast);
 }
 
+// Two methods on the same content, each metric recorded as a test property.
+std::pair<Metrics, Metrics> before_after(const Family::Params& p, Method before, Method after, const char* key) {
+    const Family::Content c = scene_for(p);
+    std::pair<Metrics, Metrics> r{run(with_method(p, before), c), run(with_method(p, after), c)};
+    ::testing::Test::RecordProperty(std::string(key) + "_" + method_name(before), std::to_string(r.first[key].get<double>()));
+    ::testing::Test::RecordProperty(std::string(key) + "_" + method_name(after), std::to_string(r.second[key].get<double>()));
+    return r;
+}
+
 // The UserError message of parsing `text` ("" when it parses).
 std::string parse_error(const std::string& text) {
     try {
@@ -78,10 +87,7 @@ TEST(ProjectorFamily, BlendingRemovesTheSeamOfTheWall) {
 TEST(ProjectorFamily, CompensationOnAPosterGainsTenDecibels) {
     const Family::Params p = parse_text(poster_description(0.5));
     const Family::Content c = scene_for(p);
-    const Metrics plain = run(with_method(p, Method::calibration), c);
-    const Metrics comp = run(with_method(p, Method::compensation), c);
-    RecordProperty("uncompensated_psnr_db", std::to_string(plain["viewer_psnr_db"].get<double>()));
-    RecordProperty("compensated_psnr_db", std::to_string(comp["viewer_psnr_db"].get<double>()));
+    const auto [plain, comp] = before_after(p, Method::calibration, Method::compensation, "viewer_psnr_db");
     EXPECT_GE(comp["viewer_psnr_db"].get<double>(), plain["viewer_psnr_db"].get<double>() + 10.0);
     // The texture of the poster vanishes from a flat field.
     EXPECT_LT(comp["flat_pu21_range"].get<double>(), 0.5 * plain["flat_pu21_range"].get<double>());
@@ -93,15 +99,36 @@ TEST(ProjectorFamily, CompensationOnAPosterGainsTenDecibels) {
 
 TEST(ProjectorFamily, ConvergenceRealignsTheColourChannels) {
     const Family::Params p = parse_text(misconverged_description(0.5));
-    const Family::Content c = scene_for(p);
-    const Metrics before = run(with_method(p, Method::calibration), c);
-    const Metrics after = run(with_method(p, Method::convergence), c);
-    RecordProperty("misregistration_before_px", std::to_string(before["misregistration_px"].get<double>()));
-    RecordProperty("misregistration_after_px", std::to_string(after["misregistration_px"].get<double>()));
+    const auto [before, after] = before_after(p, Method::calibration, Method::convergence, "misregistration_px");
     // Red and blue sit 2 px off green; the luminance homography splits the difference.
     EXPECT_GT(before["misregistration_px"].get<double>(), 1.0);
     EXPECT_LE(after["misregistration_px"].get<double>(), 0.25);
     EXPECT_GT(after["viewer_psnr_db"].get<double>(), before["viewer_psnr_db"].get<double>());
+}
+
+TEST(ProjectorFamily, DefocusCompensationSharpensFineDetail) {
+    const Family::Params p = parse_text(defocused_description(0.5));
+    // Fine detail is what a 1.5-pixel PSF takes away: a grating of 8 by 10
+    // pixels (the PSF halves its contrast) in the middle of the range, so
+    // that the pre-filter has room to boost it.
+    Family::Content rgb{Image(p.setup.screen.width, p.setup.screen.height, 3), "grating"};
+    for (int y = 0; y < rgb.image.height(); ++y)
+        for (int x = 0; x < rgb.image.width(); ++x)
+            for (int k = 0; k < 3; ++k)
+                rgb.image.at(x, y, k) = float(0.45 + 0.2 * std::sin(6.2831853 * x / 8) * std::sin(6.2831853 * y / 10));
+    const Metrics plain = run(with_method(p, Method::blending), rgb);
+    const Family::Params d = with_method(p, Method::defocus);
+    const Family::Signals s = Family::generate(rgb, d);
+    ASSERT_EQ(s.defocus_iterations.size(), 1u);
+    EXPECT_EQ(s.defocus_iterations[0], d.defocus.iterations);
+    const Metrics sharp = Family::evaluate(Family::simulate(s, d), rgb, d, EvalMode::fast);
+    RecordProperty("viewer_psnr_db_blending", std::to_string(plain["viewer_psnr_db"].get<double>()));
+    RecordProperty("viewer_psnr_db_defocus", std::to_string(sharp["viewer_psnr_db"].get<double>()));
+    EXPECT_GT(sharp["viewer_psnr_db"].get<double>(), plain["viewer_psnr_db"].get<double>() + 1.0);
+    // Assuming no blur, the method is plain blending.
+    Family::Params none = d;
+    none.defocus.psf_sigma = 0;
+    EXPECT_NEAR(run(none, rgb)["viewer_psnr_db"].get<double>(), plain["viewer_psnr_db"].get<double>(), 1e-9);
 }
 
 TEST(ProjectorFamily, AdaptedPsnrAndSeamMeasureWhatTheySay) {
@@ -133,10 +160,10 @@ TEST(ProjectorFamily, MethodsAndComparison) {
     EXPECT_EQ(p.method, Method::compensation);
     EXPECT_THROW(Family::set_method(p, "nothing"), UserError);
     const auto set = Family::comparison(p);
-    ASSERT_EQ(set.size(), 4u);
+    ASSERT_EQ(set.size(), 5u);
     EXPECT_EQ(Family::label(set[0]), "calibration");
     EXPECT_EQ(Family::label(set[3]), "convergence");
-    EXPECT_EQ(Family::info().methods.size(), 4u);
+    EXPECT_EQ(Family::info().methods.size(), 5u);
 }
 
 TEST(ProjectorFamily, GenerationIsDeterministic) {
@@ -190,7 +217,8 @@ TEST(ProjectorFamily, ExamplesMatchTheBuiltInDescriptions) {
     const std::string dir = std::string(COMPDISP_SOURCE_DIR) + "/examples/projector/";
     const std::pair<const char*, std::string> cases[] = {{"wall.json", wall_description(1.0)},
                                                          {"poster.json", poster_description(1.0)},
-                                                         {"misconverged.json", misconverged_description(1.0)}};
+                                                         {"misconverged.json", misconverged_description(1.0)},
+                                                         {"defocused.json", defocused_description(1.0)}};
     for (const auto& [file, text] : cases) {
         const Family::Params example = Family::parse(Config::load(dir + file).root());
         const Family::Params builtin = parse_text(text);

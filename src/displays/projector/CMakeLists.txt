@@ -1,6 +1,6 @@
 # The `projector` family: a projector-camera simulation and the methods checked through it.
-add_library(compdisp_projector model.cpp structured_light.cpp photometric.cpp params.cpp family.cpp)
+add_library(compdisp_projector model.cpp structured_light.cpp photometric.cpp defocus.cpp params.cpp family.cpp)
 add_library(compdisp::projector ALIAS compdisp_projector)
 target_link_libraries(compdisp_projector
-  PUBLIC compdisp::framework compdisp::core compdisp::perception compdisp::report Eigen3::Eigen
+  PUBLIC compdisp::framework compdisp::core compdisp::perception compdisp::report compdisp::solvers Eigen3::Eigen
   PRIVATE compdisp::warnings)

@@ -104,7 +104,18 @@ void generate_blending(const Family::Content& content, const Family::Params& p, 
         for (std::size_t v = 0; v < weight.value_count(); ++v) content_f.back().data()[v] *= content.image.data()[v];
         flat_f.push_back(weight);
     }
-    s.drives = drives_from_fractions(setup, s.estimated, content_f, s.gamma);
+    std::vector<Image> in_projectors = fractions_in_projectors(setup, s.estimated, content_f);
+    if (p.method == Method::defocus) {
+        // The blended light of each projector, pre-filtered against its PSF.
+        for (std::size_t i = 0; i < in_projectors.size(); ++i) {
+            const double sigma = p.defocus.psf_sigma >= 0 ? p.defocus.psf_sigma : setup.projectors[i].defocus_sigma;
+            DefocusResult r = precompensate_defocus(in_projectors[i], sigma, p.defocus);
+            s.defocus_iterations.push_back(r.iterations);
+            s.defocus_residual_db.push_back(r.residual_psnr_db);
+            in_projectors[i] = std::move(r.fractions);
+        }
+    }
+    s.drives = encode_drives(setup, in_projectors, s.gamma);
     s.flat = drives_from_fractions(setup, s.estimated, flat_f, s.gamma);
 }
 
@@ -140,7 +151,9 @@ const FamilyInfo& Family::info() {
                      {"compensation", "calibration + radiometric compensation p = clamp(V⁻¹(c − e)) of the surface's "
                                       "reflectance and the ambient, with a clipping-aware global adaptation"},
                      {"convergence", "calibration per colour channel (Gray codes in R, G, B alone) and each channel "
-                                     "pre-warped by its own homography: misconverged channels realigned"}};
+                                     "pre-warped by its own homography: misconverged channels realigned"},
+                     {"defocus", "blending, then each drive pre-filtered against the projector's Gaussian defocus "
+                                 "PSF: min ‖G x − b‖² with 0 ≤ x ≤ 1 by projected gradient (solvers module)"}};
         return i;
     }();
     return info;
@@ -152,6 +165,7 @@ void Family::set_method(Params& p, const std::string& method) {
         // A method's own parameters reset to their defaults.
         p.blending = BlendParams{};
         p.compensation = CompensationParams{};
+        p.defocus = DefocusParams{};
     }
     p.method = m;
 }
@@ -202,7 +216,8 @@ Family::Signals Family::generate(const Content& content, const Params& p) {
                                         Image(p.setup.screen.width, p.setup.screen.height, 3, 1.0f));
             break;
         }
-        case Method::blending: generate_blending(content, p, s, counter); break;
+        case Method::blending:
+        case Method::defocus: generate_blending(content, p, s, counter); break;
         case Method::compensation: generate_compensation(content, p, s, counter); break;
         case Method::convergence: generate_convergence(content, p, s, counter); break;
     }
@@ -429,6 +444,8 @@ Json Family::details(const Signals& s, const Params& p) {
     }
     d["projectors"] = pr;
     d["captures"] = s.captures;
+    if (s.method == Method::defocus)
+        d["defocus"] = {{"iterations", s.defocus_iterations}, {"residual_psnr_db", s.defocus_residual_db}};
     if (s.method == Method::compensation)
         d["adaptation"] = {{"scale_nits", s.adaptation.scale}, {"offset_nits", s.adaptation.offset},
                            {"clipped_fraction", s.adaptation.clipped}};
@@ -576,11 +593,29 @@ std::string misconverged_description(double k) {
                        fmt::arg("f", px(302)), fmt::arg("g", px(2)), fmt::arg("h", px(296)));
 }
 
+std::string defocused_description(double k) {
+    // A projector focused in front of the screen: a Gaussian PSF of 1.5 pixels.
+    auto px = [k](double v) { return fmt::format("{:.2f}", v * k); };
+    return fmt::format(R"({{
+  "type": "projector", "name": "a defocused projector", "method": "defocus",
+  "screen": {{"width": {W}, "height": {H}, "ambient_nits": 1.0}},
+  "projectors": [
+    {{"name": "defocused", "width": {W}, "height": {H}, "corners": [[{a},{b}],[{c},{d}],[{e},{f}],[{g},{h}]],
+      "peak_nits": 200, "defocus_sigma": 1.5}}
+  ],
+  "camera": {{"width": {W}, "height": {H}, "noise": 0.01}}
+}})",
+                       fmt::arg("W", int(480 * k)), fmt::arg("H", int(300 * k)), fmt::arg("a", px(-3)),
+                       fmt::arg("b", px(-2)), fmt::arg("c", px(482)), fmt::arg("d", px(-3)), fmt::arg("e", px(483)),
+                       fmt::arg("f", px(302)), fmt::arg("g", px(-2)), fmt::arg("h", px(303)));
+}
+
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
     const double k = quick ? 0.5 : 1.0;
     std::vector<DemoCase> cases;
     const std::pair<const char*, std::string> setups[] = {
-        {"wall", wall_description(k)}, {"poster", poster_description(k)}, {"misconverged", misconverged_description(k)}};
+        {"wall", wall_description(k)}, {"poster", poster_description(k)}, {"misconverged", misconverged_description(k)},
+        {"defocused", defocused_description(k)}};
     for (const auto& [name, text] : setups) {
         const Config cfg = Config::parse(text, std::string("built-in ") + name);
         DemoCase c;

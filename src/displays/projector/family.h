@@ -41,6 +41,8 @@ struct Family {
         Image attenuation;            // the Majumder & Stevens map (blending)
         std::vector<double> gamma;    // measured responses
         Adaptation adaptation;        // compensation
+        std::vector<int> defocus_iterations;       // defocus: per projector
+        std::vector<double> defocus_residual_db;  // ‖G x − b‖ as a PSNR (peak 1), per projector
         int captures = 0;
         double calibration_ms = 0, photometric_ms = 0;
     };
@@ -95,10 +97,11 @@ double adapted_psnr(const Image& viewer, const Image& content, const Image& mask
 Image true_coverage(const Setup& s);
 
 // The built-in descriptions of the examples (used by the demo and the tests),
-// at `scale` times the size of examples/projector/wall.json, poster.json and
-// misconverged.json.
+// at `scale` times the size of examples/projector/wall.json, poster.json,
+// misconverged.json and defocused.json.
 std::string wall_description(double scale);
 std::string poster_description(double scale);
 std::string misconverged_description(double scale);
+std::string defocused_description(double scale);
 
 }  // namespace compdisp::projector

@@ -20,14 +20,15 @@ std::string method_name(Method m) {
         case Method::blending: return "blending";
         case Method::compensation: return "compensation";
         case Method::convergence: return "convergence";
+        case Method::defocus: return "defocus";
     }
     return "?";
 }
 
-std::vector<std::string> method_names() { return {"calibration", "blending", "compensation", "convergence"}; }
+std::vector<std::string> method_names() { return {"calibration", "blending", "compensation", "convergence", "defocus"}; }
 
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field) {
-    for (Method m : {Method::calibration, Method::blending, Method::compensation, Method::convergence})
+    for (Method m : {Method::calibration, Method::blending, Method::compensation, Method::convergence, Method::defocus})
         if (method_name(m) == name) return m;
     throw_user_error(file, field, "one of " + fmt::format("{}", fmt::join(method_names(), ", ")), "\"" + name + "\"",
                      "unknown projector method");
@@ -276,6 +277,13 @@ CompensationParams parse_compensation(const ConfigNode& n) {
     return p;
 }
 
+DefocusParams parse_defocus(const ConfigNode& n) {
+    DefocusParams p;
+    p.iterations = n.integer("iterations", p.iterations, 1, 10000);
+    p.psf_sigma = n.number("psf_sigma", p.psf_sigma, {-1.0, 50.0});
+    return p;
+}
+
 }  // namespace
 
 Image poster_reflectance(int width, int height) {
@@ -337,6 +345,7 @@ ProjectorJob parse_job(const ConfigNode& root) {
     job.calibration = parse_calibration(root.child("calibration"));
     job.blending = parse_blending(root.child("blending"));
     job.compensation = parse_compensation(root.child("compensation"));
+    job.defocus = parse_defocus(root.child("defocus"));
     return job;
 }
 
@@ -377,7 +386,8 @@ Json to_json(const ProjectorJob& job) {
                           {"repeats", job.blending.repeats}}},
             {"compensation", {{"adaptation", job.compensation.global_adaptation ? "global" : "none"},
                               {"clip_weight", job.compensation.clip_weight}, {"floor", job.compensation.floor},
-                              {"repeats", job.compensation.repeats}, {"measure_blur", job.compensation.measure_blur}}}};
+                              {"repeats", job.compensation.repeats}, {"measure_blur", job.compensation.measure_blur}}},
+            {"defocus", {{"iterations", job.defocus.iterations}, {"psf_sigma", job.defocus.psf_sigma}}}};
 }
 
 }  // namespace compdisp::projector

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "displays/projector/defocus.h"
 #include "displays/projector/model.h"
 #include "displays/projector/photometric.h"
 #include "displays/projector/structured_light.h"
@@ -20,6 +21,7 @@ enum class Method {
     blending,      // + feathered blend weights and the Majumder & Stevens attenuation map
     compensation,  // + radiometric compensation of the surface and the ambient, with global adaptation
     convergence,   // + per-channel structured light and each channel pre-warped by its own homography
+    defocus,       // blending, then each projector's drive pre-filtered against its defocus PSF
 };
 std::string method_name(Method m);
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field);
@@ -31,6 +33,7 @@ struct ProjectorJob {
     CalibrationParams calibration;
     BlendParams blending;
     CompensationParams compensation;
+    DefocusParams defocus;
     std::string name;
     std::string source;
 };

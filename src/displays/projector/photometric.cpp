@@ -283,7 +283,8 @@ namespace {
 // (one per colour channel), each value through `encode`, quantized to the
 // projector's bits.
 template <class Encode>
-Image warp_one(const ProjectorSpec& p, const std::array<Mat3, 3>& to_canvas, const Image& canvas, Encode encode) {
+Image warp_one(const ProjectorSpec& p, const std::array<Mat3, 3>& to_canvas, const Image& canvas, Encode encode,
+               bool quantized = true) {
     Image out(p.width, p.height, 3);
     const float levels = float((1 << p.bits) - 1);
     parallel_for(0, p.height, [&](std::int64_t y) {
@@ -291,7 +292,7 @@ Image warp_one(const ProjectorSpec& p, const std::array<Mat3, 3>& to_canvas, con
             for (int k = 0; k < 3; ++k) {
                 const Point2 c = apply(to_canvas[std::size_t(k)], x + 0.5, double(y) + 0.5);
                 const float v = std::clamp(encode(sample_bilinear(canvas, c.x, c.y, k, 0.0f)), 0.0f, 1.0f);
-                out.at(x, int(y), k) = std::round(v * levels) / levels;
+                out.at(x, int(y), k) = quantized ? std::round(v * levels) / levels : v;
             }
     });
     return out;
@@ -301,15 +302,28 @@ std::array<Mat3, 3> same_for_all(const Mat3& h) { return {h, h, h}; }
 
 }  // namespace
 
-std::vector<Image> drives_from_fractions(const Setup& s, const std::vector<Mat3>& to_canvas,
-                                         const std::vector<Image>& fractions, const std::vector<double>& gamma) {
+std::vector<Image> fractions_in_projectors(const Setup& s, const std::vector<Mat3>& to_canvas,
+                                           const std::vector<Image>& fractions) {
     std::vector<Image> out;
-    for (std::size_t i = 0; i < s.projectors.size(); ++i) {
-        const float inv = float(1.0 / gamma[i]);
-        out.push_back(warp_one(s.projectors[i], same_for_all(to_canvas[i]), fractions[i],
-                               [inv](float f) { return std::pow(std::max(f, 0.0f), inv); }));
+    for (std::size_t i = 0; i < s.projectors.size(); ++i)
+        out.push_back(warp_one(s.projectors[i], same_for_all(to_canvas[i]), fractions[i], [](float f) { return f; }, false));
+    return out;
+}
+
+std::vector<Image> encode_drives(const Setup& s, const std::vector<Image>& fractions, const std::vector<double>& gamma) {
+    std::vector<Image> out;
+    for (std::size_t i = 0; i < fractions.size(); ++i) {
+        Image d = fractions[i];
+        const float inv = float(1.0 / gamma[i]), levels = float((1 << s.projectors[i].bits) - 1);
+        for (float& v : d.values()) v = std::round(std::pow(std::clamp(v, 0.0f, 1.0f), inv) * levels) / levels;
+        out.push_back(std::move(d));
     }
     return out;
+}
+
+std::vector<Image> drives_from_fractions(const Setup& s, const std::vector<Mat3>& to_canvas,
+                                         const std::vector<Image>& fractions, const std::vector<double>& gamma) {
+    return encode_drives(s, fractions_in_projectors(s, to_canvas, fractions), gamma);
 }
 
 std::vector<Image> warp_to_projectors(const Setup& s, const std::vector<Mat3>& to_canvas, const Image& canvas) {

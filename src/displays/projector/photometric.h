@@ -68,6 +68,11 @@ Image attenuation_map(const Measurement& m, const std::vector<Image>& alpha, dou
 // each channel, through the estimated homography and the measured gamma.
 std::vector<Image> drives_from_fractions(const Setup& s, const std::vector<Mat3>& to_canvas,
                                          const std::vector<Image>& fractions, const std::vector<double>& gamma);
+// Its two steps: the fractions in each projector's pixels (unquantized), and
+// those fractions through the inverse response, quantized.
+std::vector<Image> fractions_in_projectors(const Setup& s, const std::vector<Mat3>& to_canvas,
+                                           const std::vector<Image>& fractions);
+std::vector<Image> encode_drives(const Setup& s, const std::vector<Image>& fractions, const std::vector<double>& gamma);
 // The same canvas image for every projector, through its estimated homography
 // (no response applied: `canvas` holds drive values), quantized.
 std::vector<Image> warp_to_projectors(const Setup& s, const std::vector<Mat3>& to_canvas, const Image& canvas);
