@@ -78,10 +78,10 @@ Image erode(const Image& mask, int r) {
 // by ring (each new pixel the mean of its valid 8-neighbours): the camera's
 // view of a frame or canvas edge is blurred, so the band next to it is
 // measured from the interior instead.
-void fill_from(Image& img, const Image& valid, const Image& region) {
+void fill_from(Image& img, const Image& valid, const Image& region, int rings = 16) {
     const int w = img.width(), h = img.height(), ch = img.channels();
     Image known = valid;
-    for (int ring = 0; ring < 16; ++ring) {
+    for (int ring = 0; ring < rings; ++ring) {
         Image next = known;
         bool grew = false;
         for (int y = 0; y < h; ++y)
@@ -305,8 +305,16 @@ std::array<Mat3, 3> same_for_all(const Mat3& h) { return {h, h, h}; }
 std::vector<Image> fractions_in_projectors(const Setup& s, const std::vector<Mat3>& to_canvas,
                                            const std::vector<Image>& fractions) {
     std::vector<Image> out;
-    for (std::size_t i = 0; i < s.projectors.size(); ++i)
-        out.push_back(warp_one(s.projectors[i], same_for_all(to_canvas[i]), fractions[i], [](float f) { return f; }, false));
+    const Image everywhere(s.screen.width, s.screen.height, 1, 1.0f);
+    for (std::size_t i = 0; i < s.projectors.size(); ++i) {
+        // A projector's edge pixels sample the canvas up to half a pixel
+        // beyond its frame, where the fraction is 0: extend it by two pixels
+        // first, so that bilinear sampling does not darken the edge.
+        const ProjectorSpec& p = s.projectors[i];
+        Image f = fractions[i];
+        fill_from(f, footprint(to_canvas[i], p.width, p.height, s.screen.width, s.screen.height), everywhere, 2);
+        out.push_back(warp_one(p, same_for_all(to_canvas[i]), f, [](float v) { return v; }, false));
+    }
     return out;
 }
 

@@ -23,7 +23,7 @@ struct BlendParams {
     bool uniformity = true;     // the Majumder & Stevens attenuation map; off: feathering only
     double smoothness = 0.001;  // λ: the largest relative change of the target luminance per canvas pixel
     double measure_blur = 2.0;  // Gaussian sigma (canvas pixels) smoothing the measured maps against camera noise
-    int repeats = 1;            // exposures averaged per measurement capture
+    int repeats = 4;            // exposures averaged per measurement capture (noise / √repeats: the envelope is a minimum, noise dips show)
 };
 
 struct CompensationParams {
