@@ -370,6 +370,12 @@ Metrics Family::evaluate(const Perceived& q, const Content& content, const Param
         m["seam_max_y"] = seam.max_y;
     }
     m["flat_pu21_range"] = pu21_range(q.flat_viewer, mask);
+    // The price of uniformity: how bright the flat white field still is.
+    const Image lum = luminance_of(q.flat_viewer);
+    double sum = 0, n = 0;
+    for (std::size_t k = 0; k < lum.pixel_count(); ++k)
+        if (mask.data()[k] > 0) sum += lum.data()[k], n += 1;
+    m["flat_mean_nits"] = n > 0 ? sum / n : 0.0;
     if (mode == EvalMode::full) m["viewer_ssim"] = ssim(luminance_of(content.image), luminance_of(fitted)).mean;
     return m;
 }
@@ -489,12 +495,13 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
                       "adaptation); seam: the PU21 step across each overlap edge on a flat white field (1 unit ≈ 1 JND).");
     Table table;
     table.header = {"method", "calibration RMS (px)", "misregistration (px)", "viewer PSNR (dB)", "seam max (PU21)",
-                    "flat-field range (PU21)", "captures", "time (ms)"};
+                    "flat-field range (PU21)", "flat-field mean (cd/m²)", "captures", "time (ms)"};
     for (const auto& r : summary.runs)
         table.rows.push_back({r.method == method_name(p.method) && summary.comparison ? r.method + " (chosen)" : r.method,
                               cell(r.metrics, "calibration_rms_px", 3), cell(r.metrics, "misregistration_px", 3),
                               cell(r.metrics, "viewer_psnr_db", 4),
                               cell(r.metrics, "seam_pu21_max", 3), cell(r.metrics, "flat_pu21_range", 3),
+                              cell(r.metrics, "flat_mean_nits", 4),
                               std::to_string(r.details["captures"].get<int>()),
                               format_number(r.details["timing_ms"]["total"].get<double>(), 4)});
     section.table(std::move(table));
@@ -529,6 +536,18 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
         for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"details", r.details}};
         data["comparison"] = cmp;
     }
+}
+
+Image detail_image(const Image& scene) {
+    // Stripes of 6 by 8 pixels over the scene, at a quarter of its level:
+    // the detail a projector's defocus takes away first.
+    Image out = scene;
+    for (int y = 0; y < out.height(); ++y)
+        for (int x = 0; x < out.width(); ++x) {
+            const float g = float(0.75 + 0.25 * std::sin(6.2831853 * x / 6) * std::sin(6.2831853 * y / 8));
+            for (int c = 0; c < 3; ++c) out.at(x, y, c) *= g;
+        }
+    return out;
 }
 
 std::string wall_description(double k) {
@@ -624,6 +643,7 @@ std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
         c.subdir = std::string("projector/") + name;
         c.content = {smooth_scene_image(c.params.setup.screen.width, c.params.setup.screen.height),
                      "built-in scene (procedural)"};
+        if (std::string(name) == "defocused") c.content = {detail_image(c.content.image), "built-in scene with fine stripes"};
         cases.push_back(std::move(c));
     }
     return cases;

@@ -93,6 +93,10 @@ SeamMeasure seam_pu21(const Image& radiance, const Image& coverage, int radius =
 // viewer's adaptation), over the pixels where mask > 0: PSNR in dB, peak 1.
 double adapted_psnr(const Image& viewer, const Image& content, const Image& mask, Image* fitted = nullptr);
 
+// `scene` with fine stripes (6 x 8 pixels, a quarter of its level): the demo's
+// content for defocus compensation.
+Image detail_image(const Image& scene);
+
 // How many projectors (true geometry) light each canvas pixel.
 Image true_coverage(const Setup& s);
 

@@ -21,7 +21,7 @@ namespace compdisp::projector {
 struct BlendParams {
     bool feather = true;        // α_i = d_i / Σ d_j; off: every projector at full weight
     bool uniformity = true;     // the Majumder & Stevens attenuation map; off: feathering only
-    double smoothness = 0.001;  // λ: the largest relative change of the target luminance per canvas pixel
+    double smoothness = 0.0005; // λ: the largest relative change of the target luminance per canvas pixel
     double measure_blur = 2.0;  // Gaussian sigma (canvas pixels) smoothing the measured maps against camera noise
     int repeats = 4;            // exposures averaged per measurement capture (noise / √repeats: the envelope is a minimum, noise dips show)
 };
