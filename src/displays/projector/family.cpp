@@ -550,83 +550,80 @@ Image detail_image(const Image& scene) {
     return out;
 }
 
+namespace {
+
+// A full-size description at `k` times its size: the canvas, every
+// projector's and the camera's resolution and corners (the offsets and PSFs,
+// in projector pixels, stay).
+std::string scaled_description(const char* text, double k) {
+    Json j = Json::parse(text);
+    auto scale_frame = [k](Json& o) {
+        for (const char* key : {"width", "height"})
+            if (o.contains(key)) o[key] = int(o[key].get<int>() * k);
+        if (o.contains("corners"))
+            for (auto& c : o["corners"]) c = {c[0].get<double>() * k, c[1].get<double>() * k};
+    };
+    scale_frame(j["screen"]);
+    for (auto& p : j["projectors"]) scale_frame(p);
+    scale_frame(j["camera"]);
+    return j.dump(2);
+}
+
+}  // namespace
+
 std::string wall_description(double k) {
-    // Two keystoned projectors side by side with a 100-pixel overlap (at k = 1),
+    // Two keystoned projectors side by side with a 100-pixel overlap,
     // different brightness, gamma, colour and vignetting, seen obliquely.
-    auto px = [k](double v) { return fmt::format("{:.2f}", v * k); };
-    return fmt::format(R"({{
+    return scaled_description(R"({
   "type": "projector", "name": "two-projector blended wall", "method": "blending",
-  "screen": {{"width": {W}, "height": {H}, "ambient_nits": 1.0}},
+  "screen": {"width": 640, "height": 300, "ambient_nits": 1.0},
   "projectors": [
-    {{"name": "left", "width": {PW}, "height": {PH}, "corners": [[{a},{b}],[{c},{d}],[{e},{f}],[{g},{h}]],
-      "peak_nits": 180, "gamma": 2.2, "vignetting": 0.25, "black_level": 0.002}},
-    {{"name": "right", "width": {PW}, "height": {PH}, "corners": [[{i},{j}],[{l},{m}],[{n},{o}],[{q},{r}]],
-      "peak_nits": 150, "gamma": 2.4, "vignetting": 0.3, "gain": [1.0, 0.95, 0.9], "black_level": 0.003}}
+    {"name": "left", "width": 400, "height": 300, "corners": [[-6, -4], [372, 4], [366, 296], [-2, 306]],
+     "peak_nits": 180, "gamma": 2.2, "vignetting": 0.25, "black_level": 0.002},
+    {"name": "right", "width": 400, "height": 300, "corners": [[266, 2], [646, -6], [644, 304], [272, 298]],
+     "peak_nits": 150, "gamma": 2.4, "vignetting": 0.3, "gain": [1.0, 0.95, 0.9], "black_level": 0.003}
   ],
-  "camera": {{"width": {CW}, "height": {CH}, "corners": [[{s},{t}],[{u},{v}],[{w},{x}],[{y},{z}]], "noise": 0.01}}
-}})",
-                       fmt::arg("W", int(640 * k)), fmt::arg("H", int(300 * k)), fmt::arg("PW", int(400 * k)),
-                       fmt::arg("PH", int(300 * k)), fmt::arg("a", px(-6)), fmt::arg("b", px(-4)), fmt::arg("c", px(372)),
-                       fmt::arg("d", px(4)), fmt::arg("e", px(366)), fmt::arg("f", px(296)), fmt::arg("g", px(-2)),
-                       fmt::arg("h", px(306)), fmt::arg("i", px(266)), fmt::arg("j", px(2)), fmt::arg("l", px(646)),
-                       fmt::arg("m", px(-6)), fmt::arg("n", px(644)), fmt::arg("o", px(304)), fmt::arg("q", px(272)),
-                       fmt::arg("r", px(298)), fmt::arg("CW", int(640 * k)), fmt::arg("CH", int(400 * k)),
-                       fmt::arg("s", px(20)), fmt::arg("t", px(40)), fmt::arg("u", px(620)), fmt::arg("v", px(30)),
-                       fmt::arg("w", px(630)), fmt::arg("x", px(370)), fmt::arg("y", px(10)), fmt::arg("z", px(360)));
+  "camera": {"width": 640, "height": 400, "corners": [[20, 40], [620, 30], [630, 370], [10, 360]], "noise": 0.01}
+})", k);
 }
 
 std::string poster_description(double k) {
     // One projector onto the built-in textured poster under 3 cd/m² of ambient light.
-    auto px = [k](double v) { return fmt::format("{:.2f}", v * k); };
-    return fmt::format(R"({{
+    return scaled_description(R"({
   "type": "projector", "name": "projection onto a textured poster", "method": "compensation",
-  "screen": {{"width": {W}, "height": {H}, "reflectance": "builtin:poster", "ambient_nits": 3.0}},
+  "screen": {"width": 480, "height": 320, "reflectance": "builtin:poster", "ambient_nits": 3.0},
   "projectors": [
-    {{"name": "projector", "width": {PW}, "height": {PH}, "corners": [[{a},{b}],[{c},{d}],[{e},{f}],[{g},{h}]],
-      "peak_nits": 250, "gamma": 2.2, "vignetting": 0.2}}
+    {"name": "projector", "width": 512, "height": 340, "corners": [[-12, -10], [492, -6], [488, 330], [-8, 326]],
+     "peak_nits": 250, "gamma": 2.2, "vignetting": 0.2}
   ],
-  "camera": {{"width": {W}, "height": {H}, "corners": [[{s},{t}],[{u},{v}],[{w},{x}],[{y},{z}]], "noise": 0.01}}
-}})",
-                       fmt::arg("W", int(480 * k)), fmt::arg("H", int(320 * k)), fmt::arg("PW", int(512 * k)),
-                       fmt::arg("PH", int(340 * k)), fmt::arg("a", px(-12)), fmt::arg("b", px(-10)),
-                       fmt::arg("c", px(492)), fmt::arg("d", px(-6)), fmt::arg("e", px(488)), fmt::arg("f", px(330)),
-                       fmt::arg("g", px(-8)), fmt::arg("h", px(326)), fmt::arg("s", px(12)), fmt::arg("t", px(10)),
-                       fmt::arg("u", px(470)), fmt::arg("v", px(6)), fmt::arg("w", px(474)), fmt::arg("x", px(312)),
-                       fmt::arg("y", px(8)), fmt::arg("z", px(316)));
+  "camera": {"width": 480, "height": 320, "corners": [[12, 10], [470, 6], [474, 312], [8, 316]], "noise": 0.01}
+})", k);
 }
 
 std::string misconverged_description(double k) {
     // A three-LCD projector whose red and blue panels sit 2 px off green.
-    auto px = [k](double v) { return fmt::format("{:.2f}", v * k); };
-    return fmt::format(R"({{
+    return scaled_description(R"({
   "type": "projector", "name": "a misconverged three-LCD projector", "method": "convergence",
-  "screen": {{"width": {W}, "height": {H}, "ambient_nits": 1.0}},
+  "screen": {"width": 480, "height": 300, "ambient_nits": 1.0},
   "projectors": [
-    {{"name": "3LCD", "width": {W}, "height": {H}, "corners": [[{a},{b}],[{c},{d}],[{e},{f}],[{g},{h}]],
-      "peak_nits": 200, "channel_offsets": [[2.0, 0.0], [0.0, 0.0], [-1.2, 1.6]]}}
+    {"name": "3LCD", "width": 480, "height": 300, "corners": [[4, 3], [474, -2], [478, 302], [2, 296]],
+     "peak_nits": 200, "channel_offsets": [[2.0, 0.0], [0.0, 0.0], [-1.2, 1.6]]}
   ],
-  "camera": {{"width": {W}, "height": {H}, "noise": 0.01}}
-}})",
-                       fmt::arg("W", int(480 * k)), fmt::arg("H", int(300 * k)), fmt::arg("a", px(4)),
-                       fmt::arg("b", px(3)), fmt::arg("c", px(474)), fmt::arg("d", px(-2)), fmt::arg("e", px(478)),
-                       fmt::arg("f", px(302)), fmt::arg("g", px(2)), fmt::arg("h", px(296)));
+  "camera": {"width": 480, "height": 300, "noise": 0.01}
+})", k);
 }
 
 std::string defocused_description(double k) {
     // A projector focused in front of the screen: a Gaussian PSF of 1.5 pixels.
-    auto px = [k](double v) { return fmt::format("{:.2f}", v * k); };
-    return fmt::format(R"({{
+    return scaled_description(R"({
   "type": "projector", "name": "a defocused projector", "method": "defocus",
-  "screen": {{"width": {W}, "height": {H}, "ambient_nits": 1.0}},
+  "screen": {"width": 480, "height": 300, "ambient_nits": 1.0},
   "projectors": [
-    {{"name": "defocused", "width": {W}, "height": {H}, "corners": [[{a},{b}],[{c},{d}],[{e},{f}],[{g},{h}]],
-      "peak_nits": 200, "defocus_sigma": 1.5}}
+    {"name": "defocused", "width": 480, "height": 300, "corners": [[-3, -2], [482, -3], [483, 302], [-2, 303]],
+     "peak_nits": 200, "defocus_sigma": 1.5}
   ],
-  "camera": {{"width": {W}, "height": {H}, "noise": 0.01}}
-}})",
-                       fmt::arg("W", int(480 * k)), fmt::arg("H", int(300 * k)), fmt::arg("a", px(-3)),
-                       fmt::arg("b", px(-2)), fmt::arg("c", px(482)), fmt::arg("d", px(-3)), fmt::arg("e", px(483)),
-                       fmt::arg("f", px(302)), fmt::arg("g", px(-2)), fmt::arg("h", px(303)));
+  "camera": {"width": 480, "height": 300, "noise": 0.01}
+})", k);
 }
 
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
