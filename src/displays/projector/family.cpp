@@ -130,7 +130,8 @@ void generate_compensation(const Family::Content& content, const Family::Params&
     s.adaptation = c.adaptation;
     s.drives = drives_from_fractions(setup, s.estimated, c.fractions, s.gamma);
     const Image white(setup.screen.width, setup.screen.height, 3, 1.0f);
-    s.flat = drives_from_fractions(setup, s.estimated, compensate(white, m, s.alpha, p.compensation).fractions, s.gamma);
+    s.flat = drives_from_fractions(setup, s.estimated, compensate(white, m, s.alpha, p.compensation, &s.adaptation).fractions,
+                                   s.gamma);
 }
 
 }  // namespace

@@ -433,7 +433,7 @@ Adaptation adapt_content(const Image& content, const Image& lower, const Image& 
 }
 
 Compensation compensate(const Image& content, const Measurement& m, const std::vector<Image>& alpha,
-                        const CompensationParams& p) {
+                        const CompensationParams& p, const Adaptation* fixed) {
     const int w = content.width(), h = content.height();
     const std::size_t n = content.pixel_count();
     // The reachable range per pixel and channel: E .. E + Σ α_i V_i·1.
@@ -451,7 +451,7 @@ Compensation compensate(const Image& content, const Measurement& m, const std::v
         mask.data()[q] = m.seen.data()[q] > 0 && reach.minCoeff() > 0 ? 1.0f : 0.0f;
     }
     Compensation out;
-    out.adaptation = adapt_content(content, lower, upper, mask, p);
+    out.adaptation = fixed ? *fixed : adapt_content(content, lower, upper, mask, p);
     Image g(w, h, 3);
     parallel_for(0, std::int64_t(n), [&](std::int64_t qi) {
         const std::size_t q = std::size_t(qi);

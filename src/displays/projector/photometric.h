@@ -99,7 +99,10 @@ struct Compensation {
     std::vector<Image> fractions;
     Adaptation adaptation;
 };
+// `fixed`: use this adaptation instead of choosing one (the flat field shown
+// with the content's adaptation: a constant image alone would leave the
+// choice of its level open).
 Compensation compensate(const Image& content, const Measurement& m, const std::vector<Image>& alpha,
-                        const CompensationParams& p);
+                        const CompensationParams& p, const Adaptation* fixed = nullptr);
 
 }  // namespace compdisp::projector
