@@ -97,7 +97,6 @@ void generate_blending(const Family::Content& content, const Family::Params& p, 
                                           : Image(setup.screen.width, setup.screen.height, 1, 1.0f);
     // Projector i emits α_i·A·c of its light: Σ_i α_i W_i A c = L_d c.
     std::vector<Image> content_f, flat_f;
-    const Image white(setup.screen.width, setup.screen.height, 3, 1.0f);
     for (const Image& a : s.alpha) {
         const Image weight = scaled(to_rgb3(a), s.attenuation);
         content_f.push_back(Image(weight));
