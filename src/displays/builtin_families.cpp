@@ -4,6 +4,7 @@
 #include "displays/filmic/family.h"
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
+#include "displays/projector/family.h"
 #include "framework/registry.h"
 #include "displays/tonemap/family.h"
 #include "framework/runner.h"
@@ -22,6 +23,7 @@ void register_builtin_families() {
     register_family<multiplanar::Family>();
     register_family<curved::Family>();
     register_family<filmic::Family>();
+    register_family<projector::Family>();
 }
 
 }  // namespace compdisp

@@ -34,6 +34,7 @@ const std::vector<FamilyCase>& families() {
          "(--set /surface/radius): /surface/radius: value out of range", true},
         {"filmic", kExamples + "filmic/game_default.json", "/camera/f_number=0",
          "(--set /camera/f_number): /camera/f_number: value out of range", true},
+        {"projector", "", "/screen/width=8", "(--set /screen/width): /screen/width: value out of range", true},
     };
     return cases;
 }
