@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "../core/crafted_files.h"
 #include "../core/test_util.h"
 #include "cli_util.h"
 #include "core/color.h"
@@ -46,6 +47,23 @@ TEST(Cli, VersionAndHelp) {
     EXPECT_TRUE(contains(ch.out, "--ppd"));
     EXPECT_NE(run("").code, 0);                      // a subcommand is required
     EXPECT_NE(run("no-such-command").code, 0);
+}
+
+// Issue 20: EXRs whose dataWindow claims gigapixels ended `compdisp info` with
+// "internal error: std::bad_alloc" after allocating 1.7 GB. Now one line names
+// the file and the claimed size, exit code 2; the limit moves with its variable.
+TEST(Cli, InfoOnAnImageClaimingAHugeSizeGivesOneLineNotBadAlloc) {
+    const auto dir = fresh_temp_dir();
+    write_bytes(dir / "huge.exr", compdisp::test_util::exr_claiming(dir, 1u << 16, 1u << 16));
+    const Result r = run("info " + (dir / "huge.exr").string());
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_TRUE(contains(r.out, "huge.exr: size 65536x65536x3: size over the limit")) << r.out;
+    EXPECT_TRUE(contains(r.out, "found: 12884901888 values")) << r.out;
+    EXPECT_FALSE(contains(r.out, "bad_alloc")) << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+    const Result bad = run_cli("info " + (dir / "huge.exr").string(), "COMPDISP_MAX_IMAGE_VALUES=many ");
+    EXPECT_EQ(bad.code, 2) << bad.out;
+    EXPECT_TRUE(contains(bad.out, "COMPDISP_MAX_IMAGE_VALUES: bad limit in the environment")) << bad.out;
 }
 
 TEST(Cli, InfoDescribesImagesAndLightFields) {
