@@ -168,10 +168,11 @@ std::vector<ExrAttribute> exr_attributes(std::string_view b, std::uint64_t file_
         if (type_end == b.npos || type_end + 4 >= b.size()) break;
         const std::int32_t size = le_i32(b, type_end + 1);
         const std::size_t value = type_end + 5;
-        if (size < 0 || std::uint64_t(size) > file_size - std::min<std::uint64_t>(value, file_size))
+        const std::uint64_t left = file_size - std::min<std::uint64_t>(value, file_size);
+        if (size < 0 || std::uint64_t(size) > left)
             throw_user_error(path.string(), fmt::format("header attribute \"{}\"", b.substr(at, name_end - at)),
-                             fmt::format("at most the {} bytes left in the file", file_size - std::min<std::uint64_t>(value, file_size)),
-                             fmt::format("{} bytes", size), "damaged OpenEXR header");
+                             fmt::format("at most the {} bytes left in the file", left), fmt::format("{} bytes", size),
+                             "damaged OpenEXR header");
         if (value + std::size_t(size) > b.size()) break;
         out.push_back({std::string(b.substr(at, name_end - at)), std::string(b.substr(name_end + 1, type_end - name_end - 1)),
                        b.substr(value, std::size_t(size))});
