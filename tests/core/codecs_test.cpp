@@ -99,6 +99,11 @@ TEST(Codecs, ExrReadsAsOpenImageIOForEveryLayout) {
                     oiio_write(f, spec, ramp_values(std::size_t(w) * h * channels, 3000.0f));
                     expect_same_as_oiio(f, "openexr");
                 }
+    // Luminance/chroma channels are refused, not read as RGB.
+    OIIO::ImageSpec yc(8, 8, 3, OIIO::TypeDesc::HALF);
+    yc.channelnames = {"Y", "RY", "BY"};
+    oiio_write(dir / "yc.exr", yc, std::vector<float>(8 * 8 * 3, 0.5f));
+    EXPECT_THROW(codecs::open_reader(dir / "yc.exr"), UserError);
     // A data window that does not start at the origin; channels stored out of order.
     OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::HALF);
     spec.x = 5;

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -63,6 +64,12 @@ public:
         const Imf::Header& h = file_.header();
         window_ = h.dataWindow();
         names_ = channel_order(h.channels());
+        // Luminance/chroma files (Y, RY, BY, often subsampled) would read as
+        // three colour channels of the wrong meaning: refused, not guessed.
+        for (const auto& n : names_)
+            if (n == "RY" || n == "BY")
+                throw std::runtime_error("luminance/chroma (Y, RY, BY) OpenEXR files are not supported; "
+                                         "write RGB channels instead");
         header_.format = "openexr";
         header_.width = window_.max.x - window_.min.x + 1;
         header_.height = window_.max.y - window_.min.y + 1;
