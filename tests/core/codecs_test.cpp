@@ -170,6 +170,25 @@ TEST(Codecs, PngReadsAsOpenImageIO) {
     fs::remove_all(dir);
 }
 
+// A chunk that claims more bytes than the file holds is refused before libpng
+// allocates it (fuzz/open/image-png-slow-25s.bin, the fuzzer's finding).
+TEST(Codecs, PngChunkLongerThanTheFileIsRefusedAtOnce) {
+    const auto dir = fresh_temp_dir();
+    CodeImage codes(4, 3, 3, 8);
+    std::string png = encode_png_bytes(codes);
+    // A tEXt chunk claiming 0x2c000085 bytes before IEND.
+    const std::string bad("\x2c\x00\x00\x85tEXtSoftware\0x", 18);
+    png.insert(png.size() - 12, bad);
+    test_util::write_bytes(dir / "bad.png", png);
+    try {
+        (void)read_image(dir / "bad.png");
+        FAIL() << "read a damaged PNG";
+    } catch (const UserError& e) {
+        EXPECT_NE(std::string(e.what()).find("chunk \"tEXt\" claims 738197637 bytes"), std::string::npos) << e.what();
+    }
+    fs::remove_all(dir);
+}
+
 // What write_png and write_exr write reads back through OpenImageIO unchanged,
 // with the significant bits and the luminance scale.
 TEST(Codecs, WrittenFilesReadBackThroughOpenImageIO) {

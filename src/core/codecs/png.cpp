@@ -39,6 +39,26 @@ void write_bytes(png_structp png, png_bytep data, png_size_t n) {
 }
 void flush_nothing(png_structp) {}
 
+// The chunks' claimed lengths against the bytes that follow them, before
+// libpng sees the file: libpng 1.6 allocates and clears a text chunk's whole
+// claimed length first (a tEXt chunk claiming 738 MB in a 217-byte file cost
+// 2.8 s, 25 s under ASan; found by fuzz_image). Returns "" or the damage.
+std::string chunk_damage(const std::string& b) {
+    std::size_t at = 8;  // the signature
+    while (at + 8 <= b.size()) {
+        const auto byte = [&](std::size_t i) { return std::uint32_t(static_cast<unsigned char>(b[i])); };
+        const std::uint32_t length = byte(at) << 24 | byte(at + 1) << 16 | byte(at + 2) << 8 | byte(at + 3);
+        const std::string type = b.substr(at + 4, 4);
+        const std::size_t left = b.size() - (at + 8);
+        if (std::uint64_t(length) + 4 > left)  // data and CRC
+            return "damaged PNG: chunk \"" + type + "\" claims " + std::to_string(length) + " bytes, " +
+                   std::to_string(left < 4 ? 0 : left - 4) + " follow";
+        if (type == "IEND") break;
+        at += 12 + std::size_t(length);
+    }
+    return {};
+}
+
 class PngReader final : public Reader {
 public:
     PngReader(std::string bytes, std::string& error) : bytes_(std::move(bytes)) {
@@ -54,6 +74,10 @@ public:
             return;
         }
         png_set_read_fn(png_, &state_, read_bytes);
+        if (const std::string damage = chunk_damage(bytes_); !damage.empty()) {
+            error = damage;
+            return;
+        }
         png_read_info(png_, info_);
         int depth = 0, colour = 0;
         png_uint_32 w = 0, h = 0;
