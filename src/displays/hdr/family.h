@@ -32,6 +32,14 @@ struct HdrJob {
 };
 HdrJob parse_job(const ConfigNode& root);
 
+// Mean and largest absolute change of the LED drive values from the frame
+// before: as shown (filtered) and as solved. (At namespace scope: clang does
+// not see a nested struct's default member initializers as constructible
+// inside its enclosing class, and std::optional<LedChange>::emplace fails.)
+struct LedChange {
+    double mean = 0, max = 0, unfiltered_mean = 0;
+};
+
 struct Family {
     using Params = HdrJob;
     struct Content {
@@ -54,11 +62,6 @@ struct Family {
     // `fused.backlight_grid` and `fused.stats` are only a cache of the simulation
     // of these signals, which simulate() returns (it does no work) and nothing
     // else reads.
-    // Mean and largest absolute change of the drive values from the frame
-    // before: as shown (filtered) and as solved.
-    struct LedChange {
-        double mean = 0, max = 0, unfiltered_mean = 0;
-    };
     struct SignalFrame {
         LedFrame leds;                    // after the temporal filter, power cap and quantization
         std::vector<float> unfiltered;    // the solve's drive values before the temporal filter
