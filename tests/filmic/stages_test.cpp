@@ -2,7 +2,10 @@
 // and conservation laws.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numeric>
 
 #include "core/error.h"
@@ -60,7 +63,28 @@ TEST(FilmicMath, HalfPrecisionStorage) {
     EXPECT_EQ(to_half_precision(1.0009765625f), 1.0009765625f);  // exactly 1 + 2^-10
     EXPECT_EQ(to_half_precision(1e6f), 65504.0f);       // clamped, not inf
     EXPECT_NEAR(to_half_precision(0.1f), 0.1f, 0.1f * 1e-3f);
+    // Ties go to even, in normals and in subnormals (steps 2^-10 at 1, 2^-24 below 2^-14).
+    EXPECT_EQ(to_half_precision(1.0f + 0x1p-11f), 1.0f);
+    EXPECT_EQ(to_half_precision(1.0f + 3 * 0x1p-11f), 1.0f + 0x1p-9f);
+    EXPECT_EQ(to_half_precision(0x1p-25f), 0.0f);
+    EXPECT_EQ(to_half_precision(3 * 0x1p-25f), 0x1p-23f);
+    EXPECT_EQ(to_half_precision(-2.5f), -2.5f);
+    EXPECT_TRUE(std::isnan(to_half_precision(std::nanf(""))));
 }
+
+#if defined(__FLT16_MAX__)  // the compiler's own binary16 (gcc on x86-64), as the reference
+TEST(FilmicMath, HalfPrecisionIsTheCompilersBinary16) {
+    std::uint32_t state = 12345;
+    for (int i = 0; i < 2000000; ++i) {
+        state = state * 1664525u + 1013904223u;  // every bit pattern: normals, subnormals, both signs
+        float f;
+        std::memcpy(&f, &state, sizeof f);
+        if (std::isnan(f)) continue;
+        const float ref = float(_Float16(std::clamp(f, -kHalfMax, kHalfMax)));
+        ASSERT_EQ(std::memcmp(&ref, &(const float&)to_half_precision(f), sizeof f), 0) << std::hexfloat << f;
+    }
+}
+#endif
 
 TEST(FilmicLens, CircleOfConfusionAgainstHandComputation) {
     const CameraParams cam{50.0, 2.0, 2.0, 36.0};

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include "core/image.h"
 
@@ -18,8 +19,21 @@ constexpr float kHalfMax = 65504.0f;
 
 // float -> IEEE binary16 (round to nearest even) -> float: what storing a value
 // in an RGBA16F render target keeps. NaN stays NaN; beyond ±65504 clamps.
+// Written out rather than through _Float16, which clang 14 (the fuzz build)
+// does not have on x86-64: normals keep 10 mantissa bits, rounded to nearest
+// even at bit 13; below 2^-14 the step is the subnormal 2^-24.
 inline float to_half_precision(float v) {
-    return static_cast<float>(static_cast<_Float16>(std::clamp(v, -kHalfMax, kHalfMax)));
+    if (std::isnan(v)) return v;
+    const float a = std::min(std::fabs(v), kHalfMax);
+    if (a < 6.103515625e-05f)  // scaling by 2^24 is exact; nearbyint rounds to nearest even
+        return std::copysign(std::nearbyint(a * 16777216.0f) / 16777216.0f, v);
+    std::uint32_t bits;
+    std::memcpy(&bits, &a, sizeof bits);
+    bits += 0x0fffu + ((bits >> 13) & 1u);
+    bits &= ~0x1fffu;
+    float r;
+    std::memcpy(&r, &bits, sizeof r);
+    return std::copysign(r, v);
 }
 // Every value of an image through to_half_precision (in parallel).
 void quantize_to_half(Image& img);
