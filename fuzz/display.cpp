@@ -10,9 +10,11 @@
 #include "core/config.h"
 #include "displays/bitdepth/family.h"
 #include "displays/curved/family.h"
+#include "displays/filmic/family.h"
 #include "displays/hdr/family.h"
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
+#include "displays/projector/family.h"
 #include "displays/tonemap/family.h"
 #include "framework/registry.h"
 #include "fuzz_util.h"
@@ -38,6 +40,7 @@ constexpr Entry kFamilies[] = {
     {"bitdepth", parse_and_validate<bitdepth::Family>},   {"hdr", parse_and_validate<hdr::Family>},
     {"tonemap", parse_and_validate<tonemap::Family>},     {"lightfield", parse_and_validate<lightfield::Family>},
     {"multiplanar", parse_and_validate<multiplanar::Family>}, {"curved", parse_and_validate<curved::Family>},
+    {"filmic", parse_and_validate<filmic::Family>},       {"projector", parse_and_validate<projector::Family>},
 };
 constexpr std::size_t kCount = sizeof(kFamilies) / sizeof(kFamilies[0]);
 
