@@ -218,6 +218,19 @@ std::unique_ptr<codecs::Reader> open_input(const fs::path& path) {
     return codecs::open_reader(path);
 }
 
+// Reads every pixel of `in` as `sample`, fd 2 quiet (the OpenImageIO
+// module's format libraries print their own copy of an error); a failure is
+// one error naming `file`.
+void read_pixels(codecs::Reader& in, codecs::Sample sample, void* out, const std::string& file,
+                 const char* what = "cannot read image data (truncated or corrupt file?): ") {
+    std::string err;
+    {
+        QuietStderr quiet;
+        err = in.read(sample, out);
+    }
+    if (!err.empty()) throw_file_error(file, what + one_line(err));
+}
+
 // The header's claimed size against the limit, before any pixel buffer exists
 // (a damaged header can claim 2^31 rows). Computed in 64 bits: w * h * c of
 // two ints and a channel count overflows int.
@@ -284,13 +297,7 @@ Image read_image(const fs::path& path, ImageFileInfo* info_out, ReadOptions opts
         throw_user_error(path.string(), "size", "at least 1x1", fmt::format("{}x{}", info.width, info.height),
                          "empty image");
     Image img(info.width, info.height, info.channels, 0.0f, info.is_float ? Encoding::linear : Encoding::srgb);
-    std::string err;
-    {
-        QuietStderr quiet;
-        err = in->read(codecs::Sample::f32, img.data());
-    }
-    if (!err.empty())
-        throw_file_error(path.string(), "cannot read image data (truncated or corrupt file?): " + one_line(err));
+    read_pixels(*in, codecs::Sample::f32, img.data(), path.string());
     if (!opts.allow_nonfinite) require_finite(img, path.string());
     if (opts.encoding) apply_encoding(img, *opts.encoding);
     register_input(path);
@@ -310,16 +317,13 @@ CodeImage read_codes(const fs::path& path) {
     const int container = h.container_bits;
     CodeImage codes(info.width, info.height, info.channels, info.bits_per_sample);
     std::vector<std::uint16_t> raw(codes.value_count());
-    std::string err;
-    QuietStderr quiet;
     if (container == 16) {
-        err = in->read(codecs::Sample::u16, raw.data());
+        read_pixels(*in, codecs::Sample::u16, raw.data(), path.string());
     } else {
         std::vector<std::uint8_t> b(raw.size());
-        err = in->read(codecs::Sample::u8, b.data());
+        read_pixels(*in, codecs::Sample::u8, b.data(), path.string());
         std::copy(b.begin(), b.end(), raw.begin());
     }
-    if (!err.empty()) throw_file_error(path.string(), "cannot read image data (truncated or corrupt file?): " + one_line(err));
     const int shift = container - info.bits_per_sample;
     for (std::size_t i = 0; i < raw.size(); ++i) codes.data()[i] = static_cast<std::uint16_t>(raw[i] >> shift);
     register_input(path);
@@ -388,13 +392,7 @@ ChannelImage read_channels(const fs::path& path) {
     c.height = h.height;
     c.names = h.channel_names;
     c.values.resize(std::size_t(h.width) * std::size_t(h.height) * c.names.size());
-    std::string err;
-    {
-        QuietStderr quiet;
-        err = in->read(codecs::Sample::f32, c.values.data());
-    }
-    if (!err.empty())
-        throw_file_error(path.string(), "cannot read image data (truncated or corrupt file?): " + one_line(err));
+    read_pixels(*in, codecs::Sample::f32, c.values.data(), path.string());
     register_input(path);
     return c;
 }
@@ -421,12 +419,7 @@ CodeImage decode_image_bytes(const std::string& bytes, const std::string& name) 
     check_claimed_size(name, info_from_header(h));
     CodeImage codes(h.width, h.height, h.channels, 8);
     std::vector<std::uint8_t> b(codes.value_count());
-    std::string err;
-    {
-        QuietStderr quiet;
-        err = in->read(codecs::Sample::u8, b.data());
-    }
-    if (!err.empty()) throw_file_error(name, "cannot decode image data: " + one_line(err));
+    read_pixels(*in, codecs::Sample::u8, b.data(), name, "cannot decode image data: ");
     std::copy(b.begin(), b.end(), codes.data());
     return codes;
 }
