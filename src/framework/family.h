@@ -190,6 +190,30 @@ concept DisplayFamily =
         { F::demo_cases(quick) } -> std::same_as<std::vector<typename F::DemoCase>>;
     };
 
+// The verbs of DisplayFamily, declared once for every family: a family struct
+// defines Params, Content, Signals, Perceived and DemoCase, says
+// COMPDISP_FAMILY_VERBS; and defines each function in its family.cpp (what the
+// verbs mean for that family is a comment above the macro). The optional parts
+// (apply_extras, load_frame, start_stream / generate_next) stay written out.
+#define COMPDISP_FAMILY_VERBS                                                                                    \
+    static const ::compdisp::FamilyInfo& info();                                                                \
+    static Params parse(const ::compdisp::ConfigNode& root);                                                    \
+    static void set_method(Params& p, const std::string& method);                                               \
+    static std::string label(const Params& p);                                                                  \
+    static std::vector<Params> comparison(const Params& p);                                                     \
+    static void validate(const Params& p);                                                                      \
+    static Content load(const ::compdisp::ContentRequest& request, const Params& p);                            \
+    static Signals generate(const Content& content, const Params& p);                                           \
+    static Perceived simulate(const Signals& s, const Params& p);                                               \
+    static ::compdisp::Metrics evaluate(const Perceived& q, const Content& content, const Params& p,            \
+                                        ::compdisp::EvalMode mode);                                             \
+    static std::vector<::compdisp::Figure> write(const Signals& s, const Perceived* q, const Params& p,         \
+                                                 const ::compdisp::RunFiles& files);                            \
+    static ::compdisp::Json details(const Signals& s, const Params& p);                                         \
+    static void report(const Params& p, const Content& content, const ::compdisp::RunSummary& summary,          \
+                       ::compdisp::ReportSection& section);                                                     \
+    static std::vector<DemoCase> demo_cases(bool quick)
+
 // An optional hook: a family whose own flags land in RunRequest::extras (a
 // FamilyFlag without set_path, e.g. --eye / --track of the view-dependent
 // families) declares

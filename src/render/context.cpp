@@ -33,6 +33,16 @@ void check_gl(const char* where) {
     CD_ASSERT(e == GL_NO_ERROR, "OpenGL error {} in {}", gl_error_name(e), where);
 }
 
+void set_float_attribs(GLuint vao, std::initializer_list<FloatAttrib> attribs, GLuint binding) {
+    GLuint index = 0;
+    for (const FloatAttrib& a : attribs) {
+        glEnableVertexArrayAttrib(vao, index);
+        glVertexArrayAttribFormat(vao, index, a.size, GL_FLOAT, GL_FALSE, a.offset);
+        glVertexArrayAttribBinding(vao, index, binding);
+        ++index;
+    }
+}
+
 void GlContext::query_info(std::string platform) {
     auto str = [](GLenum name) {
         const auto* s = glGetString(name);

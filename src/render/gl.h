@@ -10,6 +10,7 @@
 #include <GL/gl.h>
 #include <GL/glext.h>
 
+#include <initializer_list>
 #include <string>
 
 namespace compdisp::render {
@@ -19,5 +20,15 @@ namespace compdisp::render {
 void check_gl(const char* where);
 
 std::string gl_error_name(GLenum e);
+
+// One float attribute of an interleaved vertex: its component count and byte
+// offset in the vertex.
+struct FloatAttrib {
+    GLint size;
+    GLuint offset;
+};
+// Attributes 0, 1, ... of `vao` as `attribs` (in that order), all read from
+// buffer binding `binding`.
+void set_float_attribs(GLuint vao, std::initializer_list<FloatAttrib> attribs, GLuint binding = 0);
 
 }  // namespace compdisp::render

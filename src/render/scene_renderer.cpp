@@ -82,13 +82,7 @@ SceneRenderer::SceneRenderer(const WorldScene& scene) : scene_(scene) {
     glCreateVertexArrays(1, &vao_);
     glVertexArrayVertexBuffer(vao_, 0, vbo_, 0, sizeof(Vertex));
     glVertexArrayElementBuffer(vao_, ebo_);
-    const std::array<std::pair<GLint, GLuint>, 3> attribs = {
-        {{3, offsetof(Vertex, position)}, {3, offsetof(Vertex, normal)}, {2, offsetof(Vertex, uv)}}};
-    for (GLuint a = 0; a < 3; ++a) {
-        glEnableVertexArrayAttrib(vao_, a);
-        glVertexArrayAttribFormat(vao_, a, attribs[a].first, GL_FLOAT, GL_FALSE, attribs[a].second);
-        glVertexArrayAttribBinding(vao_, a, 0);
-    }
+    set_float_attribs(vao_, {{3, offsetof(Vertex, position)}, {3, offsetof(Vertex, normal)}, {2, offsetof(Vertex, uv)}});
     auto make_texture = [](int w, int h, const std::uint8_t* data) {
         GLuint t = 0;
         glCreateTextures(GL_TEXTURE_2D, 1, &t);

@@ -135,6 +135,10 @@ Table comparison_table(const std::vector<std::pair<std::string, Json>>& results,
 
 }  // namespace
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_display(root); }
+std::string Family::label(const Params& p) { return method_name(p.method.method); }
+void Family::validate(const Params& p) { bitdepth::validate(p); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

@@ -60,41 +60,27 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root) { return parse_display(root); }
-    // A method other than the description's own starts from its default parameters.
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p) { return method_name(p.method.method); }
-    // Every method, each with its defaults (the description's own keeps its parameters).
-    static std::vector<Params> comparison(const Params& p);
-    static void validate(const Params& p) { bitdepth::validate(p); }
-    // An image, a folder of frames or a frame pattern quantized to N-bit codes;
-    // without one, the built-in full ramp (16 rows).
-    static Content load(const ContentRequest& request, const Params& p);
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   set_method: a method other than the description's own starts from its default parameters.
+    //   comparison: every method, each with its defaults (the description's own keeps its parameters).
+    //   load: an image, a folder of frames or a frame pattern quantized to N-bit codes;
+    //     without one, the built-in full ramp (16 rows).
+    //   evaluate: full: every metric of metric_columns() but ms_per_subframe (a property of
+    //     generate: details() and the report). fast: skips csf_noise, flicker and
+    //     pursuit_error_lsb (the CSF filtering, the flicker spectrum and the two
+    //     pursuit integrations, most of evaluate's time).
+    //   write: signals/subframe_NNNNN.png (NNNNN = frame * K + sub-frame); with a
+    //     simulation perceived/frame_NNNNN.exr (cd/m²) and .png (sRGB preview).
+    //   details: ms_per_subframe, subframes_per_frame, generate_ms; ramps: the profile of
+    //     the first frame's time-averaged light along the ramp, in N-bit codes.
+    //   demo_cases: 10- and 12-bit ramps and the smooth gradient on an 8- and a 6-bit panel.
+    COMPDISP_FAMILY_VERBS;
 
     // One frame of a sequence (a folder or a %0Nd pattern), streamed.
     static Content load_frame(const ContentRequest& frame, const Params& p) { return load(frame, p); }
-
-    static Signals generate(const Content& content, const Params& p);
     static Stream start_stream(const Params& p);
     // generate with `content`'s first frame as content frame `index` of the sequence.
     static Signals generate_next(const Content& content, const Params& p, Stream& stream, std::size_t index);
-    static Perceived simulate(const Signals& s, const Params& p);
-    // full: every metric of metric_columns() but ms_per_subframe (a property of
-    // generate: details() and the report). fast: skips csf_noise, flicker and
-    // pursuit_error_lsb (the CSF filtering, the flicker spectrum and the two
-    // pursuit integrations, most of evaluate's time).
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-
-    // signals/subframe_NNNNN.png (NNNNN = frame * K + sub-frame); with a
-    // simulation perceived/frame_NNNNN.exr (cd/m²) and .png (sRGB preview).
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    // ms_per_subframe, subframes_per_frame, generate_ms; ramps: the profile of
-    // the first frame's time-averaged light along the ramp, in N-bit codes.
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    // 10- and 12-bit ramps and the smooth gradient on an 8- and a 6-bit panel.
-    static std::vector<DemoCase> demo_cases(bool quick);
 };
 
 }  // namespace compdisp::bitdepth

@@ -17,6 +17,7 @@
 #include "core/quantize.h"
 #include "render/context.h"
 #include "render/camera.h"
+#include "render/scene.h"
 #include "report/report.h"
 
 namespace compdisp::view {
@@ -40,6 +41,12 @@ inline std::string fmt_eye(const render::Vec3& e) { return fmt::format("({:.3f},
 inline std::shared_ptr<render::GlContext> new_gl_context() {
     return std::shared_ptr<render::GlContext>(render::create_headless_context());
 }
+// What the view-dependent families load: the scene and the run's GL context
+// (created by load(), shared with the Signals so that simulate draws with it).
+struct SceneContent {
+    std::shared_ptr<const render::Scene> scene;
+    std::shared_ptr<render::GlContext> gl;
+};
 // A metric of `m` as a table cell, "-" when it was not computed (--eval fast).
 inline std::string metric_cell(const Json& m, const std::string& key, int digits) {
     return m.contains(key) ? format_number(m[key].get<double>(), digits) : std::string("-");

@@ -74,6 +74,9 @@ Scene default_scene(const CurvedDisplay& d, const std::optional<std::string>& bu
     return scene;
 }
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_display(root); }
+std::string Family::label(const Params& p) { return method_name(p.method); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

@@ -35,6 +35,7 @@
 #include "core/content_options.h"
 #include "core/image.h"
 #include "core/quantize.h"
+#include "displays/common/view_signals.h"
 #include "displays/curved/generate.h"
 #include "displays/curved/params.h"
 #include "framework/family.h"
@@ -47,10 +48,7 @@ namespace compdisp::curved {
 
 struct Family {
     using Params = CurvedDisplay;
-    struct Content {
-        std::shared_ptr<const render::Scene> scene;
-        std::shared_ptr<render::GlContext> gl;  // the run's context (see above)
-    };
+    using Content = view::SceneContent;  // the scene and the run's GL context (see above)
     // What generate derived for the first viewer frame, kept for simulate and evaluate.
     struct FirstFrame {
         double t = 0;
@@ -81,33 +79,20 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root) { return parse_display(root); }
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   comparison: tessellation and ray_cast on the same display.
+    //   validate: every viewer frame's eye is checked (side, not on the surface).
+    //   load: the scene (request path, "builtin:NAME", else the description's "scene",
+    //     else default_scene) and the run's GL context.
+    //   write: signals/base_texture.png (signals/frameNNNNN/base_texture.png along a
+    //     track); perceived/base_texture_reference.png, base_texture_untessellated.png,
+    //     viewer.exr, viewer.png, ground_truth.png, third_person.png.
+    //   details: frames, the first frame's patch and tessellation statistics, surface, mapping, view, triangles, renderer.
+    //   demo_cases: a 0.2 m sphere seen from three eyes (one case each, one GL context).
+    COMPDISP_FAMILY_VERBS;
+
     // --eye / --track (RunRequest::extras) replace the description's viewer.
     static void apply_extras(Params& p, const Json& extras);
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p) { return method_name(p.method); }
-    // tessellation and ray_cast on the same display.
-    static std::vector<Params> comparison(const Params& p);
-    // Every viewer frame's eye is checked (side, not on the surface).
-    static void validate(const Params& p);
-    // The scene (request path, "builtin:NAME", else the description's "scene",
-    // else default_scene) and the run's GL context.
-    static Content load(const ContentRequest& request, const Params& p);
-
-    static Signals generate(const Content& content, const Params& p);
-    static Perceived simulate(const Signals& s, const Params& p);
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-
-    // signals/base_texture.png (signals/frameNNNNN/base_texture.png along a
-    // track); perceived/base_texture_reference.png, base_texture_untessellated.png,
-    // viewer.exr, viewer.png, ground_truth.png, third_person.png.
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    // frames, the first frame's patch and tessellation statistics, surface, mapping, view, triangles, renderer.
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    // A 0.2 m sphere seen from three eyes (one case each, one GL context).
-    static std::vector<DemoCase> demo_cases(bool quick);
 };
 
 // The default content: outside viewers see the built-in 'depths' scene inside

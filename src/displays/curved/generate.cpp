@@ -608,14 +608,8 @@ struct TessellationGenerator::Impl {
             capacity = std::max<std::size_t>(bytes, 1024);
             glNamedBufferStorage(vbo, GLsizeiptr(capacity), nullptr, GL_DYNAMIC_STORAGE_BIT);
             glVertexArrayVertexBuffer(vao, 0, vbo, 0, sizeof(PatchVertex));
-            const GLuint sizes[4] = {3, 3, 2, 1};
-            const GLuint offsets[4] = {offsetof(PatchVertex, position), offsetof(PatchVertex, normal),
-                                       offsetof(PatchVertex, uv), offsetof(PatchVertex, apex)};
-            for (GLuint a = 0; a < 4; ++a) {
-                glEnableVertexArrayAttrib(vao, a);
-                glVertexArrayAttribFormat(vao, a, GLint(sizes[a]), GL_FLOAT, GL_FALSE, offsets[a]);
-                glVertexArrayAttribBinding(vao, a, 0);
-            }
+            render::set_float_attribs(vao, {{3, offsetof(PatchVertex, position)}, {3, offsetof(PatchVertex, normal)},
+                                            {2, offsetof(PatchVertex, uv)}, {1, offsetof(PatchVertex, apex)}});
         }
         if (bytes) glNamedBufferSubData(vbo, 0, GLsizeiptr(bytes), list.vertices.data());
     }

@@ -60,12 +60,7 @@ Image simulate_view(GlContext& gl, const CurvedDisplay& d, const Image& base, co
     glCreateVertexArrays(1, &vao);
     glVertexArrayVertexBuffer(vao, 0, vbo, 0, 5 * sizeof(float));
     glVertexArrayElementBuffer(vao, ebo);
-    glEnableVertexArrayAttrib(vao, 0);
-    glVertexArrayAttribFormat(vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
-    glVertexArrayAttribBinding(vao, 0, 0);
-    glEnableVertexArrayAttrib(vao, 1);
-    glVertexArrayAttribFormat(vao, 1, 2, GL_FLOAT, GL_FALSE, 3 * sizeof(float));
-    glVertexArrayAttribBinding(vao, 1, 0);
+    render::set_float_attribs(vao, {{3, 0}, {2, 3 * sizeof(float)}});  // position, uv
     // The base texture, row 0 at the top of the Image = t = 1 (GL's last row).
     Image rgb(base.width(), base.height(), 3);
     for (int y = 0; y < base.height(); ++y)

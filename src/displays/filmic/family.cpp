@@ -78,6 +78,9 @@ const std::vector<CocBin>& coc_bins() {
     return bins;
 }
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_look(root); }
+void Family::validate(const Params& p) { filmic::validate(p); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

@@ -34,27 +34,13 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root) { return parse_look(root); }
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p);
-    static std::vector<Params> comparison(const Params& p);
-    static void validate(const Params& p) { filmic::validate(p); }
-    // An EXR with RGB + depth (+ motion), any image for colour only (with depth
-    // of field off), or the built-in scene ray cast with depth.
-    static Content load(const ContentRequest& request, const Params& p);
-
-    static Signals generate(const Content& content, const Params& p);
-    static Perceived simulate(const Signals& s, const Params& p);
-    // fast: PSNR of the depth of field against the accumulation reference
-    // (48 lens samples), overall and per CoC size; full: 128 lens samples and
-    // FLIP. Without a scene (file input) only the energy ratio of the stack.
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    static std::vector<DemoCase> demo_cases(bool quick);
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   load: an EXR with RGB + depth (+ motion), any image for colour only (with depth
+    //     of field off), or the built-in scene ray cast with depth.
+    //   evaluate: fast: PSNR of the depth of field against the accumulation reference
+    //     (48 lens samples), overall and per CoC size; full: 128 lens samples and
+    //     FLIP. Without a scene (file input) only the energy ratio of the stack.
+    COMPDISP_FAMILY_VERBS;
 };
 
 // The view of a scene-linear image that the depth-of-field metrics compare:

@@ -252,6 +252,9 @@ Table comparison_table(const RunSummary& summary) {
 
 }  // namespace
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_job(root); }
+std::string Family::label(const Params& p) { return method_name(p.display.method.method); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

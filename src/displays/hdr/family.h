@@ -98,41 +98,27 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root) { return parse_job(root); }
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p) { return method_name(p.display.method.method); }
-    static std::vector<Params> comparison(const Params& p);
-    static void validate(const Params& p);
-    // An image, folder or frame pattern in cd/m² (display-encoded files through
-    // "nits"), or the built-in scene; checked, fitted to the panel, then mapped
-    // into the display's range (the description's "content_mapping").
-    static Content load(const ContentRequest& request, const Params& p);
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   load: an image, folder or frame pattern in cd/m² (display-encoded files through
+    //     "nits"), or the built-in scene; checked, fitted to the panel, then mapped
+    //     into the display's range (the description's "content_mapping").
+    //   generate: per frame: the LED solve, the temporal filter (from the second frame on),
+    //     the power cap and quantization, the LCD compensation.
+    //   simulate: B(x) (leak + (1 - leak) r(LCD code)) + reflected ambient light, per frame.
+    //   evaluate: means over the frames of PU21-PSNR/SSIM, HDR-FLIP (full only: --eval fast
+    //     skips it, and the key is absent), clipping, halo and power; the method's
+    //     contrast; for sequences the per-frame metrics and the LED changes.
+    //   demo_cases: both built-in scenes on a SIM2-like display, every method compared
+    //     (quick: 240x135, --eval fast).
+    COMPDISP_FAMILY_VERBS;
 
     // One frame of a sequence (a folder or a %0Nd pattern), streamed: load
     // maps each frame into the display's range on its own (a whole-sequence
     // load maps with the maximum over all frames).
     static Content load_frame(const ContentRequest& frame, const Params& p) { return load(frame, p); }
-
-    // Per frame: the LED solve, the temporal filter (from the second frame on),
-    // the power cap and quantization, the LCD compensation.
-    static Signals generate(const Content& content, const Params& p);
     static Stream start_stream(const Params& p);
     // generate for the frames of `content` after those the stream has seen.
     static Signals generate_next(const Content& content, const Params& p, Stream& stream, std::size_t index);
-    // B(x) (leak + (1 - leak) r(LCD code)) + reflected ambient light, per frame.
-    static Perceived simulate(const Signals& s, const Params& p);
-    // Means over the frames of PU21-PSNR/SSIM, HDR-FLIP (full only: --eval fast
-    // skips it, and the key is absent), clipping, halo and power; the method's
-    // contrast; for sequences the per-frame metrics and the LED changes.
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    // Both built-in scenes on a SIM2-like display, every method compared
-    // (quick: 240x135, --eval fast).
-    static std::vector<DemoCase> demo_cases(bool quick);
 
 private:
     static SignalFrame next_frame(const Image& target, const Params& p, Stream& stream, double& solve_ms,

@@ -241,6 +241,9 @@ LightFieldDisplay resolve(const LightFieldDisplay& p, const Family::Content& con
     return d;
 }
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_display(root); }
+std::string Family::label(const Params& p) { return p.label.empty() ? method_name(p.method) : p.label; }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

@@ -54,33 +54,20 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root) { return parse_display(root); }
-    // The method's defaults (layer count spread over the same stack thickness,
-    // frames, solver) on the same panel geometry (pitch, bits, gamma, field of
-    // view, views, peak luminance, padding for solved methods).
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p) { return p.label.empty() ? method_name(p.method) : p.label; }
-    // Every display type on the same stack thickness, pitch, field of view and
-    // bit depth (the table of docs/lightfield.md).
-    static std::vector<Params> comparison(const Params& p);
-    static void validate(const Params& p);
-    // A manifest, a folder with lightfield.json, a folder of views, or the
-    // built-in scene when none; checked against the display.
-    static Content load(const ContentRequest& request, const Params& p);
-
-    static Signals generate(const Content& content, const Params& p);
-    static Perceived simulate(const Signals& s, const Params& p);
-    // fast skips FLIP (the slowest metric: ~the central view's size in
-    // Gaussian filters) and the depth-of-field curve (extra solves, in report).
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-    // Layer PNGs always; with a simulation the views (all, or the central one
-    // in comparisons and the demo), the untrained views and the grid.
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    // Iterations, status, solve time, PSNR history, layer/frame counts, memory.
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    static std::vector<DemoCase> demo_cases(bool quick);
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   set_method: the method's defaults (layer count spread over the same stack thickness,
+    //     frames, solver) on the same panel geometry (pitch, bits, gamma, field of
+    //     view, views, peak luminance, padding for solved methods).
+    //   comparison: every display type on the same stack thickness, pitch, field of view and
+    //     bit depth (the table of docs/lightfield.md).
+    //   load: a manifest, a folder with lightfield.json, a folder of views, or the
+    //     built-in scene when none; checked against the display.
+    //   evaluate: fast skips FLIP (the slowest metric: ~the central view's size in
+    //     Gaussian filters) and the depth-of-field curve (extra solves, in report).
+    //   write: layer PNGs always; with a simulation the views (all, or the central one
+    //     in comparisons and the demo), the untrained views and the grid.
+    //   details: iterations, status, solve time, PSNR history, layer/frame counts, memory.
+    COMPDISP_FAMILY_VERBS;
 };
 
 // The display as solved on `content`: the content's geometry adopted

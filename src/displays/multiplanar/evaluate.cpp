@@ -409,12 +409,7 @@ void main() { o_color = vec4(u_lit * texture(u_panel, v_uv).rgb, u_lit); }
     glCreateVertexArrays(1, &vao);
     glCreateBuffers(1, &vbo);
     glVertexArrayVertexBuffer(vao, 0, vbo, 0, 5 * sizeof(float));
-    glEnableVertexArrayAttrib(vao, 0);
-    glVertexArrayAttribFormat(vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
-    glVertexArrayAttribBinding(vao, 0, 0);
-    glEnableVertexArrayAttrib(vao, 1);
-    glVertexArrayAttribFormat(vao, 1, 2, GL_FLOAT, GL_FALSE, 3 * sizeof(float));
-    glVertexArrayAttribBinding(vao, 1, 0);
+    render::set_float_attribs(vao, {{3, 0}, {2, 3 * sizeof(float)}});  // position, uv
     glBindVertexArray(vao);
     std::vector<float> verts;
     for (std::size_t f = 0; f < facets.size(); ++f) {

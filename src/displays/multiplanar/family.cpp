@@ -97,6 +97,9 @@ Json errors_of(const std::string& method, const Json& m) {
 
 }  // namespace
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_display(root); }
+std::string Family::label(const Params& p) { return method_name(p.method); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

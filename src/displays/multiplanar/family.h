@@ -33,6 +33,7 @@
 #include "core/content_options.h"
 #include "core/image.h"
 #include "core/quantize.h"
+#include "displays/common/view_signals.h"
 #include "displays/multiplanar/generate.h"
 #include "displays/multiplanar/params.h"
 #include "framework/family.h"
@@ -45,10 +46,7 @@ namespace compdisp::multiplanar {
 
 struct Family {
     using Params = MultiplanarDisplay;
-    struct Content {
-        std::shared_ptr<const render::Scene> scene;
-        std::shared_ptr<render::GlContext> gl;  // the run's context (see above)
-    };
+    using Content = view::SceneContent;  // the scene and the run's GL context (see above)
     // What the panels show, per viewer frame.
     struct FrameSignals {
         double t = 0;
@@ -84,33 +82,20 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root) { return parse_display(root); }
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   comparison: single_pass and multi_pass on the same display.
+    //   validate: every viewer frame's eye is checked (visible_facets) before anything is rendered.
+    //   load: the scene (request path, else the description's "scene", else builtin:depths)
+    //     and the run's GL context. request.options.scene_fit: see load_content.
+    //   write: signals/facetNN.png and quiltQ.png (signals/frameNNNN/... along a track);
+    //     perceived/viewer.exr, viewer.png, ground_truth.png,
+    //     viewer_projective_texture.png, third_person.png.
+    //   details: frames, agreement, facets, triangles, renderer.
+    //   demo_cases: a 0.3 m cube seen from three eyes (one case each, one GL context).
+    COMPDISP_FAMILY_VERBS;
+
     // --eye / --track (RunRequest::extras) replace the description's viewer.
     static void apply_extras(Params& p, const Json& extras);
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p) { return method_name(p.method); }
-    // single_pass and multi_pass on the same display.
-    static std::vector<Params> comparison(const Params& p);
-    // Every viewer frame's eye is checked (visible_facets) before anything is rendered.
-    static void validate(const Params& p);
-    // The scene (request path, else the description's "scene", else builtin:depths)
-    // and the run's GL context. request.options.scene_fit: see load_content.
-    static Content load(const ContentRequest& request, const Params& p);
-
-    static Signals generate(const Content& content, const Params& p);
-    static Perceived simulate(const Signals& s, const Params& p);
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-
-    // signals/facetNN.png and quiltQ.png (signals/frameNNNN/... along a track);
-    // perceived/viewer.exr, viewer.png, ground_truth.png,
-    // viewer_projective_texture.png, third_person.png.
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    // frames, agreement, facets, triangles, renderer.
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    // A 0.3 m cube seen from three eyes (one case each, one GL context).
-    static std::vector<DemoCase> demo_cases(bool quick);
 };
 
 // The scene for a display: from a path (JSON, OBJ, glTF, "builtin:NAME") or the

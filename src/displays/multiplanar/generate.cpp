@@ -572,11 +572,7 @@ FacetRenderer::FacetRenderer(GlContext& gl, std::vector<Facet> facets, const Wor
     glCreateBuffers(1, &instance_data_);
     glCreateVertexArrays(1, &bin_vao_);
     glVertexArrayVertexBuffer(bin_vao_, 0, renderer_->vertex_buffer(), 0, 8 * sizeof(float));
-    for (GLuint a = 0; a < 3; ++a) {
-        glEnableVertexArrayAttrib(bin_vao_, a);
-        glVertexArrayAttribFormat(bin_vao_, a, a == 2 ? 2 : 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
-        glVertexArrayAttribBinding(bin_vao_, a, 0);
-    }
+    render::set_float_attribs(bin_vao_, {{3, 0}, {3, 3 * sizeof(float)}, {2, 6 * sizeof(float)}});
     glVertexArrayVertexBuffer(bin_vao_, 1, instance_data_, 0, 2 * sizeof(std::uint32_t));
     glVertexArrayBindingDivisor(bin_vao_, 1, 1);
     glEnableVertexArrayAttrib(bin_vao_, 3);

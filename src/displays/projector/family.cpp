@@ -135,6 +135,9 @@ void generate_compensation(const Family::Content& content, const Family::Params&
 
 }  // namespace
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_job(root); }
+std::string Family::label(const Params& p) { return method_name(p.method); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

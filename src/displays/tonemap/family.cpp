@@ -137,6 +137,8 @@ LoadedScene load_scene(const fs::path& path, std::optional<double> scale, const 
     return r;
 }
 
+std::string Family::label(const Params& p) { return p.op.label(); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

@@ -46,30 +46,17 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root);
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p) { return p.op.label(); }
-    static std::vector<Params> comparison(const Params& p);
-    static void validate(const Params& p);
-    // A floating-point HDR file in cd/m² (times "content"/"scale" or the
-    // file's own scale), or the built-in HDR scene.
-    static Content load(const ContentRequest& request, const Params& p);
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   load: a floating-point HDR file in cd/m² (times "content"/"scale" or the
+    //     file's own scale), or the built-in HDR scene.
+    //   simulate: the display model: each code's luminance plus the reflected ambient light.
+    //   evaluate: fast: PU21-PSNR and clipping; full: also PU21-SSIM and the visible
+    //     contrast distortion (the slow ones).
+    COMPDISP_FAMILY_VERBS;
+
     // One frame of a sequence (the production path, runner.h run_sequence):
     // the same rules as one file.
     static Content load_frame(const ContentRequest& frame, const Params& p) { return load(frame, p); }
-
-    static Signals generate(const Content& content, const Params& p);
-    // The display model: each code's luminance plus the reflected ambient light.
-    static Perceived simulate(const Signals& s, const Params& p);
-    // fast: PU21-PSNR and clipping; full: also PU21-SSIM and the visible
-    // contrast distortion (the slow ones).
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    static std::vector<DemoCase> demo_cases(bool quick);
 };
 
 // An HDR file as a scene in cd/m² (RGB): a float file, or an integer one read
