@@ -1,16 +1,20 @@
-// compdisp: the command-line front end. Exit codes: 0 success, 2 bad input —
-// a usage error or a UserError (file, field, allowed range), one line either
-// way — 3 internal error.
+// compdisp: the command-line front end. Exit codes: 0 success; 2 bad input — a
+// usage error, a UserError (file, field, allowed range) or a refusal of the file
+// system (permission denied), one line each; 3 internal error; 128 + N when
+// interrupted by signal N (core/interrupt.h).
 #include <cstdio>
+#include <filesystem>
 
 #include "apps/compdisp/commands.h"
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "core/parallel.h"
 #include "framework/registry.h"
 
 
 int main(int argc, char** argv) {
     using namespace compdisp;
+    catch_interrupts();  // before any thread starts: Ctrl-C removes the unfinished output
     register_builtin_families();
 
     CLI::App app{"compdisp: computational displays - generate drive signals, simulate what a viewer sees, evaluate it.",
@@ -42,6 +46,13 @@ int main(int argc, char** argv) {
         return 2;
     } catch (const UserError& e) {
         std::fprintf(stderr, "compdisp: error: %s\n", e.what());
+        return 2;
+    } catch (const std::filesystem::filesystem_error& e) {
+        // The file system refused (permission denied, a path that is not a
+        // folder, a full disk) somewhere that had no message of its own: the
+        // environment, not compdisp, so bad input with the path and the reason.
+        const std::string path = e.path1().empty() ? std::string("(file system)") : e.path1().string();
+        std::fprintf(stderr, "compdisp: error: %s: %s\n", path.c_str(), e.code().message().c_str());
         return 2;
     } catch (const InternalError& e) {
         std::fprintf(stderr, "compdisp: %s\n", e.what());

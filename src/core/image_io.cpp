@@ -359,14 +359,16 @@ void write_text_file(const fs::path& path, const std::string& text) {
 
 std::string read_text_file(const fs::path& path) {
     std::error_code ec;
-    if (!fs::exists(path, ec)) throw_file_error(path.string(), "no such file");
+    const bool exists = fs::exists(path, ec);
+    if (ec) throw_file_error(path.string(), "cannot read: " + ec.message());  // e.g. a folder on the way not searchable
+    if (!exists) throw_file_error(path.string(), "no such file");
     if (fs::is_directory(path, ec)) throw_file_error(path.string(), "is a directory, expected a file");
     // The size is checked before reading, and the read stops one byte past the
     // limit anyway: a device or a pipe (/dev/zero) reports no size.
     const std::uint64_t limit = input_limit(Limit::text_bytes);
     if (const auto size = fs::file_size(path, ec); !ec) require_within_limit(Limit::text_bytes, size, path.string(), "file size");
     std::ifstream f(path, std::ios::binary);
-    if (!f) throw_file_error(path.string(), "cannot open file for reading");
+    if (!f) throw_file_error(path.string(), std::string("cannot open file for reading: ") + std::strerror(errno));
     std::string text(std::size_t(std::min<std::uint64_t>(limit + 1, 1 << 16)), '\0');
     std::size_t used = 0;
     while (f && used <= limit) {

@@ -58,6 +58,7 @@ OutputDir::OutputDir(fs::path target, bool force, Mode mode, bool resume)
             remove_created_parents();
             throw_file_error(target_.string(), "cannot create output directory: " + ec.message());
         }
+        on_interrupt_ = std::make_unique<InterruptCleanup>([this] { abandon(); });
         return;
     }
     staging_ = parent / ("." + target_.filename().string() + ".partial-" + std::to_string(::getpid()));
@@ -69,6 +70,7 @@ OutputDir::OutputDir(fs::path target, bool force, Mode mode, bool resume)
         remove_created_parents();
         throw_file_error(target_.string(), "cannot create output directory: " + ec.message());
     }
+    on_interrupt_ = std::make_unique<InterruptCleanup>([this] { abandon(); });
 }
 
 void OutputDir::remove_created_parents() noexcept {
@@ -78,11 +80,38 @@ void OutputDir::remove_created_parents() noexcept {
 }
 
 OutputDir::~OutputDir() {
-    if (!committed_ && mode_ == Mode::in_place) {
-        // Complete frames stay (for --resume); a target this run created and
-        // left without any file goes again.
+    on_interrupt_.reset();  // waits for an interruption's cleanup in progress
+    abandon();
+}
+
+namespace {
+
+// An unfinished file of this process under `root`: a frame folder not yet
+// complete (".frame_NNNNN.partial", runner.h) or an atomic write's temporary
+// (".NAME.tmp-PID-N.ext", image_io.cpp).
+bool unfinished(const fs::path& p, const std::string& tmp_marker) {
+    const std::string name = p.filename().string();
+    return (name.starts_with(".frame_") && name.ends_with(".partial")) || name.find(tmp_marker) != std::string::npos;
+}
+
+}  // namespace
+
+void OutputDir::abandon() noexcept {
+    if (committed_) return;
+    std::error_code ec;
+    if (mode_ == Mode::in_place) {
+        // Complete frames stay (for --resume); what was being written goes.
+        const std::string marker = ".tmp-" + std::to_string(::getpid()) + "-";
+        std::vector<fs::path> doomed;
+        for (auto it = fs::recursive_directory_iterator(target_, ec); !ec && it != fs::recursive_directory_iterator();
+             it.increment(ec))
+            if (unfinished(it->path(), marker)) {
+                doomed.push_back(it->path());
+                if (it->is_directory()) it.disable_recursion_pending();
+            }
+        for (const auto& p : doomed) fs::remove_all(p, ec);
+        // A target this run created and left without any file goes again.
         if (created_target_) {
-            std::error_code ec;
             bool empty = true;
             for (const auto& e : fs::recursive_directory_iterator(target_, ec))
                 if (!e.is_directory()) { empty = false; break; }
@@ -91,11 +120,10 @@ OutputDir::~OutputDir() {
         }
         return;
     }
-    if (!committed_) {
-        std::error_code ec;
-        fs::remove_all(staging_, ec);
-        remove_created_parents();
-    }
+    // Writers on other threads may still add files while this runs (an
+    // interruption): a few passes.
+    for (int pass = 0; pass < 5 && fs::exists(staging_, ec); ++pass) fs::remove_all(staging_, ec);
+    remove_created_parents();
 }
 
 void OutputDir::commit() {
@@ -104,15 +132,19 @@ void OutputDir::commit() {
         committed_ = true;
         return;
     }
-    std::error_code ec;
-    if (fs::exists(target_, ec)) {
-        // Either empty, or non-empty with --force (checked at construction).
-        fs::remove_all(target_, ec);
-        if (ec) throw_file_error(target_.string(), "cannot replace output directory: " + ec.message());
-    }
-    fs::rename(staging_, target_, ec);
-    if (ec) throw_file_error(target_.string(), "cannot move output into place: " + ec.message());
-    committed_ = true;
+    // An interruption waits for the move: the output is then either the old
+    // one (staging removed) or the new one, never neither.
+    InterruptCleanup::uninterrupted([&] {
+        std::error_code ec;
+        if (fs::exists(target_, ec)) {
+            // Either empty, or non-empty with --force (checked at construction).
+            fs::remove_all(target_, ec);
+            if (ec) throw_file_error(target_.string(), "cannot replace output directory: " + ec.message());
+        }
+        fs::rename(staging_, target_, ec);
+        if (ec) throw_file_error(target_.string(), "cannot move output into place: " + ec.message());
+        committed_ = true;
+    });
 }
 
 }  // namespace compdisp

@@ -8,7 +8,10 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <vector>
+
+#include "core/interrupt.h"
 
 namespace compdisp {
 
@@ -21,7 +24,10 @@ public:
     // in_place: a non-empty `target` is kept with `resume`, emptied first with
     // `force`, refused otherwise.
     OutputDir(std::filesystem::path target, bool force, Mode mode, bool resume);
-    ~OutputDir();  // removes the staging folder unless committed
+    // Unless committed: removes the staging folder (in place: the unfinished
+    // frames and temporaries of this process). The same runs when the process
+    // is interrupted (core/interrupt.h).
+    ~OutputDir();
     OutputDir(const OutputDir&) = delete;
     OutputDir& operator=(const OutputDir&) = delete;
 
@@ -37,6 +43,7 @@ public:
 
 private:
     void remove_created_parents() noexcept;
+    void abandon() noexcept;
 
     std::filesystem::path target_, staging_;
     std::vector<std::filesystem::path> created_parents_;  // innermost first
@@ -44,6 +51,7 @@ private:
     Mode mode_ = Mode::staged;
     bool created_target_ = false;
     bool committed_ = false;
+    std::unique_ptr<InterruptCleanup> on_interrupt_;
 };
 
 }  // namespace compdisp

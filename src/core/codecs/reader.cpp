@@ -1,8 +1,10 @@
 #include "core/codecs/reader.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -64,15 +66,21 @@ std::filesystem::path temporary_file(const std::string& bytes, const std::filesy
 
 std::string read_file(const std::filesystem::path& path) {
     std::ifstream f(path, std::ios::binary);
-    if (!f) throw_file_error(path.string(), "cannot open file for reading");
+    if (!f) throw_file_error(path.string(), std::string("cannot open file for reading: ") + std::strerror(errno));
     return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
 }
 
+// The first bytes of a file; a file that cannot be opened or read (permission
+// denied, a directory) is a file error with the system's reason.
 std::string signature(const std::filesystem::path& path) {
-    std::ifstream f(path, std::ios::binary);
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw_file_error(path.string(), std::string("cannot read image: ") + std::strerror(errno));
     std::string head(8, '\0');
-    f.read(head.data(), std::streamsize(head.size()));
-    head.resize(std::size_t(f.gcount()));
+    const ssize_t n = ::read(fd, head.data(), head.size());
+    const int read_errno = errno;
+    ::close(fd);
+    if (n < 0) throw_file_error(path.string(), std::string("cannot read image: ") + std::strerror(read_errno));
+    head.resize(std::size_t(n));
     return head;
 }
 
