@@ -209,6 +209,11 @@ std::string encode_png(const std::uint16_t* samples, int width, int height, int 
     // faster than libpng's adaptive default and the file is smaller
     // (docs/performance.md, "Production path").
     png_set_filter(png, 0, PNG_FILTER_NONE);
+    // zlib level 2 (libpng's default is 6): on the same 1080p codes 2.9x
+    // faster (28 vs 81 ms) for a file 1.6x larger (0.52 vs 0.32 MB of 6.2 MB
+    // raw). Drive signals are written per frame and per sub-frame, where the
+    // write is the bottleneck; their size hardly matters (docs/performance.md).
+    png_set_compression_level(png, 2);
     const int container = wide ? 16 : 8;
     png_text text{};
     if (significant_bits < container) {
