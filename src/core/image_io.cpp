@@ -170,10 +170,23 @@ std::vector<ExrAttribute> exr_attributes(std::string_view b, std::uint64_t file_
             throw_user_error(path.string(), fmt::format("header attribute \"{}\"", b.substr(at, name_end - at)),
                              fmt::format("at most the {} bytes left in the file", left), fmt::format("{} bytes", size),
                              "damaged OpenEXR header");
-        if (value + std::size_t(size) > b.size()) break;
-        out.push_back({std::string(b.substr(at, name_end - at)), std::string(b.substr(name_end + 1, type_end - name_end - 1)),
-                       b.substr(value, std::size_t(size))});
-        at = value + std::size_t(size);
+        std::size_t value_end = value + std::size_t(size);
+        const std::string type(b.substr(name_end + 1, type_end - name_end - 1));
+        if (type == "chlist") {
+            // OpenEXR reads a channel list by its content (names, each with 16
+            // bytes, up to an empty name) and ignores the size: follow it there.
+            std::size_t c = value;
+            while (c < b.size() && b[c] != '\0') {
+                const std::size_t end = b.find('\0', c);
+                if (end == b.npos) return out;
+                c = end + 17;
+            }
+            if (c >= b.size()) return out;
+            value_end = c + 1;
+        }
+        if (value_end > b.size()) break;
+        out.push_back({std::string(b.substr(at, name_end - at)), type, b.substr(value, value_end - value)});
+        at = value_end;
     }
     return out;
 }

@@ -96,6 +96,32 @@ TEST(InputLimits, ExrAttributeLongerThanTheFileIsRefusedBeforeOpenExrReadsIt) {
     EXPECT_NE(std::string(e.what()).find("found: 2147483647 bytes"), std::string::npos) << e.what();
 }
 
+// Found by fuzz_image (a timeout: 8 s under ASan for 211 bytes): the channel
+// list's declared size is shorter than its content. OpenEXR reads a chlist by
+// its content, so it went on at a different byte than the size says and read
+// an "attribute" claiming 996 MB, which it allocated before reading. The
+// header check follows OpenEXR's reading and refuses that size.
+TEST(InputLimits, ExrChannelListIsFollowedAsOpenExrReadsIt) {
+    const auto dir = fresh_temp_dir();
+    const std::string hex =
+        "762f310102000000457869663a496d61676548692e392c302e382c302e37203478332033202d642068616c66202d6f20"
+        "2f746d702f746d702e5339324b4a6b4e7974412f612e6578726361704461746500737472696e67001300000032303236"
+        "3a31323a32322030373a30383a32386368616e6e656c730063686c697374003700000042000180000000000000010000"
+        "00010000004700010000000000000000000000000000000027000000785e3bdbd0d024d9000152501ac6f601625f206e"
+        "04e23a20ae01e22e24362071180600e15c22bc";
+    std::string b;
+    for (std::size_t i = 0; i + 1 < hex.size(); i += 2) b.push_back(char(std::stoi(hex.substr(i, 2), nullptr, 16)));
+    ASSERT_EQ(b.size(), 211u);
+    write_bytes(dir / "chlist.exr", b);
+    const UserError e = expect_user_error([&] { (void)read_image(dir / "chlist.exr"); });
+    EXPECT_NE(std::string(e.what()).find("chlist.exr: header attribute \"'\": damaged OpenEXR header"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("found: 996046848 bytes"), std::string::npos) << e.what();
+    // A well-formed file's channel list still reads (and is counted).
+    write_exr(dir / "small.exr", smooth_scene_image(8, 8), ExrPixelType::half);
+    EXPECT_EQ(probe_image(dir / "small.exr").channels, 3);
+}
+
 TEST(InputLimits, PngAndTiffHeadersClaimingAHugeSizeAreRefused) {
     const auto dir = fresh_temp_dir();
     write_bytes(dir / "huge.png", png_claiming(dir, 100000, 100000));
