@@ -33,7 +33,7 @@ set_source_files_properties(bitdepth/error_diffusion_reference_test.cpp PROPERTI
 # CLI tests run the real binary: bad input, messages, exit codes, no partial output.
 compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp cli/tonemap_cli_test.cpp
   cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp cli/track_cli_test.cpp cli/curved_cli_test.cpp
-  cli/grammar_test.cpp cli/filmic_cli_test.cpp cli/projector_cli_test.cpp
+  cli/grammar_test.cpp cli/filmic_cli_test.cpp cli/projector_cli_test.cpp cli/wall_cli_test.cpp
   LIBS compdisp::core)
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests compdisp)
@@ -85,3 +85,9 @@ compdisp_test(projector_tests SOURCES projector/model_test.cpp projector/calibra
   LIBS compdisp::projector)
 target_include_directories(projector_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(projector_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+compdisp_test(wall_tests SOURCES wall/wall_test.cpp wall/family_test.cpp LIBS compdisp::wall)
+target_include_directories(wall_tests PRIVATE ${PROJECT_SOURCE_DIR})
+# The wall under mpirun (5 ranks on loopback, then a killed rank); skipped (77) without mpirun.
+add_test(NAME wall_mpirun COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/wall/mpirun_test.sh $<TARGET_FILE:compdisp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(wall_mpirun PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 400 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

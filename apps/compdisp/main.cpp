@@ -6,11 +6,14 @@
 #include "apps/compdisp/commands.h"
 #include "core/error.h"
 #include "core/parallel.h"
+#include "displays/wall/mpi_transport.h"
 #include "framework/registry.h"
 
 
 int main(int argc, char** argv) {
     using namespace compdisp;
+    // Under mpirun, ranks >= 1 of `compdisp wall` are the wall's tiles: they serve rank 0 and never run the CLI.
+    if (wall::is_mpi_client_process(argc, argv)) return wall::mpi_client_main();
     register_builtin_families();
 
     CLI::App app{"compdisp: computational displays - generate drive signals, simulate what a viewer sees, evaluate it.",

@@ -343,6 +343,12 @@ void execute(const FamilyEntry& family, const RunRequest& request, ProgressRepor
     family.run(ctx);
     display.require_all_keys_known();
     finish_output(report, out, progress, quiet);
+    // A family that stopped on a fault after completing part of its work (wall: a client that died) puts
+    // "fault" {field, problem} in its section: what was completed is committed above, then the run fails.
+    for (const auto& section : report.sections())
+        if (section.data().contains("fault"))
+            throw_user_error(request.output.string(), section.data()["fault"].value("field", family.info.type), "a run without faults",
+                             "", section.data()["fault"].value("problem", "a fault"));
 }
 
 std::vector<std::string> demo_sections() {

@@ -1,0 +1,43 @@
+#!/bin/sh
+# The wall under mpirun on loopback: a 2x2 wall on 5 ranks (rank 0 the
+# server), then the same with rank 2 killed at frame 1 (SIGKILL from itself,
+# COMPDISP_WALL_TEST_KILL): the server reports it within the timeout, keeps
+# the frame before it, exits 2 - no hang. Skips (77) where mpirun is absent.
+set -u
+BIN=$1
+SRC=$2
+if ! command -v mpirun >/dev/null 2>&1; then
+  echo "mpirun not found (apt-get install openmpi-bin libopenmpi-dev): skipped"
+  exit 77
+fi
+DIR=$(mktemp -d)
+trap 'rm -rf "$DIR"' EXIT
+python3 - "$SRC/examples/wall/monitors_2x2.json" "$DIR/m.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+j["grid"]["tile_width"], j["grid"]["tile_height"] = 96, 60
+j["camera_path"]["frames"] = 3
+j["network"] = {"timeout_s": 3}
+json.dump(j, open(sys.argv[2], "w"))
+PY
+MPI="mpirun --allow-run-as-root --oversubscribe --mca orte_enable_recovery 1 -np 5"
+# LeakSanitizer's exit-time check stops threads with ptrace; OpenMPI's progress threads and llvmpipe's make
+# it crash (see tests/cli/cli_util.h, run_cli_gl): leaks stay checked in-process by wall_tests.
+export ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0"
+timeout 240 $MPI "$BIN" -q wall -d "$DIR/m.json" -o "$DIR/ok" > "$DIR/ok.log" 2>&1
+rc=$?
+if [ $rc -ne 0 ]; then echo "mpirun run failed ($rc):"; cat "$DIR/ok.log"; exit 1; fi
+grep -q '"transport": "mpi"' "$DIR/ok/signals/session.json" || { echo "not run over MPI"; cat "$DIR/ok/signals/session.json"; exit 1; }
+test -f "$DIR/ok/signals/frame_002/tile_c1_r1.png" || { echo "missing tile image"; exit 1; }
+test -f "$DIR/ok/perceived/wall_frame_002.png" || { echo "missing stitched wall"; exit 1; }
+echo "2x2 wall on 5 ranks: ok"
+
+start=$(date +%s)
+timeout 120 $MPI -x COMPDISP_WALL_TEST_KILL=2:1 "$BIN" -q wall -d "$DIR/m.json" -o "$DIR/killed" > "$DIR/killed.log" 2>&1
+rc=$?
+took=$(( $(date +%s) - start ))
+cat "$DIR/killed.log"
+if [ $rc -eq 0 ] || [ $rc -eq 124 ]; then echo "a killed rank: exit $rc (0: not detected, 124: hung)"; exit 1; fi
+grep -q "rank 2 (tile at column 1, row 0)" "$DIR/killed.log" || { echo "no message naming the rank and tile"; exit 1; }
+test -f "$DIR/killed/signals/frame_000/tile_c0_r0.png" || { echo "the frame before the fault was not kept"; exit 1; }
+echo "killed rank detected in ${took} s (exit $rc), frame 0 kept: ok"
