@@ -22,3 +22,7 @@ target_link_libraries(bench_curved PRIVATE compdisp::curved benchmark::benchmark
 # The production benchmark's kernel rate (bench/bench_production.sh).
 add_executable(bench_generate bench_generate.cpp)
 target_link_libraries(bench_generate PRIVATE compdisp::tonemap_family compdisp::hdr compdisp::bitdepth compdisp::warnings)
+
+add_executable(bench_wall bench_wall.cpp)
+target_link_libraries(bench_wall PRIVATE compdisp::wall benchmark::benchmark compdisp::warnings)
+target_include_directories(bench_wall PRIVATE ${PROJECT_SOURCE_DIR}/src)

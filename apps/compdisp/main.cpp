@@ -13,7 +13,7 @@
 int main(int argc, char** argv) {
     using namespace compdisp;
     // Under mpirun, ranks >= 1 of `compdisp wall` are the wall's tiles: they serve rank 0 and never run the CLI.
-    if (wall::is_mpi_client_process(argc, argv)) return wall::mpi_client_main();
+    if (const int rc = wall::mpi_entry(argc, argv); rc >= 0) return rc;
     register_builtin_families();
 
     CLI::App app{"compdisp: computational displays - generate drive signals, simulate what a viewer sees, evaluate it.",

@@ -9,11 +9,13 @@ target_link_libraries(compdisp_wall
 # OpenMPI as a module loaded only under mpirun (mpi_transport.cpp): the compdisp
 # binary does not load libmpi for every other command.
 find_package(Threads REQUIRED)
-find_package(MPI COMPONENTS C)
-if(MPI_C_FOUND)
+# The C API through the C++ compiler (the project enables CXX only), without OpenMPI's C++ bindings.
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI COMPONENTS CXX)
+if(MPI_CXX_FOUND)
   add_library(compdisp_wall_mpi MODULE mpi_plugin.cpp)
   target_include_directories(compdisp_wall_mpi PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(compdisp_wall_mpi PRIVATE MPI::MPI_C compdisp::options compdisp::warnings)
+  target_link_libraries(compdisp_wall_mpi PRIVATE MPI::MPI_CXX compdisp::options compdisp::warnings)
   set_target_properties(compdisp_wall_mpi PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
   install(TARGETS compdisp_wall_mpi LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/compdisp)
   add_dependencies(compdisp_wall compdisp_wall_mpi)

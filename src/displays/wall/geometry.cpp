@@ -37,7 +37,8 @@ PathKey builtin_key(const std::string& name, int f, int frames, const Vec3& lo, 
         k.position = c + (p0 - c) * (0.5 * std::pow(1.25, f));
     } else if (name == "fly_through") {
         const double s = frames > 1 ? double(f) / (frames - 1) : 0.0;
-        k.position = Vec3(c.x(), lo.y() + 0.1 * (hi.y() - lo.y()) + 0.02 * r, c.z() + r * (0.7 - 1.4 * s));
+        // Low over the scene along −z, ending with half of it still ahead.
+        k.position = Vec3(c.x(), lo.y() + 0.1 * (hi.y() - lo.y()) + 0.02 * r, c.z() + r * (0.6 - 0.8 * s));
         k.target = k.position + Vec3(0, -0.02 * r, -r);
     }
     return k;

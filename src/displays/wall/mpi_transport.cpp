@@ -146,8 +146,9 @@ void abort_mpi_at_exit() {
     if (instance()) instance()->abort_at_exit = true;
 }
 
-bool is_mpi_client_process(int argc, char** argv) {
-    if (mpirun_rank() < 1) return false;
+namespace {
+
+bool is_wall_command(int argc, char** argv) {
     for (int i = 1; i < argc; ++i) {
         if (argv[i][0] == '-') {
             // Global options with a value come before the command.
@@ -158,6 +159,25 @@ bool is_mpi_client_process(int argc, char** argv) {
     }
     return false;
 }
+
+int mpi_client_main();
+
+}  // namespace
+
+int mpi_entry(int argc, char** argv) {
+    const int rank = mpirun_rank();
+    if (rank < 0 || !is_wall_command(argc, argv)) return -1;
+    if (rank >= 1) return mpi_client_main();
+    try {
+        (void)mpi_transport();
+    } catch (const UserError& e) {
+        std::fprintf(stderr, "compdisp: error: %s\n", e.what());
+        return 2;
+    }
+    return -1;
+}
+
+namespace {
 
 int mpi_client_main() {
     try {
@@ -193,5 +213,7 @@ int mpi_client_main() {
         return 3;
     }
 }
+
+}  // namespace
 
 }  // namespace compdisp::wall

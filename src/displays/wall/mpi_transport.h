@@ -17,12 +17,14 @@ int mpirun_rank();
 // Throws UserError when the plugin or MPI cannot be loaded.
 Transport& mpi_transport();
 
-// Under mpirun, a rank ≥ 1 of `compdisp wall` / `compdisp run` is a tile: it
-// serves the server's sessions (no output directory, no report) and exits.
-bool is_mpi_client_process(int argc, char** argv);
+// The process's part under mpirun, called first thing by main: -1 to go on
+// with the command line (not under mpirun, another command, or rank 0 — whose
+// transport is then started, so that its exit always releases the clients),
+// else the exit code of a tile rank (≥ 1), which serves the server's sessions
+// (no output directory, no report) until rank 0 says finish.
+int mpi_entry(int argc, char** argv);
 // After a fault (a dead or silent client) rank 0 ends with MPI_Abort instead of
 // MPI_Finalize, which would wait for the lost rank; mpirun then stops the rest.
 void abort_mpi_at_exit();
-int mpi_client_main();
 
 }  // namespace compdisp::wall

@@ -117,6 +117,11 @@ std::vector<Tile> layout_tiles(const WallJob& job) {
         for (std::size_t j = 0; j < tiles.size(); ++j) {
             if (i == j) continue;
             const Screen& a = tiles[i].screen;
+            const Screen& o = tiles[j].screen;
+            // Far apart: no overlap (keeps the check cheap on large walls).
+            if ((0.5 * (a.pb + a.pc) - 0.5 * (o.pb + o.pc)).norm() >
+                0.5 * ((a.pb - a.pc).norm() + (o.pb - o.pc).norm()))
+                continue;
             const double margin = 1e-6 * std::max(a.width(), a.height());
             for (int sy = 0; sy <= 8; ++sy)
                 for (int sx = 0; sx <= 8; ++sx) {
@@ -148,8 +153,8 @@ WallJob parse_job(const ConfigNode& root) {
 
     const ConfigNode grid = root.child("grid");
     Grid& g = job.grid;
-    g.columns = grid.integer("columns", g.columns, 1, 64);
-    g.rows = grid.integer("rows", g.rows, 1, 64);
+    g.columns = grid.integer("columns", g.columns, 1, 32);
+    g.rows = grid.integer("rows", g.rows, 1, 32);
     g.tile_width = grid.integer("tile_width", g.tile_width, 1, 8192);
     g.tile_height = grid.integer("tile_height", g.tile_height, 1, 8192);
     g.width_m = grid.number("width_m", g.width_m, Range{0.0, 100.0, true});
