@@ -1,8 +1,9 @@
 #!/bin/sh
 # The wall under mpirun on loopback: a 2x2 wall on 5 ranks (rank 0 the
 # server), then the same with rank 2 killed at frame 1 (SIGKILL from itself,
-# COMPDISP_WALL_TEST_KILL): the server reports it within the timeout, keeps
-# the frame before it, exits 2 - no hang. Skips (77) where mpirun is absent.
+# COMPDISP_WALL_TEST_KILL): the server reports it within the timeout and keeps
+# the frame before it; without recovery mpirun ends the job itself - no hang
+# either way. Skips (77) where mpirun is absent.
 set -u
 BIN=$1
 SRC=$2
@@ -14,12 +15,13 @@ DIR=$(mktemp -d)
 trap 'rm -rf "$DIR"' EXIT
 python3 - "$SRC/examples/wall/monitors_2x2.json" "$DIR/m.json" <<'PY'
 import json, sys
-j = json.load(open(sys.argv[1]))
+j = json.loads("".join(l for l in open(sys.argv[1]) if not l.lstrip().startswith("//")))
 j["grid"]["tile_width"], j["grid"]["tile_height"] = 96, 60
 j["camera_path"]["frames"] = 3
 j["network"] = {"timeout_s": 3}
 json.dump(j, open(sys.argv[2], "w"))
 PY
+test -s "$DIR/m.json" || { echo "cannot write the description"; exit 1; }
 MPI="mpirun --allow-run-as-root --oversubscribe --mca orte_enable_recovery 1 -np 5"
 # LeakSanitizer's exit-time check stops threads with ptrace; OpenMPI's progress threads and llvmpipe's make
 # it crash (see tests/cli/cli_util.h, run_cli_gl): leaks stay checked in-process by wall_tests.
@@ -32,12 +34,25 @@ test -f "$DIR/ok/signals/frame_002/tile_c1_r1.png" || { echo "missing tile image
 test -f "$DIR/ok/perceived/wall_frame_002.png" || { echo "missing stitched wall"; exit 1; }
 echo "2x2 wall on 5 ranks: ok"
 
+# With recovery enabled mpirun lets the job go on when a rank dies, so the server detects it; mpirun
+# then drops the ranks' exit codes (it returns 0), so the fault is checked by its message and output.
 start=$(date +%s)
 timeout 120 $MPI -x COMPDISP_WALL_TEST_KILL=2:1 "$BIN" -q wall -d "$DIR/m.json" -o "$DIR/killed" > "$DIR/killed.log" 2>&1
 rc=$?
 took=$(( $(date +%s) - start ))
 cat "$DIR/killed.log"
-if [ $rc -eq 0 ] || [ $rc -eq 124 ]; then echo "a killed rank: exit $rc (0: not detected, 124: hung)"; exit 1; fi
-grep -q "rank 2 (tile at column 1, row 0)" "$DIR/killed.log" || { echo "no message naming the rank and tile"; exit 1; }
+if [ $rc -eq 124 ]; then echo "a killed rank: the run hung"; exit 1; fi
+grep -q "compdisp: error: .*rank 2 (tile at column 1, row 0) did not report ready for frame 1 within 3 s" "$DIR/killed.log" ||
+  { echo "no message naming the rank, tile and frame"; exit 1; }
 test -f "$DIR/killed/signals/frame_000/tile_c0_r0.png" || { echo "the frame before the fault was not kept"; exit 1; }
-echo "killed rank detected in ${took} s (exit $rc), frame 0 kept: ok"
+test ! -e "$DIR/killed/signals/frame_001" || { echo "the frame of the fault was written"; exit 1; }
+grep -q '"fault"' "$DIR/killed/report.json" || { echo "no fault in report.json"; exit 1; }
+echo "killed rank detected by the server in ${took} s, frame 0 kept: ok"
+
+# Without recovery mpirun itself ends the job at once with its own message: non-zero, no hang.
+timeout 120 mpirun --allow-run-as-root --oversubscribe -np 5 -x COMPDISP_WALL_TEST_KILL=2:1 "$BIN" -q wall \
+  -d "$DIR/m.json" -o "$DIR/killed2" > "$DIR/killed2.log" 2>&1
+rc=$?
+if [ $rc -eq 0 ] || [ $rc -eq 124 ]; then cat "$DIR/killed2.log"; echo "without recovery: exit $rc"; exit 1; fi
+grep -q "rank 2" "$DIR/killed2.log" || { cat "$DIR/killed2.log"; echo "mpirun did not name the rank"; exit 1; }
+echo "without recovery: mpirun stopped the job (exit $rc): ok"

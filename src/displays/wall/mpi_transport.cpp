@@ -66,7 +66,19 @@ public:
     }
     bool abort_at_exit = false;
     ~MpiTransport() override {
-        if (abort_at_exit) api_.abort(2);
+        if (abort_at_exit) {
+            // MPI_Finalize would wait for the lost rank, and mpirun with recovery enabled does not end
+            // an MPI_Abort'ed job: tell the live clients to leave at once (finish, 1), then leave too.
+            for (int r = 1; r < size_; ++r) {
+                try {
+                    send(r, encode_message(MsgType::finish, 0, Bytes{1}), 1);
+                } catch (const std::exception&) {
+                }
+            }
+            std::fflush(stdout);
+            std::fflush(stderr);
+            std::_Exit(2);
+        }
         if (rank_ == 0)
             for (int r = 1; r < size_; ++r) {
                 try {

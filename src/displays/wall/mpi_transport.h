@@ -23,8 +23,9 @@ Transport& mpi_transport();
 // else the exit code of a tile rank (≥ 1), which serves the server's sessions
 // (no output directory, no report) until rank 0 says finish.
 int mpi_entry(int argc, char** argv);
-// After a fault (a dead or silent client) rank 0 ends with MPI_Abort instead of
-// MPI_Finalize, which would wait for the lost rank; mpirun then stops the rest.
+// After a fault (a dead or silent client) rank 0 does not call MPI_Finalize,
+// which would wait for the lost rank: at exit it tells the live clients to
+// leave at once and leaves itself (exit code 2).
 void abort_mpi_at_exit();
 
 }  // namespace compdisp::wall

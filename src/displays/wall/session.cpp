@@ -1,6 +1,7 @@
 #include "displays/wall/session.h"
 
 #include <csignal>
+#include <cstdlib>
 #include <algorithm>
 #include <chrono>
 #include <exception>
@@ -354,7 +355,10 @@ struct Client {
             return std::nullopt;
         }
         try {
-            return decode_message(e->bytes);
+            Message m = decode_message(e->bytes);
+            // The server gave up after a fault (MPI): leave without MPI_Finalize, which would wait for the lost rank.
+            if (m.type == MsgType::finish && m.payload.size() == 1 && m.payload[0] == 1) std::_Exit(0);
+            return m;
         } catch (const ProtocolError& err) {
             fail(frame, std::string("refused a message from the server: ") + err.what() + "; nothing of it was rendered");
             return std::nullopt;
