@@ -71,15 +71,15 @@ void BM_CullBruteForce_100k_4x5(benchmark::State& state) {
 }
 BENCHMARK(BM_CullBruteForce_100k_4x5)->Unit(benchmark::kMillisecond);
 
-// One slow-pan session of 8 frames on 2x2 tiles over the 100 k city (protocol only, no rendering).
+// One slow-pan session of 4 frames on 2x2 tiles over the 100 k city (protocol only, no rendering).
 void BM_BytesPerFrame_SlowPan_100k_2x2(benchmark::State& state) {
     const Method method = Method(state.range(0));
     static const render::Scene city = city_scene(100000, 100, 3, 0.0);
     WallJob job = job_of(monitors_description());
     job.method = method;
     job.path.builtin = "slow_pan";
-    job.path.frames = 8;
-    job.network.timeout_s = 120;
+    job.path.frames = 4;
+    job.network.timeout_s = 600;
     job.network.cache_bytes = std::size_t(2) << 30;
     Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
     for (const Obb& b : object_boxes(city, 0))

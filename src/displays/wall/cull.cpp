@@ -160,49 +160,81 @@ int build_node(ObjectBvh& bvh, std::uint32_t first, std::uint32_t count, int lea
     return id;
 }
 
+// The one decision for a pair (box, tile): the planes first (outside one:
+// disjoint; inside all: contained), then the box's centre (inside: they meet),
+// and the exact separating-axis test only where that leaves it open.
+bool box_meets_frustum(const Obb& box, const Frustum& f, CullStats& stats, unsigned mask = 0x3f) {
+    int worst = 1;
+    for (int i = 0; i < 6; ++i)
+        if (mask & (1u << i)) worst = std::min(worst, classify(box, f.planes[std::size_t(i)]));
+    if (worst != 0) return worst > 0;
+    bool centre_inside = true;
+    for (const Plane& p : f.planes) centre_inside = centre_inside && p.distance(box.center) >= 0;
+    if (centre_inside) return true;
+    ++stats.exact_tests;
+    return intersects(box, f);
+}
+
+// Per tile a bit per object: the traversal sets bits in BVH order, the
+// sorted id lists come out by one scan (cheaper than sorting them).
+struct BitSets {
+    std::size_t words = 0;
+    std::vector<std::uint64_t> bits;
+    BitSets(std::size_t tiles, std::size_t objects) : words((objects + 63) / 64), bits(tiles * words, 0) {}
+    void set(int tile, std::uint32_t id) { bits[std::size_t(tile) * words + id / 64] |= std::uint64_t(1) << (id % 64); }
+    std::vector<std::uint32_t> ids(std::size_t tile) const {
+        std::vector<std::uint32_t> v;
+        for (std::size_t w = 0; w < words; ++w)
+            for (std::uint64_t b = bits[tile * words + w]; b != 0; b &= b - 1)
+                v.push_back(std::uint32_t(w * 64 + std::size_t(__builtin_ctzll(b))));
+        return v;
+    }
+};
+
 struct Traversal {
     const ObjectBvh& bvh;
     const FrustumTree& tree;
-    VisibleSets& out;
+    BitSets& out;
     CullStats& stats;
 
     void add_all(int o, int tile) {
         const BvhNode& n = bvh.nodes[std::size_t(o)];
-        for (std::uint32_t i = n.first; i < n.first + n.count; ++i) out[std::size_t(tile)].push_back(bvh.order[i]);
+        for (std::uint32_t i = n.first; i < n.first + n.count; ++i) out.set(tile, bvh.order[i]);
     }
 
-    void visit(int o, int f) {
+    // `mask`: the planes of fn.bound that the object node's ancestors were not
+    // already inside (a child box lies inside its parent's, so those planes
+    // cannot reject it: the classic plane-masking shortcut).
+    void visit(int o, int f, unsigned mask = ~0u) {
         const BvhNode& on = bvh.nodes[std::size_t(o)];
         const FrustumNode& fn = tree.nodes[std::size_t(f)];
         ++stats.pair_tests;
-        bool inside = true;
-        for (const Plane& p : fn.bound) {
-            const int k = classify(on.box, p);
+        for (std::size_t i = 0; i < fn.bound.size(); ++i) {
+            if (!(mask & (1u << i))) continue;
+            const int k = classify(on.box, fn.bound[i]);
             if (k < 0) return;  // outside the group's bound: outside every frustum in it
-            inside = inside && k > 0;
+            if (k > 0) mask &= ~(1u << i);
         }
         if (fn.leaf()) {
             const int tile = fn.tiles[0];
-            if (inside) return add_all(o, tile);  // inside the tile's frustum: every object in it meets it
+            if ((mask & 0x3f) == 0) return add_all(o, tile);  // inside the tile's frustum: every object in it meets it
             if (on.leaf()) {
                 const Frustum& fr = tree.frusta[std::size_t(tile)];
-                for (std::uint32_t i = on.first; i < on.first + on.count; ++i) {
-                    ++stats.exact_tests;
-                    if (intersects(bvh.boxes[bvh.order[i]], fr)) out[std::size_t(tile)].push_back(bvh.order[i]);
-                }
+                for (std::uint32_t i = on.first; i < on.first + on.count; ++i)
+                    if (box_meets_frustum(bvh.boxes[bvh.order[i]], fr, stats, mask)) out.set(tile, bvh.order[i]);
                 return;
             }
-            visit(on.left, f), visit(on.right, f);
+            visit(on.left, f, mask), visit(on.right, f, mask);
             return;
         }
         // Descend the larger: the object node when it subtends more than the tile group.
         const double dist = std::max(1e-12, (on.box.center - tree.frusta[std::size_t(fn.tiles[0])].eye).norm());
         const double angle = on.box.radius() >= dist ? 3.2 : std::asin(on.box.radius() / dist);
         if (!on.leaf() && angle > fn.angle) {
-            visit(on.left, f), visit(on.right, f);
+            visit(on.left, f, mask), visit(on.right, f, mask);
         } else {
             for (int c : fn.children)
-                if (c >= 0) visit(o, c);
+                if (c >= 0) visit(o, c);  // another bound: every plane again
         }
     }
 };
@@ -242,10 +274,11 @@ std::vector<Obb> object_boxes(const render::Scene& scene, double t) {
 }
 
 VisibleSets cull_hierarchical(const ObjectBvh& bvh, const FrustumTree& tree, CullStats* stats) {
-    VisibleSets out(tree.frusta.size());
+    BitSets bits(tree.frusta.size(), bvh.boxes.size());
     CullStats local;
-    if (!bvh.nodes.empty() && !tree.nodes.empty()) Traversal{bvh, tree, out, local}.visit(0, 0);
-    for (auto& v : out) std::sort(v.begin(), v.end());
+    if (!bvh.nodes.empty() && !tree.nodes.empty()) Traversal{bvh, tree, bits, local}.visit(0, 0);
+    VisibleSets out(tree.frusta.size());
+    for (std::size_t t = 0; t < out.size(); ++t) out[t] = bits.ids(t);
     if (stats) *stats = local;
     return out;
 }
@@ -256,14 +289,7 @@ VisibleSets cull_brute_force(const std::vector<Obb>& boxes, const std::vector<Fr
     for (std::size_t t = 0; t < frusta.size(); ++t)
         for (std::size_t i = 0; i < boxes.size(); ++i) {
             ++local.pair_tests;
-            int worst = 1;
-            for (const Plane& p : frusta[t].planes) worst = std::min(worst, classify(boxes[i], p));
-            if (worst < 0) continue;
-            if (worst == 0) {
-                ++local.exact_tests;
-                if (!intersects(boxes[i], frusta[t])) continue;
-            }
-            out[t].push_back(std::uint32_t(i));
+            if (box_meets_frustum(boxes[i], frusta[t], local)) out[t].push_back(std::uint32_t(i));
         }
     if (stats) *stats = local;
     return out;
