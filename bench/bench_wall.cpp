@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 
 #include "core/config.h"
 #include "displays/common/view_signals.h"
@@ -125,6 +126,8 @@ void BM_SwapSkew_2x2_InProcess(benchmark::State& state) {
 BENCHMARK(BM_SwapSkew_2x2_InProcess)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 // Frame time against tile count at a fixed total of 640 x 480 px (1x1, 2x2, 3x3, 5x4), rendered (llvmpipe).
+// In one process every tile renders on the one GL context in turn, so a client's render time includes
+// its wait for the others' draws; under mpirun each rank has its own.
 void BM_FrameTime_Tiles(benchmark::State& state) {
     const int cols = int(state.range(0)), rows = int(state.range(1));
     static const render::Scene city = city_scene(5000, 48, 3, 0.0);
@@ -143,7 +146,12 @@ void BM_FrameTime_Tiles(benchmark::State& state) {
     GlTileRenderer renderer(*gl);
     const TileRenderFn render = [&](const render::Scene& s, const Mat4& vp, int w, int h) { return renderer.render(s, vp, w, h); };
     SessionResult r;
-    for (auto _ : state) r = run_in_process(job, city, frames, render);
+    double wall_ms = 0;
+    for (auto _ : state) {
+        const auto t0 = std::chrono::steady_clock::now();
+        r = run_in_process(job, city, frames, render);
+        wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
     double cull = 0, render_ms = 0, wait = 0;
     for (const auto& f : r.frames) {
         cull += f.server.cull_ms / double(r.frames.size());
@@ -152,14 +160,47 @@ void BM_FrameTime_Tiles(benchmark::State& state) {
         for (const auto& c : f.clients) slowest = std::max(slowest, c.render_ms);
         render_ms += slowest / double(r.frames.size());
     }
-    state.counters["frame_ms"] = benchmark::Counter(double(r.frames.size()) * double(state.iterations()),
-                                                    benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    state.counters["frame_ms"] = wall_ms / (double(r.frames.size()) * double(state.iterations()));
     state.counters["cull_ms"] = cull;
     state.counters["slowest_render_ms"] = render_ms;
     state.counters["server_wait_ready_ms"] = wait;
     state.counters["tiles"] = double(cols * rows);
 }
 BENCHMARK(BM_FrameTime_Tiles)->Args({1, 1})->Args({2, 2})->Args({3, 3})->Args({5, 4})->Iterations(2)->Unit(benchmark::kMillisecond);
+
+// Frame time against scene size: 2x2 tiles of 320 x 200, the slow pan, 1 k / 10 k / 100 k buildings of 12 triangles.
+void BM_FrameTime_Objects(benchmark::State& state) {
+    const render::Scene city = city_scene(int(state.range(0)), 12, 3, 0.0);
+    WallJob job = job_of(monitors_description());
+    job.path.frames = 3;
+    job.network.timeout_s = 600;
+    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+    for (const Obb& b : object_boxes(city, 0))
+        for (const Vec3& q : b.corners()) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+    const auto frames = camera_frames(job, lo, hi);
+    static auto gl = view::new_gl_context();
+    GlTileRenderer renderer(*gl);
+    const TileRenderFn render = [&](const render::Scene& s, const Mat4& vp, int w, int h) { return renderer.render(s, vp, w, h); };
+    SessionResult r;
+    double wall_ms = 0;
+    for (auto _ : state) {
+        const auto t0 = std::chrono::steady_clock::now();
+        r = run_in_process(job, city, frames, render);
+        wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+    double cull = 0, serialize = 0, send = 0;
+    for (const auto& f : r.frames) {
+        cull += f.server.cull_ms / double(r.frames.size());
+        serialize += f.server.serialize_ms / double(r.frames.size());
+        send += f.server.send_ms / double(r.frames.size());
+    }
+    state.counters["frame_ms"] = wall_ms / (double(r.frames.size()) * double(state.iterations()));
+    state.counters["cull_ms"] = cull;
+    state.counters["serialize_ms"] = serialize;
+    state.counters["send_ms"] = send;
+    state.counters["visible_pairs_per_frame"] = double(r.visible_pairs) / double(r.frames.size());
+}
+BENCHMARK(BM_FrameTime_Objects)->Arg(1000)->Arg(10000)->Arg(100000)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -87,9 +87,8 @@ struct Server {
                 for (std::uint32_t k : a[t]) sets[t].push_back(animated_ids[k]);
                 std::sort(sets[t].begin(), sets[t].end());
             }
-        } else {
-            for (auto& s : sets) std::sort(s.begin(), s.end());
         }
+        // (Without animated objects the sets are sorted already: static_ids is increasing.)
         return sets;
     }
 
