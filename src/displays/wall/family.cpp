@@ -359,6 +359,37 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     }
     section.paragraph("Per-stage times (ms per frame, mean; client columns: the slowest client of each frame).");
     section.table(std::move(stages));
+    // Plots from each run's per-frame numbers (details "frames").
+    Plot bytes{"Bytes sent per frame", "frame", "bytes (all clients)", {}, false, true};
+    for (const auto& r : summary.runs) {
+        PlotSeries line{r.method, {}, {}};
+        for (const auto& f : r.details["frames"]) {
+            line.x.push_back(f["frame"].get<double>());
+            line.y.push_back(f["bytes"].get<double>());
+        }
+        bytes.series.push_back(std::move(line));
+    }
+    section.plot(std::move(bytes));
+    Plot stage_plot{"Where the time goes (" + own.method + ")", "frame", "ms", {}, false, false};
+    for (const char* key : {"cull_ms", "serialize_ms", "send_ms", "wait_ready_ms"}) {
+        PlotSeries line{std::string("server ") + key, {}, {}};
+        for (const auto& f : own.details["frames"]) {
+            line.x.push_back(f["frame"].get<double>());
+            line.y.push_back(f[key].get<double>());
+        }
+        stage_plot.series.push_back(std::move(line));
+    }
+    for (const char* key : {"render_ms", "wait_swap_ms"}) {
+        PlotSeries line{std::string("slowest client ") + key, {}, {}};
+        for (const auto& f : own.details["frames"]) {
+            double worst = 0;
+            for (const auto& c : f["clients"]) worst = std::max(worst, c[key].get<double>());
+            line.x.push_back(f["frame"].get<double>());
+            line.y.push_back(worst);
+        }
+        stage_plot.series.push_back(std::move(line));
+    }
+    section.plot(std::move(stage_plot));
     if (!summary.comparison) section.figures(own.figures);
     else {
         std::vector<Figure> walls;
