@@ -3,7 +3,8 @@
 # server), then the same with rank 2 killed at frame 1 (SIGKILL from itself,
 # COMPDISP_WALL_TEST_KILL): the server reports it within the timeout and keeps
 # the frame before it; without recovery mpirun ends the job itself - no hang
-# either way. Skips (77) where mpirun is absent.
+# either way; and -np 3 for four tiles is refused. Skips (77) where mpirun
+# is absent.
 set -u
 BIN=$1
 SRC=$2
@@ -56,3 +57,10 @@ rc=$?
 if [ $rc -eq 0 ] || [ $rc -eq 124 ]; then cat "$DIR/killed2.log"; echo "without recovery: exit $rc"; exit 1; fi
 grep -q "rank 2" "$DIR/killed2.log" || { cat "$DIR/killed2.log"; echo "mpirun did not name the rank"; exit 1; }
 echo "without recovery: mpirun stopped the job (exit $rc): ok"
+
+# Too few ranks for the tiles: one message from rank 0, exit 2, no output, the other ranks released.
+timeout 60 mpirun --allow-run-as-root --oversubscribe -np 3 "$BIN" -q wall -d "$DIR/m.json" -o "$DIR/few" > "$DIR/few.log" 2>&1
+rc=$?
+grep -q "/tiles: more tiles than ranks; allowed: at most 2 tiles for mpirun -np 3" "$DIR/few.log" || { cat "$DIR/few.log"; echo "no message"; exit 1; }
+if [ $rc -eq 0 ] || [ $rc -eq 124 ] || [ -e "$DIR/few" ]; then cat "$DIR/few.log"; echo "-np 3: exit $rc"; exit 1; fi
+echo "more tiles than ranks under mpirun: refused (exit $rc): ok"
