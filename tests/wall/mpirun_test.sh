@@ -19,7 +19,7 @@ import json, sys
 j = json.loads("".join(l for l in open(sys.argv[1]) if not l.lstrip().startswith("//")))
 j["grid"]["tile_width"], j["grid"]["tile_height"] = 96, 60
 j["camera_path"]["frames"] = 3
-j["network"] = {"timeout_s": 3}
+j["network"] = {"timeout_s": 8}  # generous: the sanitizer build runs this too
 json.dump(j, open(sys.argv[2], "w"))
 PY
 test -s "$DIR/m.json" || { echo "cannot write the description"; exit 1; }
@@ -43,7 +43,7 @@ rc=$?
 took=$(( $(date +%s) - start ))
 cat "$DIR/killed.log"
 if [ $rc -eq 124 ]; then echo "a killed rank: the run hung"; exit 1; fi
-grep -q "compdisp: error: .*rank 2 (tile at column 1, row 0) did not report ready for frame 1 within 3 s" "$DIR/killed.log" ||
+grep -q "compdisp: error: .*rank 2 (tile at column 1, row 0) did not report ready for frame 1 within 8 s" "$DIR/killed.log" ||
   { echo "no message naming the rank, tile and frame"; exit 1; }
 test -f "$DIR/killed/signals/frame_000/tile_c0_r0.png" || { echo "the frame before the fault was not kept"; exit 1; }
 test ! -e "$DIR/killed/signals/frame_001" || { echo "the frame of the fault was written"; exit 1; }

@@ -327,9 +327,9 @@ TEST(WallSession, AnimatedObjectsTravelAsTransformDeltas) {
 
 TEST(WallSession, SilentClientStopsTheRunWithOneMessage) {
     WallRun r = small_run(Method::garuda);
-    r.job.network.timeout_s = 0.3;
+    r.job.network.timeout_s = 1;
     InProcessOptions o;
-    o.server.timeout_s = 0.3;
+    o.server.timeout_s = 1;  // far above a frame here (ms), also under the sanitizers
     o.clients.resize(4);
     o.clients[1].stall_at_frame = 2;
     const auto t0 = std::chrono::steady_clock::now();
@@ -339,7 +339,7 @@ TEST(WallSession, SilentClientStopsTheRunWithOneMessage) {
     EXPECT_NE(s.fault->find("rank 2 (tile at column 1, row 0)"), std::string::npos) << *s.fault;
     EXPECT_NE(s.fault->find("frame 2"), std::string::npos) << *s.fault;
     EXPECT_EQ(s.frames.size(), 2u);  // the frames before it are kept
-    EXPECT_LT(seconds, 3.0);
+    EXPECT_LT(seconds, 10.0);
 }
 
 TEST(WallSession, CorruptOrTruncatedObjectIsRejectedNotRendered) {

@@ -193,7 +193,8 @@ namespace {
 
 int mpi_client_main() {
     try {
-        Transport& net = mpi_transport();
+        // The GL context first: MPI_Init waits for every rank, so the server's first frame does not
+        // count a client's start-up against its timeout.
         std::unique_ptr<render::GlContext> gl;
         std::unique_ptr<GlTileRenderer> renderer;
         std::string gl_error;
@@ -203,6 +204,7 @@ int mpi_client_main() {
         } catch (const std::exception& e) {
             gl_error = e.what();
         }
+        Transport& net = mpi_transport();
         const TileRenderFn render = [&](const render::Scene& s, const Mat4& vp, int w, int h) {
             if (!renderer) throw std::runtime_error("no OpenGL context on this rank: " + gl_error);
             return renderer->render(s, vp, w, h);
