@@ -316,9 +316,11 @@ struct Server {
             rec.swap_skew_ms = double(hi - lo) * 1e-6;
             result.frames.push_back(std::move(rec));
         }
+        // After a fault the lost rank will not take its bye: a short wait for each.
+        const double bye_timeout = result.fault ? std::min(1.0, opt.timeout_s) : opt.timeout_s;
         for (int c = 0; c < clients; ++c) {
             try {
-                send(c + 1, MsgType::bye, 0, {}, nullptr);
+                net.send(c + 1, encode_message(MsgType::bye, 0, {}), bye_timeout);
             } catch (const TransportError&) {
                 // A dead client cannot take its bye; the fault already says so.
             }
