@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <mutex>
 #include <cmath>
 #include <set>
 
@@ -316,13 +317,36 @@ TEST(WallSession, LruCacheStaysWithinItsBudgetAndTheServerResends) {
 }
 
 TEST(WallSession, AnimatedObjectsTravelAsTransformDeltas) {
+    // 30 % of the buildings bob up and down. Watching every message on the wire: no object is sent twice
+    // to a client that holds it (no evictions with this budget), transform deltas arrive from frame 1 on,
+    // and each names an animated object that client was sent before.
     const WallRun r = small_run(Method::garuda, 256, 1500, 0.3);
-    const SessionResult s = run_in_process(r.job, r.scene, r.frames, TileRenderFn{});
-    ASSERT_FALSE(s.fault);
-    // Frame 1 sends transform deltas (16 doubles + id each) but no animated object twice.
-    const auto sets = reference_sets(r);
-    EXPECT_GT(s.frames[1].server.bytes, 0u);
-    for (std::size_t c = 0; c < 4; ++c) EXPECT_LE(s.frames[1].server.objects_sent[c], sets[1][c].size());
+    std::mutex m;
+    std::vector<std::set<std::uint32_t>> sent(5);
+    std::size_t deltas = 0, bad_deltas = 0, resent = 0;
+    InProcessOptions o;
+    o.tamper = [&](int from, int to, Bytes& b) {
+        if (from != 0) return;
+        const Message msg = decode_message(b);
+        Reader rd(msg.payload.data(), msg.payload.size());
+        std::lock_guard<std::mutex> lock(m);
+        if (msg.type == MsgType::object) {
+            resent += !sent[std::size_t(to)].insert(read_object(rd).id).second;
+        } else if (msg.type == MsgType::transforms) {
+            const auto n = rd.get<std::uint32_t>();
+            for (std::uint32_t k = 0; k < n; ++k) {
+                const auto id = rd.get<std::uint32_t>();
+                (void)rd.get_mat4();
+                ++deltas;
+                bad_deltas += !sent[std::size_t(to)].count(id) || r.scene.objects[id].animation.empty();
+            }
+        }
+    };
+    const SessionResult s = run_in_process(r.job, r.scene, r.frames, TileRenderFn{}, o);
+    ASSERT_FALSE(s.fault) << *s.fault;
+    EXPECT_EQ(resent, 0u);
+    EXPECT_GT(deltas, 50u);
+    EXPECT_EQ(bad_deltas, 0u);
 }
 
 TEST(WallSession, SilentClientStopsTheRunWithOneMessage) {
