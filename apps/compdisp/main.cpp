@@ -9,12 +9,15 @@
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/parallel.h"
+#include "displays/wall/mpi_transport.h"
 #include "framework/registry.h"
 
 
 int main(int argc, char** argv) {
     using namespace compdisp;
     catch_interrupts();  // before any thread starts: Ctrl-C removes the unfinished output
+    // Under mpirun, ranks >= 1 of `compdisp wall` are the wall's tiles: they serve rank 0 and never run the CLI.
+    if (const int rc = wall::mpi_entry(argc, argv); rc >= 0) return rc;
     register_builtin_families();
 
     CLI::App app{"compdisp: computational displays - generate drive signals, simulate what a viewer sees, evaluate it.",
