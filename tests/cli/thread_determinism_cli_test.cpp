@@ -93,6 +93,9 @@ const std::vector<FamilyRun> kRuns = {
     {"multiplanar", "multiplanar -d " + kExamples + "multiplanar/cube.json", true},
     {"curved", "curved -d " + kExamples + "curved/sphere_outside.json", true},
     {"filmic", "filmic"},
+    // The 2x2 monitor wall at half its pixels: four in-process tile ranks rendering a 400-object city.
+    {"wall",
+     "wall -d " + kExamples + "wall/monitors_2x2.json --set /grid/tile_width=160 --set /grid/tile_height=100", true},
     // Gray-code calibration of one keystoned projector, small.
     {"projector", "projector", false,
      R"({"type": "projector", "method": "calibration", "screen": {"width": 160, "height": 100},
