@@ -38,6 +38,9 @@ double percentile(std::vector<double> v, double p) {
     return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
 }
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_job(root); }
+std::string Family::label(const Params& p) { return method_name(p.method); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

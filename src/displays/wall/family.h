@@ -52,23 +52,9 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root) { return parse_job(root); }
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p) { return method_name(p.method); }
-    static std::vector<Params> comparison(const Params& p);
-    static void validate(const Params& p);
-    // INPUT: a scene the render core loads (glTF, OBJ, scene JSON, builtin:NAME); default the description's.
-    static Content load(const ContentRequest& request, const Params& p);
-
-    static Signals generate(const Content& content, const Params& p);
-    static Perceived simulate(const Signals& s, const Params& p);
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    static std::vector<DemoCase> demo_cases(bool quick);
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   load: INPUT: a scene the render core loads (glTF, OBJ, scene JSON, builtin:NAME); default the description's.
+    COMPDISP_FAMILY_VERBS;
 };
 
 // The scene of a run: INPUT, the description's file, or its built-in.
