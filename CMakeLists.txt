@@ -13,7 +13,15 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(COMPDISP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(COMPDISP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(COMPDISP_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+option(COMPDISP_BUILD_PYTHON "Build the compdisp Python module (pybind11) into build/python" ON)
 option(COMPDISP_NATIVE "Tune for the build machine (-march=native) instead of the portable x86-64-v2 baseline" OFF)
+
+# The Python module (python/) is a shared object that links the static
+# libraries, so they are position-independent code; -fno-semantic-interposition
+# lets gcc inline and call directly within a library as it does for PIE code.
+if(COMPDISP_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 # Warnings live in one INTERFACE target that every compdisp target links PRIVATE.
 add_library(compdisp_warnings INTERFACE)
@@ -30,6 +38,9 @@ if(COMPDISP_SANITIZE)
   target_link_options(compdisp_options INTERFACE -fsanitize=address,undefined)
 else()
   target_compile_options(compdisp_options INTERFACE $<$<CONFIG:Release>:-O3>)
+endif()
+if(COMPDISP_BUILD_PYTHON AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(compdisp_options INTERFACE -fno-semantic-interposition)
 endif()
 # x86-64-v2 (SSE4.2, every x86-64 CPU since 2009) gives the pixel loops 32-bit
 # vector multiplies and unsigned compares that plain x86-64 (SSE2) lacks.
@@ -76,6 +87,9 @@ if(COMPDISP_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(COMPDISP_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(COMPDISP_BUILD_BENCH)
   find_package(benchmark CONFIG REQUIRED)

@@ -20,6 +20,7 @@ set(CMAKE_CXX_FLAGS "${CMAKE_CXX_FLAGS} -O1 -g -fsanitize=fuzzer-no-link ${_fuzz
 set(CMAKE_CXX_FLAGS_DEBUG "")
 set(COMPDISP_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(COMPDISP_BUILD_BENCH OFF CACHE BOOL "" FORCE)
+set(COMPDISP_BUILD_PYTHON OFF CACHE BOOL "" FORCE)
 add_subdirectory(.. compdisp EXCLUDE_FROM_ALL)
 
 # Two files hold AVX-512 kernels under `#pragma GCC target`, which clang ignores
