@@ -14,8 +14,11 @@ namespace compdisp::cli {
 
 struct GlobalOptions {
     bool quiet = false;
+    bool log_json = false;  // --log-json: progress as one JSON line per event (core/progress.h)
     int threads = 0;
-    ProgressReporter::Style progress_style() const { return ProgressReporter::style_for(stderr, quiet); }
+    ProgressReporter::Style progress_style() const {
+        return log_json ? ProgressReporter::Style::json : ProgressReporter::style_for(stderr, quiet);
+    }
 };
 
 void add_info_command(CLI::App& app, const GlobalOptions& global);
@@ -28,5 +31,6 @@ void add_family_commands(CLI::App& app, const GlobalOptions& global);
 void add_lightfield_synth_command(CLI::App& lightfield, const GlobalOptions& global);
 void add_track_send_command(CLI::App& app, const GlobalOptions& global);
 void add_view_command(CLI::App& app, const GlobalOptions& global);
+void add_video_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace compdisp::cli

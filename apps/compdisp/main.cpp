@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
     app.fallthrough();
     cli::GlobalOptions global;
     app.add_flag("-q,--quiet", global.quiet, "No progress output");
+    app.add_flag("--log-json", global.log_json,
+                 "Progress as one JSON line per event on stderr: stage, fraction, elapsed_s (and frame, frames)");
     app.add_option("--threads", global.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
     app.parse_complete_callback([&] { set_thread_count(global.threads); });
 
@@ -31,6 +33,7 @@ int main(int argc, char** argv) {
     cli::add_family_commands(app, global);
     cli::add_track_send_command(app, global);
     cli::add_view_command(app, global);
+    cli::add_video_command(app, global);
 
     try {
         app.parse(argc, argv);

@@ -4,8 +4,8 @@ find_package(PNG REQUIRED)
 add_library(compdisp_core
   error.cpp memory.cpp image.cpp image_io.cpp quantize.cpp color.cpp config.cpp
   cpu_dispatch.cpp limits.cpp parallel.cpp progress.cpp output_dir.cpp lightfield.cpp sequence.cpp test_patterns.cpp
-  hdr_scenes.cpp content_options.cpp
-  codecs/reader.cpp codecs/exr.cpp codecs/png.cpp codecs/oiio_loader.cpp)
+  hdr_scenes.cpp content_options.cpp video.cpp
+  codecs/reader.cpp codecs/exr.cpp codecs/png.cpp codecs/oiio_loader.cpp codecs/video_loader.cpp)
 add_library(compdisp::core ALIAS compdisp_core)
 target_include_directories(compdisp_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(compdisp_core PUBLIC COMPDISP_VERSION="${PROJECT_VERSION}")
@@ -28,3 +28,18 @@ add_dependencies(compdisp_core compdisp_oiio)
 target_compile_definitions(compdisp_core PRIVATE
   COMPDISP_OIIO_PLUGIN_BUILD_PATH="${PROJECT_BINARY_DIR}/lib/compdisp_oiio.so"
   COMPDISP_OIIO_PLUGIN_INSTALL_PATH="${CMAKE_INSTALL_FULL_LIBDIR}/compdisp/compdisp_oiio.so")
+
+# FFmpeg (libavformat, libavcodec, libswscale) as a module loaded on first
+# use (core/codecs/video_plugin.h): video input and output. Like OpenImageIO,
+# not linked into any program, so that process start does not load FFmpeg.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+add_library(compdisp_video MODULE codecs/video_plugin.cpp)
+target_include_directories(compdisp_video PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(compdisp_video PRIVATE PkgConfig::FFMPEG compdisp::options compdisp::warnings)
+set_target_properties(compdisp_video PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib
+  CXX_VISIBILITY_PRESET hidden)
+install(TARGETS compdisp_video LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/compdisp)
+add_dependencies(compdisp_core compdisp_video)
+set_source_files_properties(codecs/video_loader.cpp PROPERTIES COMPILE_DEFINITIONS
+  "COMPDISP_VIDEO_PLUGIN_BUILD_PATH=\"${PROJECT_BINARY_DIR}/lib/compdisp_video.so\";COMPDISP_VIDEO_PLUGIN_INSTALL_PATH=\"${CMAKE_INSTALL_FULL_LIBDIR}/compdisp/compdisp_video.so\"")

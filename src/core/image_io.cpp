@@ -1,5 +1,6 @@
 #include "core/image_io.h"
 
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -19,6 +20,7 @@
 #include "core/codecs/reader.h"
 
 #include "core/limits.h"
+#include "core/video.h"
 
 namespace compdisp {
 
@@ -210,6 +212,7 @@ void check_exr_header(const fs::path& path) {
 }
 
 std::unique_ptr<codecs::Reader> open_input(const fs::path& path) {
+    if (const auto frame = video_frame_ref(path)) return codecs::open_video_frame(*frame);  // "clip.mkv#12" (core/video.h)
     std::error_code ec;
     if (!fs::exists(path, ec)) throw_file_error(path.string(), "no such file");
     if (fs::is_directory(path, ec)) throw_file_error(path.string(), "is a directory, expected an image file");
@@ -296,7 +299,12 @@ Image read_image(const fs::path& path, ImageFileInfo* info_out, ReadOptions opts
     if (info.width <= 0 || info.height <= 0)
         throw_user_error(path.string(), "size", "at least 1x1", fmt::format("{}x{}", info.width, info.height),
                          "empty image");
-    Image img(info.width, info.height, info.channels, 0.0f, info.is_float ? Encoding::linear : Encoding::srgb);
+    Encoding encoding = info.is_float ? Encoding::linear : Encoding::srgb;
+    const std::string& transfer = in->header().transfer;  // a video's tag (core/video.h)
+    if (transfer == "pq") encoding = Encoding::pq;
+    else if (transfer == "hlg") encoding = Encoding::hlg;
+    else if (transfer == "linear") encoding = Encoding::linear;
+    Image img(info.width, info.height, info.channels, 0.0f, encoding);
     read_pixels(*in, codecs::Sample::f32, img.data(), path.string());
     if (!opts.allow_nonfinite) require_finite(img, path.string());
     if (opts.encoding) apply_encoding(img, *opts.encoding);

@@ -1,5 +1,7 @@
 #include "core/progress.h"
 
+#include "core/config.h"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -42,6 +44,23 @@ void ProgressReporter::update(std::string_view stage, double fraction) {
         bar_open_ = false;
         stage_ = stage;
         last_step_ = -1;
+    }
+    if (style_ == Style::json) {
+        // One line per stage and per percent (a solver's iterations, a sequence's frames).
+        const int percent = static_cast<int>(std::floor(fraction * 100.0));
+        if (percent == last_step_) return;
+        last_step_ = percent;
+        Json line = {{"event", "progress"}, {"stage", stage_}, {"fraction", fraction},
+                     {"elapsed_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count()}};
+        unsigned k = 0, n = 0;
+        const auto at = stage_.find(" frame ");
+        if (at != std::string::npos && std::sscanf(stage_.c_str() + at, " frame %u of %u", &k, &n) == 2) {
+            line["frame"] = k;
+            line["frames"] = n;
+        }
+        std::fprintf(stream_, "%s\n", line.dump().c_str());
+        std::fflush(stream_);
+        return;
     }
     if (style_ == Style::plain) {
         // A line per started stage and per 25%, so logs stay short.

@@ -16,7 +16,11 @@ using ProgressCallback = std::function<void(std::string_view stage, double fract
 
 class ProgressReporter {
 public:
-    enum class Style { quiet, plain, bar };
+    // json: one JSON line per progress event (--log-json), for tools:
+    //   {"event":"progress","stage":"...","fraction":0.25,"elapsed_s":1.234}
+    // plus "frame" and "frames" when the stage is a sequence's
+    // "<family> frame K of N (...)" (framework/runner.h, run_sequence).
+    enum class Style { quiet, plain, bar, json };
     // bar when `stream` is a terminal, plain lines otherwise, nothing when quiet.
     static Style style_for(std::FILE* stream, bool quiet);
 
@@ -35,7 +39,8 @@ private:
     std::FILE* own_ = nullptr;  // our duplicate of the stream's descriptor (closed by the destructor)
     std::mutex mutex_;
     std::string stage_;
-    int last_step_ = -1;  // last printed tenth (plain) or percent (bar)
+    int last_step_ = -1;  // last printed quarter (plain) or percent (bar, json)
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
     bool bar_open_ = false;
 };
 

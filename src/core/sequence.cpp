@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "core/image_io.h"
+#include "core/video.h"
 
 namespace compdisp {
 
@@ -34,6 +35,10 @@ std::vector<fs::path> pattern_files(const std::string& pattern) {
 }  // namespace
 
 bool is_sequence_path(const fs::path& path) {
+    const std::string s = path.string();
+    const auto hash = s.rfind('#');
+    if (is_video_file(hash == std::string::npos ? path : fs::path(s.substr(0, hash))))
+        return true;  // a video, or a frame range of one (core/video.h)
     std::error_code ec;
     return path.string().find('%') != std::string::npos || fs::is_directory(path, ec);
 }
@@ -42,7 +47,9 @@ std::vector<fs::path> sequence_files(const fs::path& source) {
     std::vector<fs::path> files;
     std::error_code ec;
     const std::string s = source.string();
-    if (s.find('%') != std::string::npos) {
+    if (const auto video = video_input(source)) {
+        files = video_frame_paths(*video);
+    } else if (s.find('%') != std::string::npos) {
         files = pattern_files(s);
     } else if (fs::is_directory(source, ec)) {
         for (const auto& e : fs::directory_iterator(source))

@@ -29,6 +29,9 @@ struct Header {
     // own (R, G, B, A first within each layer, as OpenImageIO orders them),
     // else Y / Y,A / R,G,B / R,G,B,A.
     std::vector<std::string> channel_names;
+    // A video's transfer tag ("pq", "hlg", "linear", ...; "" for image files):
+    // read_image gives pq / hlg / linear frames that encoding.
+    std::string transfer;
 };
 
 // The conventional names of n channels: Y, Y A, R G B, R G B A (else C0, C1, ...).

@@ -118,7 +118,9 @@ LoadedScene load_scene(const fs::path& path, std::optional<double> scale, const 
     read.encoding = content.encoding;
     Image img = read_image(path, &info, read);
     // An integer file is light only through an absolute encoding (PQ, cd/m²).
-    const bool absolute_codes = content.encoding && content.encoding->kind == TransferSpec::Kind::pq;
+    // (--encoding pq, or a video whose PQ transfer tag read_image honoured: core/video.h)
+    const bool absolute_codes =
+        (content.encoding && content.encoding->kind == TransferSpec::Kind::pq) || img.encoding() == Encoding::pq;
     if (!info.is_float && !absolute_codes)
         throw_user_error(path.string(), "pixel format",
                          "a floating-point HDR file (OpenEXR, Radiance HDR, PFM) in cd/m², or an integer PQ file "
