@@ -59,7 +59,7 @@ target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
 # The window tests (and the CLI's `view`) need an X server: run them under
 # xvfb-run where it is installed (make test, CI), else against $DISPLAY; they
 # skip with a message only when no display can be opened.
-add_executable(window_tests render/window_test.cpp cli/view_cli_test.cpp)
+add_executable(window_tests render/window_test.cpp render/sync_player_test.cpp cli/view_cli_test.cpp)
 target_link_libraries(window_tests PRIVATE compdisp::render compdisp::perception compdisp::core GTest::gtest
   GTest::gtest_main compdisp::warnings)
 target_include_directories(window_tests PRIVATE ${PROJECT_SOURCE_DIR})

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/image_io.h"
 #include "render/image_player.h"
+#include "render/sync_player.h"
 #include "render/window_context.h"
 
 namespace compdisp::cli {
@@ -23,7 +24,8 @@ struct ViewArgs {
     std::vector<std::string> paths;
     std::string capture;
     int hold = 1, frames = 0, monitor = 0;
-    bool loop = false, fit = false, fullscreen = false, no_vsync = false;
+    bool loop = false, fit = false, fullscreen = false, no_vsync = false, sync = false;
+    std::vector<int> monitors;
 };
 
 bool is_image(const fs::path& p) {
@@ -63,6 +65,37 @@ CodeImage drive_codes(const fs::path& file) {
     }
     return quantize(img, 8);
 }
+// --sync: window i shows PATH i's sequence; every present shows frame k in all windows.
+void view_sync(const ViewArgs& a, const GlobalOptions& global) {
+    std::vector<std::vector<CodeImage>> frames;
+    int width = 0, height = 0;
+    for (const auto& p : a.paths) {
+        std::vector<CodeImage> seq;
+        for (const auto& f : collect({p})) seq.push_back(drive_codes(f));
+        width = std::max(width, seq.front().width());
+        height = std::max(height, seq.front().height());
+        frames.push_back(std::move(seq));
+    }
+    render::SyncPlayerOptions o;
+    o.width = width;
+    o.height = height;
+    o.fit = a.fit;
+    o.fullscreen = a.fullscreen;
+    o.monitors = a.monitors;
+    o.swap_interval = a.no_vsync ? 0 : 1;
+    render::SyncPlayer player(int(frames.size()), o);
+    const render::SyncStats s = player.play(frames, a.frames, a.hold);
+    if (global.quiet) return;
+    std::printf("compdisp view --sync: %d windows, %d presents each on %s\n", s.windows, s.presents,
+                player.window(0).info().renderer.c_str());
+    for (int w = 0; w < s.windows; ++w) {
+        const render::PresentStats& p = s.per_window[std::size_t(w)];
+        std::printf("window %d (%s): interval mean %.3f ms, median %.3f, max %.3f; %d late; monitor %.0f Hz\n", w,
+                    a.paths[std::size_t(w)].c_str(), p.mean_ms, p.median_ms, p.max_ms, p.late, p.refresh_hz);
+    }
+    std::printf("present spread between windows: mean %.3f ms, max %.3f ms; %d presents late in some window\n",
+                s.spread_mean_ms, s.spread_max_ms, s.late);
+}
 }  // namespace
 
 void add_view_command(CLI::App& app, const GlobalOptions& global) {
@@ -78,7 +111,13 @@ void add_view_command(CLI::App& app, const GlobalOptions& global) {
     cmd->add_option("--monitor", a->monitor, "Monitor for --fullscreen (0 = primary)")->check(CLI::Range(0, 64));
     cmd->add_flag("--no-vsync", a->no_vsync, "Swap interval 0 (present as fast as possible)");
     cmd->add_option("--capture", a->capture, "Write the first presented frame, read back from the window, to this PNG");
+    cmd->add_flag("--sync", a->sync,
+                  "One window per PATH (a file or a folder: that window's sequence), all presenting frame k together: "
+                  "shared textures, glFinish and a barrier before every swap (facets, tiles, projectors, layers)");
+    cmd->add_option("--monitors", a->monitors, "With --sync --fullscreen: the monitor of each window (default 0, 1, ...)")
+        ->delimiter(',');
     cmd->callback([a, &global] {
+        if (a->sync) return view_sync(*a, global);
         const auto files = collect(a->paths);
         std::vector<CodeImage> images;
         for (const auto& f : files) images.push_back(drive_codes(f));

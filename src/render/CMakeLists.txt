@@ -7,7 +7,7 @@ find_package(assimp 5 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(compdisp_render context.cpp window_context.cpp shader.cpp framebuffer.cpp camera.cpp scene.cpp
-  gltf_loader.cpp image_player.cpp raycaster.cpp scene_renderer.cpp head_track.cpp udp_track.cpp viewer.cpp)
+  gltf_loader.cpp image_player.cpp sync_player.cpp raycaster.cpp scene_renderer.cpp head_track.cpp udp_track.cpp viewer.cpp)
 add_library(compdisp::render ALIAS compdisp_render)
 target_link_libraries(compdisp_render
   PUBLIC compdisp::core Eigen3::Eigen OpenGL::OpenGL OpenGL::EGL Threads::Threads ${CMAKE_DL_LIBS}

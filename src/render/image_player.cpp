@@ -40,9 +40,36 @@ ImagePlayer::~ImagePlayer() {
     if (vao_) glDeleteVertexArrays(1, &vao_);
 }
 
-void ImagePlayer::draw(const CodeImage& codes, bool fit) {
+namespace {
+// Codes (at most 8 bits) as RGBA8 texels; fewer bits are the panel's top bits
+// (bit replication is not what a panel gets).
+void to_rgba(const CodeImage& codes, std::vector<std::uint8_t>& rgba) {
     CD_ASSERT(codes.bits() <= 8, "ImagePlayer draws 8-bit codes, got {} bits", codes.bits());
     const int w = codes.width(), h = codes.height(), nc = codes.channels();
+    rgba.assign(static_cast<std::size_t>(w) * h * 4, 255);
+    const int shift = 8 - codes.bits();
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c)
+                rgba[(static_cast<std::size_t>(y) * w + x) * 4 + std::size_t(c)] =
+                    static_cast<std::uint8_t>(codes.at(x, y, nc >= 3 ? c : 0) << shift);
+}
+}  // namespace
+
+GLuint ImagePlayer::upload_texture(const CodeImage& codes) {
+    std::vector<std::uint8_t> rgba;
+    to_rgba(codes, rgba);
+    GLuint t = 0;
+    glCreateTextures(GL_TEXTURE_2D, 1, &t);
+    glTextureStorage2D(t, 1, GL_RGBA8, codes.width(), codes.height());
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage2D(t, 0, 0, 0, codes.width(), codes.height(), GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    check_gl("ImagePlayer::upload_texture");
+    return t;
+}
+
+void ImagePlayer::draw(const CodeImage& codes, bool fit) {
+    const int w = codes.width(), h = codes.height();
     if (w != tex_width_ || h != tex_height_) {
         if (texture_) glDeleteTextures(1, &texture_);
         glCreateTextures(GL_TEXTURE_2D, 1, &texture_);
@@ -50,23 +77,20 @@ void ImagePlayer::draw(const CodeImage& codes, bool fit) {
         tex_width_ = w;
         tex_height_ = h;
     }
-    rgba_.assign(static_cast<std::size_t>(w) * h * 4, 255);
-    const int shift = 8 - codes.bits();  // fewer bits: the panel's top bits (bit replication is not what a panel gets)
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            for (int c = 0; c < 3; ++c)
-                rgba_[(static_cast<std::size_t>(y) * w + x) * 4 + std::size_t(c)] =
-                    static_cast<std::uint8_t>(codes.at(x, y, nc >= 3 ? c : 0) << shift);
+    to_rgba(codes, rgba_);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTextureSubImage2D(texture_, 0, 0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba_.data());
+    draw_texture(texture_, w, h, fit);
+}
 
+void ImagePlayer::draw_texture(GLuint texture, int w, int h, bool fit) {
     window_.bind_default_framebuffer();
     const double fw = window_.framebuffer_width(), fh = window_.framebuffer_height();
     const double scale = fit ? std::min(fw / w, fh / h) : 1.0;
     const double ox = std::floor((fw - scale * w) / 2), oy = std::floor((fh - scale * h) / 2);
     glDisable(GL_DEPTH_TEST);
     program_.use();
-    glBindTextureUnit(0, texture_);
+    glBindTextureUnit(0, texture);
     glUniform1i(program_.uniform("u_image"), 0);
     glUniform2f(program_.uniform("u_origin"), float(ox), float(oy));
     glUniform1f(program_.uniform("u_scale"), float(scale));

@@ -25,6 +25,11 @@ public:
     // centred, black around it; `fit` scales it to the window by an integer or
     // fractional factor keeping its aspect. Call window.present() to show it.
     void draw(const CodeImage& codes, bool fit = false);
+    // Draws a texture made by upload_texture (in this context or one sharing
+    // its objects: the synchronized player's windows share one set).
+    void draw_texture(GLuint texture, int width, int height, bool fit = false);
+    // An RGBA8 texture of 8-bit codes (grey repeated), in the current context.
+    static GLuint upload_texture(const CodeImage& codes);
 
 private:
     WindowContext& window_;

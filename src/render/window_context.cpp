@@ -120,11 +120,13 @@ WindowContext::WindowContext(const WindowOptions& o) : impl_(std::make_unique<Im
         height = mode->height;
         glfwWindowHint(GLFW_REFRESH_RATE, mode->refreshRate);
     }
-    impl_->window = glfwCreateWindow(width, height, o.title.c_str(), monitor, nullptr);
+    GLFWwindow* share = o.share ? static_cast<GLFWwindow*>(o.share->native_window()) : nullptr;
+    impl_->window = glfwCreateWindow(width, height, o.title.c_str(), monitor, share);
     if (!impl_->window) {
         const std::string error = last_glfw_error.empty() ? "glfwCreateWindow failed" : last_glfw_error;
         fail("no OpenGL 4.5 core context for a window: " + error);
     }
+    if (!monitor && o.x >= 0 && o.y >= 0) glfwSetWindowPos(impl_->window, o.x, o.y);
     glfwMakeContextCurrent(impl_->window);
     swap_interval_ = o.swap_interval;
     glfwSwapInterval(swap_interval_);
@@ -145,6 +147,10 @@ WindowContext::~WindowContext() {
 }
 
 void WindowContext::make_current() { glfwMakeContextCurrent(impl_->window); }
+
+void WindowContext::release_current() { glfwMakeContextCurrent(nullptr); }
+
+void* WindowContext::native_window() const { return impl_->window; }
 
 void WindowContext::swap_buffers() {
     glfwSwapBuffers(impl_->window);

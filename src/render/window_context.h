@@ -14,6 +14,8 @@
 
 namespace compdisp::render {
 
+class WindowContext;
+
 struct WindowOptions {
     int width = 640, height = 480;  // client area in screen coordinates (windowed mode)
     std::string title = "compdisp";
@@ -23,6 +25,10 @@ struct WindowOptions {
     // Full screen on monitor `monitor` (0 = primary) at its current video mode.
     bool fullscreen = false;
     int monitor = 0;
+    // Windowed mode: the client area's top-left corner on the screen (-1: the window system's choice).
+    int x = -1, y = -1;
+    // Another window whose context shares its objects (textures, buffers, programs) with this one's.
+    const WindowContext* share = nullptr;
 };
 
 // Intervals between consecutive presents (ms); from a window's present log.
@@ -41,6 +47,8 @@ public:
     ~WindowContext() override;
 
     void make_current() override;
+    // Makes no context current on the calling thread (before another thread takes this one).
+    static void release_current();
     bool has_window() const override { return true; }
     // Presents the back buffer (blocks until vsync when the swap interval is 1)
     // and records the time it returned.
@@ -72,6 +80,8 @@ public:
     // Seconds (steady clock) at which each present returned.
     const std::vector<double>& present_times() const { return present_times_; }
     PresentStats stats() const { return present_stats(present_times_, refresh_hz_); }
+
+    void* native_window() const;  // the GLFWwindow
 
 private:
     struct Impl;

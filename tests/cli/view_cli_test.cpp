@@ -79,3 +79,22 @@ TEST(ViewCli, NoDisplayIsAClearError) {
     EXPECT_TRUE(contains(out, "DISPLAY is not set")) << out;
     fs::remove_all(dir);
 }
+
+TEST(ViewCli, SyncShowsOneWindowPerPathWithPresentStatistics) {
+    std::string why;
+    if (!render::window_system_available(&why)) GTEST_SKIP() << "no X display: " << why;
+    const fs::path dir = temp_dir("sync");
+    std::string paths;
+    for (int w = 0; w < 3; ++w) {
+        const fs::path d = dir / ("facet" + std::to_string(w));
+        fs::create_directories(d);
+        for (int i = 0; i < 4; ++i) write_png(d / ("f" + std::to_string(i) + ".png"), gradient(24, 16, 30 * i + w));
+        paths += " " + d.string();
+    }
+    const auto r = run_cli("view --sync" + paths + " --hold 2");
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(contains(r.out, "3 windows, 8 presents each")) << r.out;
+    EXPECT_TRUE(contains(r.out, "window 2 (")) << r.out;
+    EXPECT_TRUE(contains(r.out, "present spread between windows: mean")) << r.out;
+    fs::remove_all(dir);
+}
