@@ -36,10 +36,11 @@ add_custom_command(TARGET compdisp_python POST_BUILD
           ${COMPDISP_PYTHON_DIR}/__init__.py
   COMMENT "compdisp Python package in ${COMPDISP_PYTHON_DIR}")
 
-# Install: the package into the interpreter's platform library folder (or
-# COMPDISP_PYTHON_INSTALL_DIR, e.g. lib/python3/dist-packages under a prefix).
+# Install: the package into lib/python3.N/dist-packages under the prefix
+# (with the default /usr/local prefix, a folder on Debian's python3 path), or
+# COMPDISP_PYTHON_INSTALL_DIR.
 if(NOT COMPDISP_PYTHON_INSTALL_DIR)
-  set(COMPDISP_PYTHON_INSTALL_DIR ${Python_SITEARCH})
+  set(COMPDISP_PYTHON_INSTALL_DIR lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages)
 endif()
 install(TARGETS compdisp_python LIBRARY DESTINATION ${COMPDISP_PYTHON_INSTALL_DIR}/compdisp)
 install(FILES compdisp/__init__.py DESTINATION ${COMPDISP_PYTHON_INSTALL_DIR}/compdisp)
