@@ -22,7 +22,7 @@ endif()
 set(COMPDISP_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/compdisp)
 # NO_EXTRAS: no LTO (a serial 15-part link on this machine) and no strip.
 pybind11_add_module(compdisp_python MODULE NO_EXTRAS
-  src/module.cpp src/families.cpp src/family_images.cpp src/numpy_image.cpp)
+  src/module.cpp src/families.cpp src/family_images.cpp src/numpy_image.cpp src/lightfield_extras.cpp)
 target_include_directories(compdisp_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(compdisp_python PRIVATE
   compdisp::families compdisp::bitdepth compdisp::hdr compdisp::tonemap_family compdisp::lightfield

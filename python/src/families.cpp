@@ -91,6 +91,8 @@ void run_family_cli(const std::string& type, const py::object& description, cons
     if (temp) std::filesystem::remove(*temp);
 }
 
+void bind_lightfield_extras(py::module_& parent);  // lightfield_extras.cpp
+
 void bind_families(py::module_& m) {
     register_builtin_families();
     bind_family<bitdepth::Family>(m);
@@ -101,6 +103,7 @@ void bind_families(py::module_& m) {
     bind_family<curved::Family>(m);
     bind_family<filmic::Family>(m);
     bind_family<projector::Family>(m);
+    bind_lightfield_extras(m);
     py::list types;
     for (const auto& t : FamilyRegistry::instance().types()) types.append(t);
     m.attr("families") = types;

@@ -75,3 +75,37 @@ def test_parse_from_a_dict_and_errors():
         compdisp.lightfield.parse({"type": "lightfield", "method": "layered3d", "no_such_key": 1})
     with pytest.raises(compdisp.UserError, match="tensor"):
         compdisp.lightfield.parse(d | {"layers": {"count": 5}}, method="no_such_method")
+
+
+def test_a_method_written_in_python_scored_by_compdisp(lightfield):
+    """Layer patterns computed in NumPy, simulated and evaluated by compdisp."""
+    p = compdisp.lightfield.parse(DISPLAY, overrides=OVERRIDES)
+    c = compdisp.lightfield.load(str(lightfield / "lf"), p)
+    h, w, ch, k, frames = compdisp.lightfield.layer_shape(c, p)
+    assert (h, w, ch, k, frames) == (30, 40, 3, 5, 1)
+
+    # compdisp's own layers, handed back as arrays: the same simulation, the same score.
+    s = compdisp.lightfield.generate(c, p)
+    ours = compdisp.lightfield.evaluate(compdisp.lightfield.simulate(s, p), c, p, "fast")
+    layers = [np.array(s.images()[f"layer{i}"]) for i in range(k)]
+    again = compdisp.lightfield.signals_from_layers(c, p, layers)
+    np.testing.assert_array_equal(again.images()["layer_codes0"], s.images()["layer_codes0"])
+    same = compdisp.lightfield.evaluate(compdisp.lightfield.simulate(again, p), c, p, "fast")
+    assert same["psnr"] == ours["psnr"]
+
+    # A naive method in NumPy: every layer the fifth root of the central view
+    # (linear light), so the product along a ray is right for the central view
+    # only; every other view sees the layers shifted by parallax.
+    views = c.images()
+    central = compdisp.transfer.srgb_to_linear(views["view4"]).astype(np.float32)
+    naive = [np.clip(central, 0.001, 1.0) ** (1.0 / k)] * k
+    m = compdisp.lightfield.evaluate(compdisp.lightfield.simulate(
+        compdisp.lightfield.signals_from_layers(c, p, naive), p), c, p, "fast")
+    assert m["psnr_central"] > m["psnr"] + 3  # right where it was aimed, wrong elsewhere
+    assert m["psnr_central"] > 30  # only the 8-bit layer codes stand between it and the target
+    assert ours["psnr"] > m["psnr"]  # Layered 3D's SART beats it over all views
+
+    with pytest.raises(ValueError, match="5 layers x 1 frames"):
+        compdisp.lightfield.signals_from_layers(c, p, naive[:3])
+    with pytest.raises(ValueError, match="30 x 40 x 3"):
+        compdisp.lightfield.signals_from_layers(c, p, [np.zeros((30, 41, 3), np.float32)] * 5)
