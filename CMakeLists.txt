@@ -13,12 +13,14 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(COMPDISP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(COMPDISP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(COMPDISP_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
-option(COMPDISP_BUILD_PYTHON "Build the compdisp Python module (pybind11) into build/python" ON)
+option(COMPDISP_BUILD_PYTHON "Build the compdisp Python module (pybind11) into build/python (the libraries become PIC)" OFF)
 option(COMPDISP_NATIVE "Tune for the build machine (-march=native) instead of the portable x86-64-v2 baseline" OFF)
 
 # The Python module (python/) is a shared object that links the static
-# libraries, so they are position-independent code; -fno-semantic-interposition
-# lets gcc inline and call directly within a library as it does for PIE code.
+# libraries, so with it they are position-independent code (-fno-semantic-
+# interposition lets gcc inline and call directly within a library as it does
+# for PIE code). Off by default: PIC measured slower in the kernels
+# (docs/performance.md, "Video and Python"), so a Python build is its own.
 if(COMPDISP_BUILD_PYTHON)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 endif()
