@@ -34,7 +34,7 @@ set_source_files_properties(bitdepth/error_diffusion_reference_test.cpp PROPERTI
 compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp cli/tonemap_cli_test.cpp
   cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp cli/track_cli_test.cpp cli/curved_cli_test.cpp
   cli/grammar_test.cpp cli/filmic_cli_test.cpp cli/projector_cli_test.cpp cli/wall_cli_test.cpp
-  cli/fault_paths_cli_test.cpp cli/thread_determinism_cli_test.cpp
+  cli/video_cli_test.cpp cli/fault_paths_cli_test.cpp cli/thread_determinism_cli_test.cpp
   LIBS compdisp::core)
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests compdisp)
@@ -60,7 +60,7 @@ target_include_directories(render_tests PRIVATE ${PROJECT_SOURCE_DIR})
 # The window tests (and the CLI's `view`) need an X server: run them under
 # xvfb-run where it is installed (make test, CI), else against $DISPLAY; they
 # skip with a message only when no display can be opened.
-add_executable(window_tests render/window_test.cpp cli/view_cli_test.cpp)
+add_executable(window_tests render/window_test.cpp render/sync_player_test.cpp cli/view_cli_test.cpp)
 target_link_libraries(window_tests PRIVATE compdisp::render compdisp::perception compdisp::core GTest::gtest
   GTest::gtest_main compdisp::warnings)
 target_include_directories(window_tests PRIVATE ${PROJECT_SOURCE_DIR})
