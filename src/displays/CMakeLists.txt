@@ -8,6 +8,7 @@ add_subdirectory(multiplanar)
 add_subdirectory(curved)
 add_subdirectory(filmic)
 add_subdirectory(projector)
+add_subdirectory(perceptual)
 
 # register_builtin_families(): links every family into the CLI.
 add_library(compdisp_families builtin_families.cpp)
@@ -15,4 +16,4 @@ add_library(compdisp::families ALIAS compdisp_families)
 target_link_libraries(compdisp_families
   PUBLIC compdisp::framework
   PRIVATE compdisp::bitdepth compdisp::hdr compdisp::tonemap_family compdisp::lightfield compdisp::multiplanar
-          compdisp::curved compdisp::filmic compdisp::projector compdisp::warnings)
+          compdisp::curved compdisp::filmic compdisp::projector compdisp::perceptual compdisp::warnings)

@@ -5,6 +5,7 @@
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
 #include "displays/projector/family.h"
+#include "displays/perceptual/family.h"
 #include "framework/registry.h"
 #include "displays/tonemap/family.h"
 #include "framework/runner.h"
@@ -24,6 +25,7 @@ void register_builtin_families() {
     register_family<curved::Family>();
     register_family<filmic::Family>();
     register_family<projector::Family>();
+    register_family<perceptual::Family>();
 }
 
 }  // namespace compdisp

@@ -99,6 +99,35 @@ void integrate_subframes_into(std::span<const Image> subframes, double refresh_h
     if (p.spatial_pooling) require_positive(p.psf_sigma_arcmin, "psf_sigma_arcmin");
     const Image& first = subframes.front();
     CD_ASSERT(dst.same_shape(first), "integrate_subframes_into: destination must have the sub-frames' shape");
+    if (!std::isfinite(p.pursuit_y_px_per_frame))
+        throw_user_error("", "pursuit_y_px_per_frame", "a finite number", fmt::format("{}", p.pursuit_y_px_per_frame),
+                         "pursuit speed must be finite");
+    if (p.pursuit_y_px_per_frame != 0.0) {
+        // Vertical pursuit: sample each sub-frame at rows y + d_k first (linear
+        // interpolation, edge rows repeated), then the horizontal path below.
+        const int n_sub = int(subframes.size()), h = first.height();
+        std::vector<Image> shifted;
+        shifted.reserve(subframes.size());
+        for (int k = 0; k < n_sub; ++k) {
+            const Image& src = subframes[std::size_t(k)];
+            const double d = p.pursuit_y_px_per_frame * k / n_sub, n = std::floor(d), f = d - n;
+            CD_ASSERT(std::abs(n) < 1e9, "pursuit shift {} px out of range", d);
+            Image out(src.width(), h, src.channels(), 0.0f, src.encoding());
+            out.set_nits_per_unit(src.nits_per_unit());
+            const std::size_t len = std::size_t(src.width()) * std::size_t(src.channels());
+            parallel_for(0, h, [&](std::int64_t y) {
+                const float* r0 = src.row(std::clamp(int(y) + int(n), 0, h - 1));
+                const float* r1 = src.row(std::clamp(int(y) + int(n) + 1, 0, h - 1));
+                float* o = out.row(int(y));
+                for (std::size_t i = 0; i < len; ++i) o[i] = float((1.0 - f) * r0[i] + f * r1[i]);
+            });
+            shifted.push_back(std::move(out));
+        }
+        ObserverParams horizontal = p;
+        horizontal.pursuit_y_px_per_frame = 0.0;
+        integrate_subframes_into(shifted, refresh_hz, horizontal, dst);
+        return;
+    }
 
     const int count = int(subframes.size());
     const auto weights = subframe_weights(count, refresh_hz, p);

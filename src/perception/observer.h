@@ -39,6 +39,10 @@ struct ObserverParams {
     // The eye is where it would be at time k / refresh_hz when sub-frame k is
     // shown; the motion of the eye during one sub-frame is not modelled.
     double pursuit_px_per_frame = 0.0;
+    // Vertical smooth pursuit, pixels per content frame (positive: downwards),
+    // sampled the same way (sub-frame k at y + pursuit_y k / K). 0 by default:
+    // the horizontal-only observer, unchanged.
+    double pursuit_y_px_per_frame = 0.0;
     // Blur the integrated image by the eye's line-spread function.
     bool spatial_pooling = true;
     // Standard deviation of that Gaussian, arcminutes. 0.555: Barten's (1999)
@@ -59,7 +63,8 @@ std::vector<double> subframe_weights(int count, double refresh_hz, const Observe
 
 // The percept of one content frame: sub-frame k is sampled along the line of
 // sight, i.e. shifted by -pursuit * k / K pixels (retinal(x) = subframe(x +
-// pursuit k/K), linear interpolation, edge pixels repeated), weighted by
+// pursuit k/K), linear interpolation, edge pixels repeated; with vertical
+// pursuit also y + pursuit_y k/K, the rows interpolated first), weighted by
 // subframe_weights and summed (in double); then, with spatial_pooling, blurred
 // by a Gaussian of sigma = psf_sigma_arcmin / 60 * pixels_per_degree pixels
 // (radius ceil(3 sigma), edges repeated). All sub-frames must have the same

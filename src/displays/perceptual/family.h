@@ -1,0 +1,85 @@
+// The `perceptual` family on the contract of src/framework/family.h
+// (docs/perceptual.md): display tricks whose benefit the observer model
+// measures. One method per trick (-m), each beside its baselines in
+// --compare-all.
+//
+//   apparent_resolution (Didyk et al. 2010)
+//     generate  K = refresh / content-rate sub-frames at panel resolution and
+//               bit depth: solved for a tracking eye (apparent_resolution.h),
+//               or the baselines: the Lanczos down-sample of the moving content
+//               at each sub-frame time, and that down-sample sharpened
+//     simulate  the observer (perception/observer.h) on the target's grid:
+//               pursuit at the content velocity, temporal integration at the
+//               refresh rate, the eye's optics at the viewer's ppd; also a
+//               fixating eye (the failure case) and the flicker of the retinal
+//               sub-frames
+//     evaluate  PSNR (linear, peak = panel peak) and PU21-PSNR against the
+//               target as the eye's optics pass it, inside the margin that the
+//               motion pulls in from beyond the panel; the fixating eye's PSNR
+//               against a continuous display's moving image; flicker energy
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "core/quantize.h"
+#include "displays/perceptual/apparent_resolution.h"
+#include "displays/perceptual/params.h"
+#include "framework/family.h"
+
+namespace compdisp::perceptual {
+
+struct Family {
+    using Params = PerceptualJob;
+    struct Content {
+        Image target;  // apparent resolution: 1 channel, linear [0, 1] relative to the panel's range, factor x panel
+        std::string label;
+    };
+    struct Signals {
+        Method method = Method::apparent_resolution;
+        std::string label;
+        std::vector<CodeImage> subframes;  // panel codes, one per sub-frame
+        SolveReport solve;
+        double generate_ms = 0;
+    };
+    struct Perceived {
+        Image tracking;  // target grid, cd/m²: the eye follows the content
+        Image fixation;  // target grid, cd/m²: the eye holds still
+        double flicker_tracking = 0;  // flicker energy of the retinal sub-frames (1 ~ threshold)
+    };
+    using DemoCase = DemoCaseOf<Params, Content>;
+
+    static const FamilyInfo& info();
+    static Params parse(const ConfigNode& root) { return parse_job(root); }
+    static void set_method(Params& p, const std::string& method);
+    static std::string label(const Params& p);
+    static std::vector<Params> comparison(const Params& p);
+    static void validate(const Params& p) { validate_job(p); }
+    // apparent_resolution: an image (grey or RGB, reduced to luminance; integer
+    // files are sRGB unless --encoding) whose size is factor x the panel's,
+    // or the built-in text chart / texture at factor x /panel/width x height.
+    static Content load(const ContentRequest& request, const Params& p);
+
+    static Signals generate(const Content& content, const Params& p);
+    static Perceived simulate(const Signals& s, const Params& p);
+    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
+
+    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
+    static Json details(const Signals& s, const Params& p);
+    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
+    static std::vector<DemoCase> demo_cases(bool quick);
+};
+
+// The pursuit geometry of a run: the panel from the content (target / factor).
+PursuitSetup pursuit_setup(const PerceptualJob& p, int target_width, int target_height);
+
+// Panel codes -> relative linear light (code / max)^gamma, and linear -> codes.
+Image decode_panel(const CodeImage& codes, const PanelSpec& panel);
+CodeImage encode_panel(const Image& linear, const PanelSpec& panel);
+
+// The built-in description of examples/perceptual/apparent_resolution_text.json
+// (and _texture) at a panel of width x height.
+std::string resolution_description(const std::string& builtin, int width, int height);
+
+}  // namespace compdisp::perceptual
