@@ -33,7 +33,7 @@ set_source_files_properties(bitdepth/error_diffusion_reference_test.cpp PROPERTI
 # CLI tests run the real binary: bad input, messages, exit codes, no partial output.
 compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp cli/tonemap_cli_test.cpp
   cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp cli/track_cli_test.cpp cli/curved_cli_test.cpp
-  cli/grammar_test.cpp cli/filmic_cli_test.cpp cli/projector_cli_test.cpp
+  cli/grammar_test.cpp cli/filmic_cli_test.cpp cli/projector_cli_test.cpp cli/perceptual_cli_test.cpp
   LIBS compdisp::core)
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests compdisp)

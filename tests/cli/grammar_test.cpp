@@ -35,6 +35,7 @@ const std::vector<FamilyCase>& families() {
         {"filmic", kExamples + "filmic/game_default.json", "/camera/f_number=0",
          "(--set /camera/f_number): /camera/f_number: value out of range", true},
         {"projector", "", "/screen/width=8", "(--set /screen/width): /screen/width: value out of range", true},
+        {"perceptual", "", "/panel/bits=0", "(--set /panel/bits): /panel/bits: value out of range", true},
     };
     return cases;
 }

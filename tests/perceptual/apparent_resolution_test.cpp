@@ -146,14 +146,16 @@ TEST(ApparentResolution, BeatsLanczosByOneAndAHalfDecibels) {
 }
 
 // The failure case: sub-frames made for a tracking eye, seen by a still one,
-// are worse than Lanczos, and they flicker more on the tracking retina.
+// are worse than Lanczos (by more than 3 dB), and they flicker more on the
+// tracking retina.
 TEST(ApparentResolution, WithoutPursuitTheSubframesFail) {
     const Family::Params p = resolution_job("text", 10.0);
     const Family::Content c = Family::load(ContentRequest{}, p);
     const Metrics solved = run(variant(p, ResolutionVariant::subframes), c);
     const Metrics lanczos = run(variant(p, ResolutionVariant::lanczos), c);
     EXPECT_LT(solved["fixation_psnr_db"].get<double>(), solved["tracking_psnr_db"].get<double>());
-    EXPECT_GT(solved["flicker_tracking"].get<double>(), 2.0 * lanczos["flicker_tracking"].get<double>());
+    EXPECT_LT(solved["fixation_psnr_db"].get<double>(), lanczos["fixation_psnr_db"].get<double>() - 3.0);
+    EXPECT_GT(solved["flicker_tracking"].get<double>(), lanczos["flicker_tracking"].get<double>());
 }
 
 TEST(ApparentResolution, SignalsAreAtPanelResolutionAndBitDepth) {

@@ -13,6 +13,18 @@ namespace compdisp::perceptual {
 
 namespace {
 
+// parallel_for for planes worth the threads: small planes (tests, the quick
+// demo) run on the calling thread, where a parallel region per row pass costs
+// more than the pass on a loaded machine.
+template <class Body>
+void for_each(std::int64_t n, std::size_t work, Body&& body) {
+    if (work < (std::size_t(1) << 17)) {
+        for (std::int64_t i = 0; i < n; ++i) body(i);
+    } else {
+        parallel_for(0, n, body);
+    }
+}
+
 // Linear interpolation taps of a shift: sample at i + d = i + n + f.
 struct Shift {
     int n = 0;
@@ -24,7 +36,7 @@ struct Shift {
 // transpose: the same taps scattered.
 void shift_x(const float* src, float* dst, int w, int h, double d, bool transpose) {
     const Shift s(d);
-    parallel_for(0, h, [&](std::int64_t y) {
+    for_each(h, std::size_t(w) * std::size_t(h), [&](std::int64_t y) {
         const float* in = src + std::size_t(y) * std::size_t(w);
         float* out = dst + std::size_t(y) * std::size_t(w);
         if (!transpose) {
@@ -44,7 +56,7 @@ void shift_x(const float* src, float* dst, int w, int h, double d, bool transpos
 void shift_y(const float* src, float* dst, int w, int h, double d, bool transpose) {
     const Shift s(d);
     if (!transpose) {
-        parallel_for(0, h, [&](std::int64_t y) {
+        for_each(h, std::size_t(w) * std::size_t(h), [&](std::int64_t y) {
             const float* r0 = src + std::size_t(std::clamp(int(y) + s.n, 0, h - 1)) * std::size_t(w);
             const float* r1 = src + std::size_t(std::clamp(int(y) + s.n + 1, 0, h - 1)) * std::size_t(w);
             float* out = dst + std::size_t(y) * std::size_t(w);
@@ -54,7 +66,7 @@ void shift_y(const float* src, float* dst, int w, int h, double d, bool transpos
     }
     std::fill(dst, dst + std::size_t(w) * std::size_t(h), 0.0f);
     const int bands = std::max(1, std::min(thread_count(), w));
-    parallel_for(0, bands, [&](std::int64_t b) {
+    for_each(bands, std::size_t(w) * std::size_t(h), [&](std::int64_t b) {
         const int x0 = int(b * w / bands), x1 = int((b + 1) * w / bands);
         for (int y = 0; y < h; ++y) {
             const float* in = src + std::size_t(y) * std::size_t(w);
@@ -73,7 +85,7 @@ void blur(const float* src, float* dst, float* tmp, int w, int h, const std::vec
     const int r = int(k.size() / 2);
     const std::size_t n = std::size_t(w) * std::size_t(h);
     if (!transpose) {
-        parallel_for(0, h, [&](std::int64_t y) {
+        for_each(h, std::size_t(w) * std::size_t(h), [&](std::int64_t y) {
             const float* in = src + std::size_t(y) * std::size_t(w);
             float* out = tmp + std::size_t(y) * std::size_t(w);
             for (int x = 0; x < w; ++x) {
@@ -82,7 +94,7 @@ void blur(const float* src, float* dst, float* tmp, int w, int h, const std::vec
                 out[x] = sum;
             }
         });
-        parallel_for(0, h, [&](std::int64_t y) {
+        for_each(h, std::size_t(w) * std::size_t(h), [&](std::int64_t y) {
             float* out = dst + std::size_t(y) * std::size_t(w);
             std::fill(out, out + w, 0.0f);
             for (int t = -r; t <= r; ++t) {
@@ -96,7 +108,7 @@ void blur(const float* src, float* dst, float* tmp, int w, int h, const std::vec
     // Transpose: columns first (scatter into rows), then rows.
     std::fill(tmp, tmp + n, 0.0f);
     const int bands = std::max(1, std::min(thread_count(), w));
-    parallel_for(0, bands, [&](std::int64_t b) {
+    for_each(bands, std::size_t(w) * std::size_t(h), [&](std::int64_t b) {
         const int x0 = int(b * w / bands), x1 = int((b + 1) * w / bands);
         for (int y = 0; y < h; ++y) {
             const float* in = src + std::size_t(y) * std::size_t(w);
@@ -107,7 +119,7 @@ void blur(const float* src, float* dst, float* tmp, int w, int h, const std::vec
             }
         }
     });
-    parallel_for(0, h, [&](std::int64_t y) {
+    for_each(h, std::size_t(w) * std::size_t(h), [&](std::int64_t y) {
         const float* in = tmp + std::size_t(y) * std::size_t(w);
         float* out = dst + std::size_t(y) * std::size_t(w);
         std::fill(out, out + w, 0.0f);
@@ -128,7 +140,7 @@ double lanczos3(double x) {
 std::vector<float> resample_rows(const std::vector<float>& src, int w, int h, int n_out, int factor, double d) {
     std::vector<float> out(std::size_t(n_out) * std::size_t(h));
     const double support = 3.0 * factor;
-    parallel_for(0, n_out, [&](std::int64_t i) {
+    for_each(n_out, std::size_t(n_out) * std::size_t(h) * 6 * std::size_t(factor), [&](std::int64_t i) {
         const double c = (double(i) + 0.5) * factor - d;
         const int j0 = int(std::floor(c - support)), j1 = int(std::ceil(c + support));
         std::vector<double> wt;
@@ -180,7 +192,7 @@ void RetinalOperator::apply(std::span<const float> x, std::span<float> y) const 
     std::vector<double> acc(n, 0.0);
     for (int k = 0; k < s_.subframes; ++k) {
         const float* src = x.data() + std::size_t(k) * plane;
-        parallel_for(0, h, [&](std::int64_t ty) {
+        for_each(h, n, [&](std::int64_t ty) {
             const float* row = src + std::size_t(ty / f) * std::size_t(pw);
             float* o = up.data() + std::size_t(ty) * std::size_t(w);
             for (int tx = 0; tx < w; ++tx) o[tx] = row[tx / f];
@@ -211,7 +223,7 @@ void RetinalOperator::apply_adjoint(std::span<const float> y, std::span<float> x
         shift_x(g.data(), a.data(), w, h, s_.shift_x(k), true);
         shift_y(a.data(), b.data(), w, h, s_.shift_y(k), true);
         float* dst = x.data() + std::size_t(k) * plane;
-        parallel_for(0, ph, [&](std::int64_t py) {
+        for_each(ph, n, [&](std::int64_t py) {
             for (int px = 0; px < pw; ++px) {
                 double sum = 0;
                 for (int j = 0; j < f; ++j)
