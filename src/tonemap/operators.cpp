@@ -47,6 +47,11 @@ Operator operator_from_name(const std::string& name, const std::string& file, co
 }
 
 std::string OperatorParams::label() const {
+    if (glare.enabled) {
+        OperatorParams plain = *this;
+        plain.glare.enabled = false;
+        return plain.label() + " + glare";
+    }
     switch (op) {
         case Operator::reinhard: return "reinhard (" + reinhard_variant + ")";
         case Operator::aces: return "aces (" + aces_fit + ")";
@@ -58,6 +63,7 @@ std::string OperatorParams::label() const {
 OperatorParams parse_operator(const ConfigNode& node) {
     OperatorParams p;
     p.op = operator_from_name(node.string("name", operator_name(p.op)), node.source(), node.path_of("name"));
+    if (node.has("glare")) p.glare = parse_glare(node.child("glare"));
     // Only the chosen operator's keys are read, so another operator's key is
     // reported as unknown rather than silently ignored.
     switch (p.op) {
@@ -135,6 +141,7 @@ Json to_json(const OperatorParams& p) {
             break;
         default: break;
     }
+    if (p.glare.enabled) j["glare"] = to_json(p.glare);
     return j;
 }
 

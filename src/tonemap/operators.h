@@ -12,6 +12,7 @@
 
 #include "core/config.h"
 #include "tonemap/display.h"
+#include "tonemap/glare.h"
 
 namespace compdisp::tonemap {
 
@@ -55,6 +56,9 @@ struct OperatorParams {
     double bt2390_source_black_nits = 0.0;
     std::string bt2390_apply = "rgb";       // "rgb": each PQ-encoded channel; "luminance": Y, colour ratios kept
     DisplayAdaptiveParams adaptive;
+    // The glare illusion around highlights above the display's peak (glare.h);
+    // off by default, and then nothing changes.
+    GlareParams glare;
 
     std::string label() const;  // "reinhard (extended)", "aces (hill)", "display_adaptive", ...
 };

@@ -23,6 +23,7 @@ nlohmann::json small(const fs::path& file) {
     j["panel"]["width"] = 64;
     j["panel"]["height"] = 48;
     if (j.contains("apparent_resolution")) j["apparent_resolution"]["iterations"] = 15;
+    if (j.contains("tonemap")) j["tonemap"]["width"] = 96, j["tonemap"]["height"] = 64;
     return j;
 }
 }  // namespace
@@ -45,9 +46,14 @@ TEST(PerceptualCli, EveryExampleRunsAndWritesItsOutputs) {
             EXPECT_TRUE(fs::exists(out / "perceived/fixation.png"));
             EXPECT_GT(m["tracking_psnr_db"].get<double>(), 15.0) << entry.path();
         }
+        if (j["method"] == "glare") {
+            EXPECT_TRUE(fs::exists(out / "signals/tonemapped.png"));
+            EXPECT_TRUE(fs::exists(out / "perceived/appearance.exr"));
+            EXPECT_GT(m["brightness_gain"].get<double>(), 0.0) << entry.path();
+        }
         ++n;
     }
-    EXPECT_GE(n, 2);
+    EXPECT_GE(n, 3);
     fs::remove_all(dir);
 }
 

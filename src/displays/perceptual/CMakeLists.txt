@@ -3,4 +3,5 @@ add_library(compdisp_perceptual params.cpp content.cpp apparent_resolution.cpp f
 add_library(compdisp::perceptual ALIAS compdisp_perceptual)
 target_link_libraries(compdisp_perceptual
   PUBLIC compdisp::framework compdisp::core compdisp::perception compdisp::report compdisp::solvers
+         compdisp::tonemap compdisp::tonemap_family
   PRIVATE compdisp::warnings)

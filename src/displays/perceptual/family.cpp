@@ -13,6 +13,9 @@
 #include "displays/perceptual/content.h"
 #include "perception/metrics.h"
 #include "perception/observer.h"
+#include "perception/pu21.h"
+#include "displays/tonemap/family.h"
+#include "tonemap/glare.h"
 
 namespace compdisp::perceptual {
 
@@ -112,16 +115,89 @@ std::string resolution_description(const std::string& builtin, int width, int he
                        width, height, builtin);
 }
 
+std::string glare_description(int width, int height) {
+    return fmt::format(R"({{"type": "perceptual", "method": "glare",
+  "tonemap": {{"display": {{"preset": "lcd"}}, "operator": {{"name": "reinhard"}}, "width": {}, "height": {}}},
+  "glare": {{"threshold": 1.0, "strength": 1.0, "pupil_mm": 4.0, "grid": 256}}}})",
+                       width, height);
+}
+
+namespace {
+
+double luma(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
+
+// Pixels within `r` (a square) of a set pixel, by running sums along rows then columns.
+std::vector<char> dilate(const std::vector<char>& mask, int w, int h, int r) {
+    std::vector<int> rows(mask.size(), 0);
+    for (int y = 0; y < h; ++y) {
+        std::vector<int> prefix(std::size_t(w) + 1, 0);
+        for (int x = 0; x < w; ++x) prefix[std::size_t(x) + 1] = prefix[std::size_t(x)] + mask[std::size_t(y) * std::size_t(w) + std::size_t(x)];
+        for (int x = 0; x < w; ++x)
+            rows[std::size_t(y) * std::size_t(w) + std::size_t(x)] =
+                prefix[std::size_t(std::min(w, x + r + 1))] - prefix[std::size_t(std::max(0, x - r))];
+    }
+    std::vector<char> out(mask.size(), 0);
+    for (int x = 0; x < w; ++x) {
+        std::vector<int> prefix(std::size_t(h) + 1, 0);
+        for (int y = 0; y < h; ++y) prefix[std::size_t(y) + 1] = prefix[std::size_t(y)] + (rows[std::size_t(y) * std::size_t(w) + std::size_t(x)] > 0);
+        for (int y = 0; y < h; ++y)
+            out[std::size_t(y) * std::size_t(w) + std::size_t(x)] =
+                prefix[std::size_t(std::min(h, y + r + 1))] - prefix[std::size_t(std::max(0, y - r))] > 0;
+    }
+    return out;
+}
+
+}  // namespace
+
+GlareMeasures measure_glare(const Image& scene, const Image& appearance, const Image& plain, const PerceptualJob& p) {
+    GlareMeasures m;
+    const int w = scene.width(), h = scene.height();
+    const double limit = p.glare.threshold * p.mapping.display.max_nits();
+    std::vector<char> high(scene.pixel_count(), 0);
+    Image shown_highlights(w, h, 3);  // the plain mapping's highlights alone, cd/m²
+    for (std::size_t i = 0; i < scene.pixel_count(); ++i)
+        if (luma(scene.data() + 3 * i) > limit) {
+            high[i] = 1, ++m.highlight_pixels;
+            for (int c = 0; c < 3; ++c) shown_highlights.data()[3 * i + std::size_t(c)] = plain.data()[3 * i + std::size_t(c)];
+        }
+    if (m.highlight_pixels == 0) return m;
+    const tonemap::GlarePsf psf = tonemap::eye_psf(p.glare, p.mapping.display.pixels_per_degree);
+    const std::vector<char> near = dilate(high, w, h, psf.radius);
+    // The eye's own glare of what the display shows of the highlights.
+    const Image own = tonemap::scatter_light(shown_highlights, psf);
+    double own_sum = 0, painted_sum = 0, change = 0;
+    std::size_t changed = 0;
+    for (std::size_t i = 0; i < scene.pixel_count(); ++i) {
+        if (!near[i] || high[i]) continue;
+        ++m.surround_pixels;
+        own_sum += luma(own.data() + 3 * i);
+        const double ya = luma(appearance.data() + 3 * i), yp = luma(plain.data() + 3 * i);
+        painted_sum += ya - yp;
+        const double d = std::abs(pu21_encode(ya) - pu21_encode(yp));
+        change += d;
+        changed += d > 1.0;
+    }
+    if (m.surround_pixels == 0) return m;
+    m.equivalent_ratio = 1.0 + (own_sum > 0 ? painted_sum / own_sum : 0.0);
+    m.brightness_gain = std::cbrt(m.equivalent_ratio) - 1.0;
+    m.surround_pu21_change = change / double(m.surround_pixels);
+    m.surround_changed_fraction = double(changed) / double(m.surround_pixels);
+    return m;
+}
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;
         i.type = "perceptual";
-        i.summary = "perceptual display tricks measured by the observer: apparent resolution under pursuit";
-        i.input = "apparent_resolution: the high-resolution target (factor x the panel); default: built-in text chart";
+        i.summary = "perceptual display tricks measured by the observer: apparent resolution under pursuit, the glare illusion";
+        i.input = "apparent_resolution: the high-resolution target (factor x the panel), default the built-in text chart; "
+                  "glare: an HDR image in cd/m², default the built-in HDR scene";
         i.display = "perceptual description (JSON, \"type\": \"perceptual\"); default: a 192x108 8-bit 120 Hz panel";
         i.default_display = R"({"type": "perceptual"})";
         i.methods = {{"apparent_resolution",
-                      "Didyk et al. 2010: sub-frames solved for a tracking eye (baselines: lanczos, sharpened)"}};
+                      "Didyk et al. 2010: sub-frames solved for a tracking eye (baselines: lanczos, sharpened)"},
+                     {"glare", "Yoshida 2008 / Ritschel 2009: the eye's glare painted around clipped highlights "
+                               "(baseline: tonemapped)"}};
         i.flags = {{"--velocity", "content velocity [vx, vy] in panel px per content frame (shorthand for --set "
                                   "/apparent_resolution/velocity_px_per_frame=[VX,VY])",
                     "/apparent_resolution/velocity_px_per_frame"},
@@ -145,6 +221,7 @@ void Family::set_method(Params& p, const std::string& method) {
 std::string Family::label(const Params& p) {
     switch (p.method) {
         case Method::apparent_resolution: return variant_name(p.resolution.variant);
+        case Method::glare: return p.glare_variant == GlareVariant::glare ? "glare" : "tonemapped";
     }
     return method_name(p.method);
 }
@@ -157,11 +234,28 @@ std::vector<Family::Params> Family::comparison(const Params& p) {
             q.resolution.variant = v;
             set.push_back(std::move(q));
         }
+    if (p.method == Method::glare)
+        for (GlareVariant v : {GlareVariant::glare, GlareVariant::tonemapped}) {
+            Params q = p;
+            q.glare_variant = v;
+            set.push_back(std::move(q));
+        }
     return set;
 }
 
 Family::Content Family::load(const ContentRequest& request, const Params& p) {
     Content c;
+    if (p.method == Method::glare) {
+        if (!request.path) {
+            c.scene = tonemap::demo_scene(p.mapping.width, p.mapping.height);
+            c.label = "built-in HDR scene (procedural, 10^-2 .. 10^4 cd/m²)";
+        } else {
+            tonemap::LoadedScene s = tonemap::load_scene(*request.path, p.mapping.content_scale, request.options);
+            c.scene = std::move(s.scene);
+            c.label = std::move(s.label);
+        }
+        return c;
+    }
     const auto& r = p.resolution;
     if (!request.path) {
         const int w = p.panel.width * r.factor, h = p.panel.height * r.factor;
@@ -206,6 +300,19 @@ Family::Signals Family::generate(const Content& content, const Params& p) {
     Signals s;
     s.method = p.method;
     s.label = label(p);
+    if (p.method == Method::glare) {
+        tonemap::OperatorParams op = p.mapping.op;
+        op.glare.enabled = false;
+        s.plain = tonemap::tonemap(content.scene, op, p.mapping.display);
+        if (p.glare_variant == GlareVariant::glare) {
+            op.glare = p.glare;
+            s.mapped = tonemap::tonemap(content.scene, op, p.mapping.display);
+        } else {
+            s.mapped = s.plain;
+        }
+        s.generate_ms = ms_since(t0);
+        return s;
+    }
     const PursuitSetup g = pursuit_setup(p, content.target.width(), content.target.height());
     // Sub-frame k shows the content displaced by (shift_x(k), shift_y(k)) target pixels.
     std::vector<Image> lanczos;
@@ -230,6 +337,12 @@ Family::Signals Family::generate(const Content& content, const Params& p) {
 }
 
 Family::Perceived Family::simulate(const Signals& s, const Params& p) {
+    if (p.method == Method::glare) {
+        Perceived q;
+        q.appearance = s.mapped.appearance;
+        q.plain_appearance = s.plain.appearance;
+        return q;
+    }
     const int f = p.resolution.factor;
     std::vector<Image> shown;  // each sub-frame on the target grid, cd/m²
     for (const CodeImage& c : s.subframes) shown.push_back(box_upsample(to_nits(decode_panel(c, p.panel), p.panel), f));
@@ -258,6 +371,17 @@ Family::Perceived Family::simulate(const Signals& s, const Params& p) {
 
 Metrics Family::evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode) {
     Metrics m = Json::object();
+    if (p.method == Method::glare) {
+        m["pu21_psnr"] = pu21_psnr(content.scene, q.appearance);
+        const GlareMeasures g = measure_glare(content.scene, q.appearance, q.plain_appearance, p);
+        m["highlight_pixels"] = double(g.highlight_pixels);
+        m["equivalent_luminance_ratio"] = g.equivalent_ratio;
+        m["brightness_gain"] = g.brightness_gain;
+        m["surround_pu21_change"] = g.surround_pu21_change;
+        m["surround_changed_fraction"] = g.surround_changed_fraction;
+        if (mode == EvalMode::full) m["pu21_ssim"] = pu21_ssim(content.scene, q.appearance);
+        return m;
+    }
     const PursuitSetup g = pursuit_setup(p, content.target.width(), content.target.height());
     const int margin = g.margin();
     // A tracking eye: the content is still on the retina; only the optics blur it.
@@ -292,6 +416,21 @@ Metrics Family::evaluate(const Perceived& q, const Content& content, const Param
 
 std::vector<Figure> Family::write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files) {
     std::vector<Figure> figs;
+    if (p.method == Method::glare) {
+        const fs::path codes = files.signal("tonemapped.png");
+        write_png(codes, s.mapped.codes);
+        figs.push_back({files.relative(codes), "signals/tonemapped.png: display code values"});
+        if (q) {
+            write_exr(files.perceived("appearance.exr"), q->appearance);
+            const fs::path png = files.perceived("appearance.png");
+            Image prev(q->appearance.width(), q->appearance.height(), 3);
+            const float inv = float(1.0 / p.mapping.display.max_nits());
+            for (std::size_t i = 0; i < prev.value_count(); ++i) prev.data()[i] = std::clamp(q->appearance.data()[i] * inv, 0.0f, 1.0f);
+            write_png(png, from_linear(prev, Encoding::srgb), 8);
+            figs.push_back({files.relative(png), "what the viewer sees, relative to the display's maximum"});
+        }
+        return figs;
+    }
     for (std::size_t k = 0; k < s.subframes.size(); ++k) {
         const fs::path f = files.signal(fmt::format("subframe_{}.png", k));
         write_png(f, s.subframes[k]);
@@ -313,6 +452,12 @@ Json Family::details(const Signals& s, const Params& p) {
     Json d = Json::object();
     d["subframes"] = s.subframes.size();
     d["generate_ms"] = s.generate_ms;
+    if (p.method == Method::glare) {
+        d["operator"] = s.mapped.op.params.label();
+        d["glare"] = Json{{"highlight_pixels", s.mapped.glare.highlight_pixels}, {"max_added", s.mapped.glare.max_added},
+                          {"added_energy", s.mapped.glare.added_energy}};
+        return d;
+    }
     if (p.resolution.variant == ResolutionVariant::subframes)
         d["solve"] = Json{{"iterations", s.solve.iterations}, {"initial_residual_db", s.solve.initial_db},
                           {"final_residual_db", s.solve.final_db}, {"step", s.solve.step}};
@@ -323,6 +468,45 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     const auto it = std::find_if(summary.runs.begin(), summary.runs.end(),
                                  [&](const MethodRun& r) { return r.method == label(p); });
     const MethodRun& own = it == summary.runs.end() ? summary.runs.front() : *it;
+    if (p.method == Method::glare) {
+        if (section.title() == "perceptual") section.set_title("Glare illusion: " + own.method + " on " + content.label);
+        section.paragraph(fmt::format(
+            "Scene {} ({}x{}) tone mapped by {} for a display of {:.4g} cd/m² at {} px/deg. Glare (Ritschel 2009 "
+            "aperture: {} mm pupil, {} lens fibres, {} particles, {}² FFT) around pixels above {} x the display's "
+            "maximum, strength {}. The brightness gain is a model's prediction (the painted over the eye's own "
+            "scattered light in the surround, through Stevens' exponent 1/3); Yoshida et al. 2008 measured 20–35 %.",
+            content.label, content.scene.width(), content.scene.height(), p.mapping.op.label(),
+            p.mapping.display.max_nits(), p.mapping.display.pixels_per_degree, p.glare.pupil_mm, p.glare.fibres,
+            p.glare.particles, p.glare.grid, p.glare.threshold, p.glare.strength));
+        if (!summary.comparison) section.figures(own.figures);
+        Table t;
+        t.header = {"method", "PU21-PSNR (dB)", "brightness gain", "equivalent luminance ratio",
+                    "surround PU21 change", "surround changed > 1 JND", "generate (ms)"};
+        for (const auto& r : summary.runs)
+            t.rows.push_back({r.method, metric_cell(r.metrics, "pu21_psnr"), metric_cell(r.metrics, "brightness_gain"),
+                              metric_cell(r.metrics, "equivalent_luminance_ratio"),
+                              metric_cell(r.metrics, "surround_pu21_change"),
+                              metric_cell(r.metrics, "surround_changed_fraction"),
+                              format_number(r.details["generate_ms"].get<double>(), 3)});
+        section.table(std::move(t));
+        if (summary.comparison) {
+            std::vector<Figure> figs;
+            for (const auto& r : summary.runs)
+                if (r.figures.size() > 1) figs.push_back({r.figures[1].file, r.method});
+            section.figures(figs);
+        }
+        Json& data = section.data();
+        data["content"] = Json{{"label", content.label}, {"width", content.scene.width()}, {"height", content.scene.height()}};
+        data["display"] = to_json(p);
+        data["metrics"] = own.metrics;
+        data["details"] = own.details;
+        if (summary.comparison) {
+            Json cmp = Json::object();
+            for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"details", r.details}};
+            data["comparison"] = cmp;
+        }
+        return;
+    }
     const PursuitSetup g = pursuit_setup(p, content.target.width(), content.target.height());
     if (section.title() == "perceptual")
         section.set_title("Apparent resolution: " + own.method + " on " + content.label);
@@ -378,6 +562,14 @@ std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
         c.eval = quick ? EvalMode::fast : EvalMode::full;
         cases.push_back(std::move(c));
     }
+    DemoCase glare;
+    glare.title = "Glare illusion around clipped highlights: tone mapping with and without the eye's glare";
+    glare.subdir = "perceptual/glare";
+    const Config cfg = Config::parse(glare_description(quick ? 192 : 480, quick ? 108 : 270), "built-in glare");
+    glare.params = parse_job(cfg.root());
+    glare.content = load(ContentRequest{}, glare.params);
+    glare.eval = quick ? EvalMode::fast : EvalMode::full;
+    cases.push_back(std::move(glare));
     return cases;
 }
 

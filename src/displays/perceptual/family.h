@@ -27,6 +27,7 @@
 #include "displays/perceptual/apparent_resolution.h"
 #include "displays/perceptual/params.h"
 #include "framework/family.h"
+#include "tonemap/tonemap.h"
 
 namespace compdisp::perceptual {
 
@@ -34,6 +35,7 @@ struct Family {
     using Params = PerceptualJob;
     struct Content {
         Image target;  // apparent resolution: 1 channel, linear [0, 1] relative to the panel's range, factor x panel
+        Image scene;   // glare: RGB, cd/m²
         std::string label;
     };
     struct Signals {
@@ -41,12 +43,15 @@ struct Family {
         std::string label;
         std::vector<CodeImage> subframes;  // panel codes, one per sub-frame
         SolveReport solve;
+        tonemap::TonemapResult mapped;  // glare: the variant's tone mapping (with or without glare)
+        tonemap::TonemapResult plain;   // glare: the same operator without glare (the reference of the cost)
         double generate_ms = 0;
     };
     struct Perceived {
         Image tracking;  // target grid, cd/m²: the eye follows the content
         Image fixation;  // target grid, cd/m²: the eye holds still
         double flicker_tracking = 0;  // flicker energy of the retinal sub-frames (1 ~ threshold)
+        Image appearance, plain_appearance;  // glare: what the viewer sees with the variant / without glare, cd/m²
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
@@ -78,8 +83,24 @@ PursuitSetup pursuit_setup(const PerceptualJob& p, int target_width, int target_
 Image decode_panel(const CodeImage& codes, const PanelSpec& panel);
 CodeImage encode_panel(const Image& linear, const PanelSpec& panel);
 
+// The glare measures (docs/perceptual.md "Glare"): the highlights (scene
+// luminance above threshold x the display's maximum), their surround (within
+// the PSF's radius, not highlights), and there the eye's own scatter of the
+// shown highlights against the painted glare.
+struct GlareMeasures {
+    std::size_t highlight_pixels = 0, surround_pixels = 0;
+    double equivalent_ratio = 1;   // 1 + painted / own scattered light in the surround
+    double brightness_gain = 0;    // equivalent_ratio^(1/3) - 1 (Stevens' brightness exponent)
+    double surround_pu21_change = 0;     // mean |PU21(with) - PU21(without)| in the surround (~JND)
+    double surround_changed_fraction = 0;  // surround pixels changed by more than 1 PU21 unit
+};
+GlareMeasures measure_glare(const Image& scene, const Image& appearance, const Image& plain_appearance,
+                            const PerceptualJob& p);
+
 // The built-in description of examples/perceptual/apparent_resolution_text.json
 // (and _texture) at a panel of width x height.
 std::string resolution_description(const std::string& builtin, int width, int height);
+// The built-in description of examples/perceptual/glare.json with a scene of width x height.
+std::string glare_description(int width, int height);
 
 }  // namespace compdisp::perceptual

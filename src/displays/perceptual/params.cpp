@@ -11,14 +11,15 @@ namespace compdisp::perceptual {
 std::string method_name(Method m) {
     switch (m) {
         case Method::apparent_resolution: return "apparent_resolution";
+        case Method::glare: return "glare";
     }
     return "?";
 }
 
-std::vector<std::string> method_names() { return {"apparent_resolution"}; }
+std::vector<std::string> method_names() { return {"apparent_resolution", "glare"}; }
 
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field) {
-    for (Method m : {Method::apparent_resolution})
+    for (Method m : {Method::apparent_resolution, Method::glare})
         if (method_name(m) == name) return m;
     throw_user_error(file, field, "one of " + fmt::format("{}", fmt::join(method_names(), ", ")), "\"" + name + "\"",
                      "unknown perceptual method");
@@ -90,13 +91,28 @@ PerceptualJob parse_job(const ConfigNode& root) {
     job.method = method_from_name(root.string("method", "apparent_resolution"), root.source(), root.path_of("method"));
     job.panel = parse_panel(root.child("panel"));
     job.viewer = parse_viewer(root.child("viewer"));
-    job.resolution = parse_resolution(root.child("apparent_resolution"));
+    // Only the chosen method's block is read: another method's block is an unknown key.
+    if (job.method == Method::apparent_resolution) job.resolution = parse_resolution(root.child("apparent_resolution"));
+    if (job.method == Method::glare) {
+        const ConfigNode m = root.child("tonemap");
+        job.mapping.display = tonemap::parse_display(m.child("display"));
+        job.mapping.op = tonemap::parse_operator(m.child("operator"));
+        if (m.has("scale")) job.mapping.content_scale = m.number("scale", 1.0, {0.0, 1e9, true});
+        job.mapping.width = m.integer("width", job.mapping.width, 16, 8192);
+        job.mapping.height = m.integer("height", job.mapping.height, 16, 8192);
+        job.glare = tonemap::parse_glare(root.child("glare"));
+        job.glare.enabled = true;
+        job.glare_variant = root.child("glare").string("variant", "glare", {"glare", "tonemapped"}) == "tonemapped"
+                                ? GlareVariant::tonemapped
+                                : GlareVariant::glare;
+    }
     return job;
 }
 
 void validate_job(const PerceptualJob& job) {
     const auto& r = job.resolution;
     const auto& p = job.panel;
+    if (job.method == Method::glare) tonemap::validate(job.mapping.display);
     if (job.method == Method::apparent_resolution) {
         if (p.refresh_hz < r.content_hz)
             throw_user_error(job.source, "/panel/refresh_hz",
@@ -126,6 +142,16 @@ Json to_json(const PerceptualJob& job) {
                          {"black_nits", p.black_nits}, {"gamma", p.gamma}, {"refresh_hz", p.refresh_hz}}},
               {"viewer", {{"pixels_per_degree", job.viewer.pixels_per_degree},
                           {"psf_sigma_arcmin", job.viewer.psf_sigma_arcmin}, {"pursuit", job.viewer.pursuit}}}};
+    if (job.method == Method::glare) {
+        j["tonemap"] = {{"display", {{"peak_nits", job.mapping.display.model.peak_nits},
+                                     {"black_nits", job.mapping.display.model.black_nits},
+                                     {"gamma", job.mapping.display.model.gamma},
+                                     {"bits", job.mapping.display.bits},
+                                     {"pixels_per_degree", job.mapping.display.pixels_per_degree}}},
+                        {"operator", tonemap::to_json(job.mapping.op)}};
+        j["glare"] = tonemap::to_json(job.glare);
+        j["glare"]["variant"] = job.glare_variant == GlareVariant::glare ? "glare" : "tonemapped";
+    }
     if (job.method == Method::apparent_resolution)
         j["apparent_resolution"] = {{"variant", variant_name(r.variant)}, {"content_hz", r.content_hz},
                                     {"velocity_px_per_frame", {r.vx, r.vy}}, {"factor", r.factor},

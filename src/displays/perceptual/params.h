@@ -3,15 +3,19 @@
 // each method's parameters, read field by field with ranges.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/config.h"
+#include "tonemap/display.h"
+#include "tonemap/operators.h"
 
 namespace compdisp::perceptual {
 
 enum class Method {
     apparent_resolution,  // Didyk et al. 2010: sub-frames for a tracking eye
+    glare,                // Yoshida et al. 2008 / Ritschel et al. 2009: glare around clipped highlights
 };
 std::string method_name(Method m);
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field);
@@ -47,11 +51,26 @@ struct ApparentResolutionParams {
     int subframes(const PanelSpec& p) const;  // refresh / content rate (validate checks it is whole)
 };
 
+// The HDR methods' content mapping: a tone-mapping display and operator
+// (src/tonemap), as the tonemap family reads them.
+struct MappingParams {
+    tonemap::TonemapDisplay display;
+    tonemap::OperatorParams op;
+    std::optional<double> content_scale;  // cd/m² per unit of an INPUT file
+    int width = 480, height = 270;        // the built-in HDR scene's size
+};
+
+// glare: "glare" (the operator with the glare illusion) or "tonemapped" (the same operator without).
+enum class GlareVariant { glare, tonemapped };
+
 struct PerceptualJob {
     Method method = Method::apparent_resolution;
     PanelSpec panel;
     ViewerSpec viewer;
     ApparentResolutionParams resolution;
+    MappingParams mapping;
+    tonemap::GlareParams glare;  // enabled by the glare method's "glare" variant
+    GlareVariant glare_variant = GlareVariant::glare;
     std::string source;
 };
 
