@@ -129,7 +129,7 @@ GlarePsf eye_psf(const GlareParams& g, double ppd) {
                 if (u == n / 2 || v == n / 2) continue;  // -n/2 has no +n/2 partner: keep the PSF symmetric
                 const int ku = u < n / 2 ? u : u - n, kv = v < n / 2 ? v : v - n;
                 const int bx = int(std::lround(ku * px_per_index)), by = int(std::lround(kv * px_per_index));
-                if (std::abs(bx) > psf.radius || std::abs(by) > psf.radius) continue;
+                if (bx * bx + by * by > psf.radius * psf.radius) continue;  // a disc, not the grid's square
                 const double e = intensity[std::size_t(v) * std::size_t(n) + std::size_t(u)];
                 const std::size_t at = std::size_t(by + psf.radius) * std::size_t(side) + std::size_t(bx + psf.radius);
                 for (int c = 0; c < 3; ++c) acc[std::size_t(c)][at] += weight[std::size_t(c)] * e;
