@@ -47,7 +47,7 @@ function(compdisp_fuzzer name)
 endfunction()
 
 compdisp_fuzzer(display compdisp::families compdisp::bitdepth compdisp::hdr compdisp::tonemap_family
-                compdisp::lightfield compdisp::multiplanar compdisp::curved compdisp::filmic compdisp::projector)
+                compdisp::lightfield compdisp::multiplanar compdisp::curved compdisp::filmic compdisp::projector compdisp::perceptual)
 target_compile_definitions(fuzz_display PRIVATE COMPDISP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/..")
 compdisp_fuzzer(scene compdisp::render)
 compdisp_fuzzer(lightfield_manifest compdisp::core)

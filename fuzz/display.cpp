@@ -15,6 +15,7 @@
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
 #include "displays/projector/family.h"
+#include "displays/perceptual/family.h"
 #include "displays/tonemap/family.h"
 #include "framework/registry.h"
 #include "fuzz_util.h"
@@ -41,6 +42,7 @@ constexpr Entry kFamilies[] = {
     {"tonemap", parse_and_validate<tonemap::Family>},     {"lightfield", parse_and_validate<lightfield::Family>},
     {"multiplanar", parse_and_validate<multiplanar::Family>}, {"curved", parse_and_validate<curved::Family>},
     {"filmic", parse_and_validate<filmic::Family>},       {"projector", parse_and_validate<projector::Family>},
+    {"perceptual", parse_and_validate<perceptual::Family>},
 };
 constexpr std::size_t kCount = sizeof(kFamilies) / sizeof(kFamilies[0]);
 
