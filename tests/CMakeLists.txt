@@ -85,5 +85,5 @@ compdisp_test(projector_tests SOURCES projector/model_test.cpp projector/calibra
   LIBS compdisp::projector)
 target_include_directories(projector_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(projector_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-compdisp_test(perceptual_tests SOURCES perceptual/apparent_resolution_test.cpp perceptual/glare_test.cpp LIBS compdisp::perceptual)
+compdisp_test(perceptual_tests SOURCES perceptual/apparent_resolution_test.cpp perceptual/glare_test.cpp LIBS compdisp::perceptual compdisp::hdr)
 target_include_directories(perceptual_tests PRIVATE ${PROJECT_SOURCE_DIR})

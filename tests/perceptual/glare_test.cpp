@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/config.h"
+#include "displays/hdr/family.h"
 #include "displays/perceptual/family.h"
 #include "tonemap/glare.h"
 #include "tonemap/tonemap.h"
@@ -146,4 +147,29 @@ TEST(Glare, AddsLightAroundTheHighlightOnly) {
     EXPECT_DOUBLE_EQ(mb["brightness_gain"].get<double>(), 0.0);
     EXPECT_DOUBLE_EQ(mb["surround_pu21_change"].get<double>(), 0.0);
     EXPECT_EQ(mg["highlight_pixels"].get<double>(), mb["highlight_pixels"].get<double>());
+}
+
+// The hdr family's content mapping takes the same option: with glare the
+// mapped sunlit scene gains light around its highlights, never loses any;
+// without it (the default) the mapping is the operator alone.
+TEST(Glare, HdrContentMappingTakesTheOption) {
+    auto job = [](const std::string& op) {
+        const std::string text = R"({"type": "hdr", "lcd": {"width": 160, "height": 96, "bits": 8, "leakage": 0.005},
+            "backlight": {"peak_nits": 1500, "layout": {"grid": "hex", "columns": 10, "rows": 6}},
+            "content_mapping": {"operator": )" + op + "}}";
+        return hdr::Family::parse(Config::parse(text, "hdr.json").root());
+    };
+    const auto plain = hdr::Family::load(ContentRequest{}, job(R"({"name": "reinhard"})"));
+    const auto off = hdr::Family::load(ContentRequest{}, job(R"({"name": "reinhard", "glare": {"enabled": false}})"));
+    const auto on = hdr::Family::load(ContentRequest{}, job(R"({"name": "reinhard", "glare": {"enabled": true, "grid": 128}})"));
+    ASSERT_TRUE(plain.mapping["applied"].get<bool>());
+    const Image &a = plain.frame(0), &b = off.frame(0), &c = on.frame(0);
+    ASSERT_TRUE(a.same_shape(c));
+    std::size_t brighter = 0;
+    for (std::size_t i = 0; i < a.value_count(); ++i) {
+        EXPECT_EQ(a.data()[i], b.data()[i]);
+        EXPECT_GE(c.data()[i], a.data()[i] - 1e-3f);
+        brighter += c.data()[i] > a.data()[i] + 1.0f;
+    }
+    EXPECT_GT(brighter, 0u);
 }
