@@ -9,6 +9,7 @@
 #include "core/color.h"
 #include "core/error.h"
 #include "core/image_io.h"
+#include "core/limits.h"
 #include "core/parallel.h"
 #include "displays/perceptual/content.h"
 #include "perception/metrics.h"
@@ -247,6 +248,8 @@ Family::Content Family::load(const ContentRequest& request, const Params& p) {
     Content c;
     if (p.method == Method::glare) {
         if (!request.path) {
+            require_within_limit(Limit::image_values, std::uint64_t(p.mapping.width) * std::uint64_t(p.mapping.height) * 3,
+                                 p.source, "/tonemap/width x /tonemap/height x 3 (the built-in HDR scene)");
             c.scene = tonemap::demo_scene(p.mapping.width, p.mapping.height);
             c.label = "built-in HDR scene (procedural, 10^-2 .. 10^4 cd/m²)";
         } else {
@@ -259,6 +262,9 @@ Family::Content Family::load(const ContentRequest& request, const Params& p) {
     const auto& r = p.resolution;
     if (!request.path) {
         const int w = p.panel.width * r.factor, h = p.panel.height * r.factor;
+        // K sub-frames and a few target-sized planes: refuse a size the machine cannot hold.
+        require_within_limit(Limit::image_values, std::uint64_t(w) * std::uint64_t(h) * std::uint64_t(r.subframes(p.panel) + 4),
+                             p.source, "/panel/width x /panel/height x factor² (the built-in target and its sub-frames)");
         c.target = r.builtin == "texture" ? fine_texture(w, h) : text_chart(w, h);
         c.label = r.builtin == "texture" ? "built-in fine texture" : "built-in text chart";
     } else {
