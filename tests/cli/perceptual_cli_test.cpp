@@ -85,6 +85,18 @@ TEST(PerceptualCli, AnImageIsTheTarget) {
     fs::remove_all(dir);
 }
 
+// -m glare on the default description: the method's defaults (the glare on).
+// (A --set into the glare blocks needs --set /method="glare": the description
+// is read as its own method, and the other method's blocks are unknown keys.)
+TEST(PerceptualCli, MethodFlagGivesTheMethodsDefaults) {
+    const fs::path dir = temp_dir("method");
+    const auto r = run("perceptual -m glare --eval fast -o " + (dir / "out").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto m = first_section_data(dir / "out")["metrics"];
+    EXPECT_GT(m["brightness_gain"].get<double>(), 0.0);
+    fs::remove_all(dir);
+}
+
 TEST(PerceptualCli, BadInputIsOneClearLine) {
     const fs::path dir = temp_dir("bad");
     const fs::path out = dir / "out";

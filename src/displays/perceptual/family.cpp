@@ -217,6 +217,7 @@ void Family::set_method(Params& p, const std::string& method) {
     p = PerceptualJob{};
     p.method = m;
     p.panel = panel, p.viewer = viewer, p.source = source;
+    p.glare.enabled = m == Method::glare;  // the glare method's own variant paints it (parse_job does the same)
 }
 
 std::string Family::label(const Params& p) {
