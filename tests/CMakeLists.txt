@@ -33,7 +33,7 @@ set_source_files_properties(bitdepth/error_diffusion_reference_test.cpp PROPERTI
 # CLI tests run the real binary: bad input, messages, exit codes, no partial output.
 compdisp_test(cli_tests SOURCES cli/cli_test.cpp cli/bitdepth_cli_test.cpp cli/hdr_cli_test.cpp cli/tonemap_cli_test.cpp
   cli/lightfield_cli_test.cpp cli/multiplanar_cli_test.cpp cli/track_cli_test.cpp cli/curved_cli_test.cpp
-  cli/grammar_test.cpp cli/filmic_cli_test.cpp cli/projector_cli_test.cpp cli/wall_cli_test.cpp
+  cli/grammar_test.cpp cli/filmic_cli_test.cpp cli/projector_cli_test.cpp cli/perceptual_cli_test.cpp cli/wall_cli_test.cpp
   cli/video_cli_test.cpp cli/fault_paths_cli_test.cpp cli/thread_determinism_cli_test.cpp
   LIBS compdisp::core)
 target_compile_definitions(cli_tests PRIVATE COMPDISP_BIN="$<TARGET_FILE:compdisp>" COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -86,6 +86,8 @@ compdisp_test(projector_tests SOURCES projector/model_test.cpp projector/calibra
   LIBS compdisp::projector)
 target_include_directories(projector_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(projector_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+compdisp_test(perceptual_tests SOURCES perceptual/apparent_resolution_test.cpp perceptual/glare_test.cpp LIBS compdisp::perceptual compdisp::hdr)
+target_include_directories(perceptual_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(wall_tests SOURCES wall/wall_test.cpp wall/family_test.cpp LIBS compdisp::wall)
 target_include_directories(wall_tests PRIVATE ${PROJECT_SOURCE_DIR})
