@@ -26,7 +26,7 @@ pybind11_add_module(compdisp_python MODULE NO_EXTRAS
 target_include_directories(compdisp_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(compdisp_python PRIVATE
   compdisp::families compdisp::bitdepth compdisp::hdr compdisp::tonemap_family compdisp::lightfield
-  compdisp::multiplanar compdisp::curved compdisp::filmic compdisp::projector
+  compdisp::multiplanar compdisp::curved compdisp::filmic compdisp::projector compdisp::perceptual compdisp::wall
   compdisp::perception compdisp::solvers compdisp::core compdisp::warnings)
 # pybind11's headers trip -Wshadow / -Wconversion of the project's warning set.
 target_compile_options(compdisp_python PRIVATE -Wno-shadow -Wno-conversion -Wno-pedantic)

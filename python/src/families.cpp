@@ -103,6 +103,8 @@ void bind_families(py::module_& m) {
     bind_family<curved::Family>(m);
     bind_family<filmic::Family>(m);
     bind_family<projector::Family>(m);
+    bind_family<perceptual::Family>(m);
+    bind_family<wall::Family>(m);
     bind_lightfield_extras(m);
     py::list types;
     for (const auto& t : FamilyRegistry::instance().types()) types.append(t);

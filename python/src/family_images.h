@@ -15,8 +15,10 @@
 #include "displays/hdr/family.h"
 #include "displays/lightfield/family.h"
 #include "displays/multiplanar/family.h"
+#include "displays/perceptual/family.h"
 #include "displays/projector/family.h"
 #include "displays/tonemap/family.h"
+#include "displays/wall/family.h"
 #include "numpy_image.h"
 
 namespace compdisp::py_bind {

@@ -93,6 +93,10 @@ const std::vector<FamilyRun> kRuns = {
     {"multiplanar", "multiplanar -d " + kExamples + "multiplanar/cube.json", true},
     {"curved", "curved -d " + kExamples + "curved/sphere_outside.json", true},
     {"filmic", "filmic"},
+    // Apparent resolution: the projected-gradient solve of 3 sub-frames on a 96x54 panel.
+    {"perceptual",
+     "perceptual -d " + kExamples + "perceptual/apparent_resolution_text.json --set /panel/width=96 --set /panel/height=54 "
+     "--set /apparent_resolution/iterations=10"},
     // The 2x2 monitor wall at half its pixels: four in-process tile ranks rendering a 400-object city.
     {"wall",
      "wall -d " + kExamples + "wall/monitors_2x2.json --set /grid/tile_width=160 --set /grid/tile_height=100", true},

@@ -119,7 +119,7 @@ TEST(ApparentResolution, ObserverVerticalPursuitFollowsTheContent) {
 TEST(ApparentResolution, LanczosDownsampleSamplesTheMovedContent) {
     Image ramp(64, 32, 1);
     for (int y = 0; y < 32; ++y)
-        for (int x = 0; x < 64; ++x) ramp.at(x, y, 0) = 0.01f * (x + 0.5f) + 0.002f * (y + 0.5f);
+        for (int x = 0; x < 64; ++x) ramp.at(x, y, 0) = 0.01f * (float(x) + 0.5f) + 0.002f * (float(y) + 0.5f);
     const Image d = lanczos_downsample(ramp, 2, 4.0, -2.0);
     ASSERT_EQ(d.width(), 32);
     ASSERT_EQ(d.height(), 16);

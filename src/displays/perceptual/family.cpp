@@ -186,6 +186,9 @@ GlareMeasures measure_glare(const Image& scene, const Image& appearance, const I
     return m;
 }
 
+Family::Params Family::parse(const ConfigNode& root) { return parse_job(root); }
+void Family::validate(const Params& p) { validate_job(p); }
+
 const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;

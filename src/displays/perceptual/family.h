@@ -55,25 +55,11 @@ struct Family {
     };
     using DemoCase = DemoCaseOf<Params, Content>;
 
-    static const FamilyInfo& info();
-    static Params parse(const ConfigNode& root) { return parse_job(root); }
-    static void set_method(Params& p, const std::string& method);
-    static std::string label(const Params& p);
-    static std::vector<Params> comparison(const Params& p);
-    static void validate(const Params& p) { validate_job(p); }
-    // apparent_resolution: an image (grey or RGB, reduced to luminance; integer
-    // files are sRGB unless --encoding) whose size is factor x the panel's,
-    // or the built-in text chart / texture at factor x /panel/width x height.
-    static Content load(const ContentRequest& request, const Params& p);
-
-    static Signals generate(const Content& content, const Params& p);
-    static Perceived simulate(const Signals& s, const Params& p);
-    static Metrics evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode);
-
-    static std::vector<Figure> write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files);
-    static Json details(const Signals& s, const Params& p);
-    static void report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section);
-    static std::vector<DemoCase> demo_cases(bool quick);
+    // The verbs (framework/family.h, COMPDISP_FAMILY_VERBS) here:
+    //   load: apparent_resolution: an image (grey or RGB, reduced to luminance; integer
+    //     files are sRGB unless --encoding) whose size is factor x the panel's,
+    //     or the built-in text chart / texture at factor x /panel/width x height.
+    COMPDISP_FAMILY_VERBS;
 };
 
 // The pursuit geometry of a run: the panel from the content (target / factor).
