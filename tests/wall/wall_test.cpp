@@ -4,6 +4,8 @@
 // in-process transport (what is sent, the LRU cache, the faults).
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <chrono>
 #include <mutex>
 #include <cmath>
@@ -227,6 +229,43 @@ TEST(WallProtocol, ObjectsRoundTripAndBadMessagesAreRefused) {
     Bytes version = msg;
     version[4] = 9;
     refused(version, "version");
+}
+
+// An object whose texture claims 2^31 x 2^31 pixels: as ints both sizes were
+// negative and the size check's 64-bit product wrapped to 0, so a sender's
+// bug became a texture of negative size. Such sizes, and 0, are refused.
+TEST(WallProtocol, ObjectTextureSizesAreCheckedBeforeTheyBecomeInts) {
+    WireObject o;
+    o.id = 5;
+    o.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    o.mesh.normals.assign(3, render::Vec3(0, 0, 1));
+    o.mesh.uvs.assign(3, render::Vec2(0, 0));
+    o.mesh.indices = {0, 1, 2};
+    render::Texture t;
+    t.width = 2, t.height = 2;
+    t.srgb8.assign(16, 200);
+    o.texture = t;
+    Writer w;
+    write_object(w, o);
+    Reader ok(w.bytes.data(), w.bytes.size());
+    EXPECT_EQ(read_object(ok).texture->width, 2);
+    // The texture's width field: after id, counts, uv flag, 3 x 8 floats, 3 indices, colour, flag.
+    const std::size_t at = 4 + 4 + 4 + 1 + 3 * 8 * 4 + 3 * 4 + 3 * 4 + 1;
+    // 2^31 x 2^31: as ints both negative, and (size_t) w * h * 4 wrapped to 0.
+    const std::pair<std::uint32_t, std::uint32_t> sizes[] = {
+        {0x80000000u, 0x80000000u}, {0x80000000u, 2}, {0xffffffffu, 2}, {0, 2}, {70000u, 2}};
+    for (const auto& [width, height] : sizes) {
+        Bytes b = w.bytes;
+        std::memcpy(b.data() + at, &width, 4);
+        std::memcpy(b.data() + at + 4, &height, 4);
+        Reader r(b.data(), b.size());
+        try {
+            (void)read_object(r);
+            ADD_FAILURE() << width << "x" << height << " accepted";
+        } catch (const ProtocolError& e) {
+            EXPECT_NE(std::string(e.what()).find("texture does not fit the payload"), std::string::npos) << e.what();
+        }
+    }
 }
 
 namespace {

@@ -144,10 +144,13 @@ WireObject read_object(Reader& r) {
     for (int c = 0; c < 3; ++c) o.base_color[c] = r.get<float>();
     if (r.get<std::uint8_t>()) {
         render::Texture t;
-        t.width = int(r.get<std::uint32_t>());
-        t.height = int(r.get<std::uint32_t>());
-        if (std::size_t(t.width) * std::size_t(t.height) * 4 > r.left())
-            throw ProtocolError(fmt::format("object {}: a {}x{} texture does not fit the payload", o.id, t.width, t.height));
+        // Read as unsigned and checked before the cast: 2^31 and more would be
+        // negative ints, and their 64-bit product could wrap to a small size.
+        const std::uint32_t w = r.get<std::uint32_t>(), h = r.get<std::uint32_t>();
+        if (w == 0 || h == 0 || w > 65536 || h > 65536 || std::size_t(w) * std::size_t(h) * 4 > r.left())
+            throw ProtocolError(fmt::format("object {}: a {}x{} texture does not fit the payload", o.id, w, h));
+        t.width = int(w);
+        t.height = int(h);
         t.srgb8.resize(std::size_t(t.width) * std::size_t(t.height) * 4);
         r.get_array(t.srgb8.data(), t.srgb8.size());
         o.texture = std::move(t);
