@@ -231,6 +231,22 @@ TEST(WallProtocol, ObjectsRoundTripAndBadMessagesAreRefused) {
     refused(version, "version");
 }
 
+// Found by fuzz_wall_messages: an object with no vertices or indices made
+// Reader::get_array call memcpy with the empty vector's null data pointer
+// (undefined behaviour; the sanitizer build's UBSan stops on it).
+TEST(WallProtocol, AnEmptyMeshRoundTrips) {
+    WireObject o;
+    o.id = 11;
+    Writer w;
+    write_object(w, o);
+    Reader r(w.bytes.data(), w.bytes.size());
+    const WireObject back = read_object(r);
+    EXPECT_EQ(back.id, 11u);
+    EXPECT_TRUE(back.mesh.positions.empty());
+    EXPECT_TRUE(back.mesh.indices.empty());
+    EXPECT_EQ(r.left(), 0u);
+}
+
 // An object whose texture claims 2^31 x 2^31 pixels: as ints both sizes were
 // negative and the size check's 64-bit product wrapped to 0, so a sender's
 // bug became a texture of negative size. Such sizes, and 0, are refused.

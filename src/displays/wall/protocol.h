@@ -84,6 +84,7 @@ public:
     template <class T>
     void get_array(T* v, std::size_t n) {
         need(n * sizeof(T));
+        if (n == 0) return;  // `v` of an empty vector may be null, and memcpy's arguments must not be
         std::memcpy(v, p_, n * sizeof(T));
         p_ += n * sizeof(T);
     }
