@@ -1,7 +1,5 @@
 #include "displays/wall/mpi_transport.h"
 
-#include <dlfcn.h>
-
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/module_loader.h"
 #include "displays/wall/mpi_plugin.h"
 #include "displays/wall/renderer.h"
 #include "displays/wall/session.h"
@@ -25,36 +24,13 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 const CompdispWallMpiApi& load_plugin() {
-    static std::once_flag once;
-    static const CompdispWallMpiApi* api = nullptr;
-    std::call_once(once, [] {
-        std::string tried;
-        std::vector<std::string> paths;
-        if (const char* env = std::getenv("COMPDISP_WALL_MPI_PLUGIN"); env && *env) paths.emplace_back(env);
-        paths.emplace_back(COMPDISP_WALL_MPI_PLUGIN_BUILD_PATH);
-        paths.emplace_back(COMPDISP_WALL_MPI_PLUGIN_INSTALL_PATH);
-        for (const std::string& p : paths) {
-            // RTLD_GLOBAL: OpenMPI's own components dlopen later and need libmpi's symbols.
-            void* lib = ::dlopen(p.c_str(), RTLD_NOW | RTLD_GLOBAL);
-            if (!lib) {
-                const char* why = ::dlerror();
-                tried += (tried.empty() ? "" : "; ") + (why ? std::string(why) : p);
-                continue;
-            }
-            using Entry = const CompdispWallMpiApi* (*)();
-            auto entry = reinterpret_cast<Entry>(::dlsym(lib, "compdisp_wall_mpi_api"));
-            const CompdispWallMpiApi* a = entry ? entry() : nullptr;
-            if (a && a->abi == kCompdispWallMpiAbi) {
-                api = a;
-                return;
-            }
-            tried += (tried.empty() ? "" : "; ") + p + ": not a compdisp wall MPI module of this version";
-        }
-        throw_file_error("compdisp_wall_mpi.so", "cannot load the wall's MPI module (is OpenMPI installed? "
-                                                 "apt-get install openmpi-bin libopenmpi-dev): " + tried +
-                                                     " (set COMPDISP_WALL_MPI_PLUGIN to its path)");
-    });
-    return *api;
+    // global: OpenMPI's own components dlopen later and need libmpi's symbols.
+    static const ModuleSpec spec{"compdisp_wall_mpi.so", "COMPDISP_WALL_MPI_PLUGIN", COMPDISP_WALL_MPI_PLUGIN_BUILD_PATH,
+                                 COMPDISP_WALL_MPI_PLUGIN_INSTALL_PATH, "compdisp_wall_mpi_api",
+                                 "the wall's MPI module (is OpenMPI installed? apt-get install openmpi-bin "
+                                 "libopenmpi-dev)",
+                                 true};
+    return module_api<CompdispWallMpiApi>(spec, kCompdispWallMpiAbi);
 }
 
 class MpiTransport final : public Transport {
