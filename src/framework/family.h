@@ -145,6 +145,13 @@ struct RunSummary {
     double load_ms = 0;       // reading and preparing the content
 };
 
+// The run of `method` in `summary`: the report's own method (the first run
+// when none has that name).
+const MethodRun& run_of(const RunSummary& summary, const std::string& method);
+// report.json data of a run: its "metrics" and "details", and in a
+// comparison "comparison": {method: {metrics, details}} of every run.
+void put_run_data(Json& data, const MethodRun& own, const RunSummary& summary);
+
 // One section of a family's demo: built-in content on a built-in display,
 // every method compared (or only params' own method when !compare_all).
 template <class Params, class Content>

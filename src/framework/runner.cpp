@@ -61,6 +61,22 @@ std::string FamilyFlag::key() const {
     return k;
 }
 
+const MethodRun& run_of(const RunSummary& summary, const std::string& method) {
+    const auto it = std::find_if(summary.runs.begin(), summary.runs.end(),
+                                 [&](const MethodRun& r) { return r.method == method; });
+    return it == summary.runs.end() ? summary.runs.front() : *it;
+}
+
+void put_run_data(Json& data, const MethodRun& own, const RunSummary& summary) {
+    data["metrics"] = own.metrics;
+    data["details"] = own.details;
+    if (summary.comparison) {
+        Json cmp = Json::object();
+        for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"details", r.details}};
+        data["comparison"] = cmp;
+    }
+}
+
 std::string file_stem(std::string_view label) {
     std::string s;
     for (char c : label) {

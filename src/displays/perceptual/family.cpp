@@ -475,9 +475,7 @@ Json Family::details(const Signals& s, const Params& p) {
 }
 
 void Family::report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section) {
-    const auto it = std::find_if(summary.runs.begin(), summary.runs.end(),
-                                 [&](const MethodRun& r) { return r.method == label(p); });
-    const MethodRun& own = it == summary.runs.end() ? summary.runs.front() : *it;
+    const MethodRun& own = run_of(summary, label(p));
     if (p.method == Method::glare) {
         if (section.title() == "perceptual") section.set_title("Glare illusion: " + own.method + " on " + content.label);
         section.paragraph(fmt::format(
@@ -508,13 +506,7 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
         Json& data = section.data();
         data["content"] = Json{{"label", content.label}, {"width", content.scene.width()}, {"height", content.scene.height()}};
         data["display"] = to_json(p);
-        data["metrics"] = own.metrics;
-        data["details"] = own.details;
-        if (summary.comparison) {
-            Json cmp = Json::object();
-            for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"details", r.details}};
-            data["comparison"] = cmp;
-        }
+        put_run_data(data, own, summary);
         return;
     }
     const PursuitSetup g = pursuit_setup(p, content.target.width(), content.target.height());
@@ -550,13 +542,7 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     Json& data = section.data();
     data["content"] = Json{{"label", content.label}, {"width", content.target.width()}, {"height", content.target.height()}};
     data["display"] = to_json(p);
-    data["metrics"] = own.metrics;
-    data["details"] = own.details;
-    if (summary.comparison) {
-        Json cmp = Json::object();
-        for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"details", r.details}};
-        data["comparison"] = cmp;
-    }
+    put_run_data(data, own, summary);
 }
 
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {

@@ -486,9 +486,7 @@ std::string setup_text(const Family::Params& p) {
 }  // namespace
 
 void Family::report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section) {
-    const auto own_it = std::find_if(summary.runs.begin(), summary.runs.end(),
-                                     [&](const MethodRun& r) { return r.method == method_name(p.method); });
-    const MethodRun& own = own_it == summary.runs.end() ? summary.runs.front() : *own_it;
+    const MethodRun& own = run_of(summary, method_name(p.method));
     if (section.title() == "projector")
         section.set_title("Projectors: " + own.method + (p.name.empty() ? "" : " on " + p.name) + ", " + content.label);
     section.paragraph(setup_text(p));
@@ -532,13 +530,7 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     Json& data = section.data();
     data["content"] = {{"label", content.label}, {"width", content.image.width()}, {"height", content.image.height()}};
     data["setup"] = to_json(p);
-    data["metrics"] = own.metrics;
-    data["details"] = own.details;
-    if (summary.comparison) {
-        Json cmp = Json::object();
-        for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"details", r.details}};
-        data["comparison"] = cmp;
-    }
+    put_run_data(data, own, summary);
 }
 
 Image detail_image(const Image& scene) {

@@ -319,9 +319,7 @@ Json Family::details(const Signals& s, const Params& p) {
 }
 
 void Family::report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section) {
-    const auto own_it = std::find_if(summary.runs.begin(), summary.runs.end(),
-                                     [&](const MethodRun& r) { return r.method == method_name(p.method); });
-    const MethodRun& own = own_it == summary.runs.end() ? summary.runs.front() : *own_it;
+    const MethodRun& own = run_of(summary, method_name(p.method));
     if (section.title() == "wall")
         section.set_title("Tiled wall: " + own.method + (p.name.empty() ? "" : " on " + p.name) + ", " + content.label);
     section.paragraph(fmt::format(
@@ -402,13 +400,7 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     }
     Json& data = section.data();
     data["setup"] = to_json(p);
-    data["metrics"] = own.metrics;
-    data["details"] = own.details;
-    if (summary.comparison) {
-        Json cmp = Json::object();
-        for (const auto& r : summary.runs) cmp[r.method] = {{"metrics", r.metrics}, {"details", r.details}};
-        data["comparison"] = cmp;
-    }
+    put_run_data(data, own, summary);
     // A fault: the frames before it are in the output; the run then fails with the message (runner.cpp).
     for (const auto& r : summary.runs)
         if (r.details.contains("fault")) {
