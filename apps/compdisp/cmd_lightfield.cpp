@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "apps/compdisp/commands.h"
+#include "core/console.h"
 #include "core/config.h"
 #include "core/output_dir.h"
 #include "displays/lightfield/family.h"
@@ -27,7 +28,7 @@ void add_lightfield_synth_command(CLI::App& lightfield, const GlobalOptions& glo
         lightfield::synth(scene, out, progress.callback());
         out.commit();
         progress.finish();
-        if (!global.quiet) fmt::print(stderr, "wrote {}\n", out.target().string());
+        if (!global.quiet) fmt::print(console(), "wrote {}\n", out.target().string());
     });
 }
 

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "apps/compdisp/commands.h"
+#include "core/console.h"
 #include "core/error.h"
 #include "render/head_track.h"
 #include "render/udp_track.h"
@@ -40,10 +41,10 @@ void add_track_send_command(CLI::App& app, const GlobalOptions& global) {
         const render::UdpEndpoint to = render::parse_udp_url(fmt::format("udp://{}:{}", a->host, a->port), "--host");
         render::UdpHeadSender sender(to, "--port");
         if (!global.quiet)
-            std::fprintf(stderr, "compdisp: sending %zu samples (%.3f s of track) x %d to %s\n", track.samples().size(),
+            std::fprintf(console(), "compdisp: sending %zu samples (%.3f s of track) x %d to %s\n", track.samples().size(),
                          track.end() - track.start(), a->loops, to.url().c_str());
         const std::size_t sent = render::replay_track(sender, track, a->speed, a->loops);
-        if (!global.quiet) std::fprintf(stderr, "compdisp: sent %zu packets\n", sent);
+        if (!global.quiet) std::fprintf(console(), "compdisp: sent %zu packets\n", sent);
     });
 }
 

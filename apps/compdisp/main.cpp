@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "apps/compdisp/commands.h"
+#include "core/console.h"
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/parallel.h"
@@ -48,23 +49,23 @@ int main(int argc, char** argv) {
         if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
         std::string what = e.what();
         while (!what.empty() && (what.back() == '\n' || what.back() == ' ')) what.pop_back();
-        std::fprintf(stderr, "compdisp: error: usage: %s; see compdisp --help\n", what.c_str());
+        std::fprintf(console(), "compdisp: error: usage: %s; see compdisp --help\n", what.c_str());
         return 2;
     } catch (const UserError& e) {
-        std::fprintf(stderr, "compdisp: error: %s\n", e.what());
+        std::fprintf(console(), "compdisp: error: %s\n", e.what());
         return 2;
     } catch (const std::filesystem::filesystem_error& e) {
         // The file system refused (permission denied, a path that is not a
         // folder, a full disk) somewhere that had no message of its own: the
         // environment, not compdisp, so bad input with the path and the reason.
         const std::string path = e.path1().empty() ? std::string("(file system)") : e.path1().string();
-        std::fprintf(stderr, "compdisp: error: %s: %s\n", path.c_str(), e.code().message().c_str());
+        std::fprintf(console(), "compdisp: error: %s: %s\n", path.c_str(), e.code().message().c_str());
         return 2;
     } catch (const InternalError& e) {
-        std::fprintf(stderr, "compdisp: %s\n", e.what());
+        std::fprintf(console(), "compdisp: %s\n", e.what());
         return 3;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "compdisp: internal error: %s\n", e.what());
+        std::fprintf(console(), "compdisp: internal error: %s\n", e.what());
         return 3;
     }
     return 0;

@@ -3,7 +3,7 @@ find_package(PNG REQUIRED)
 
 add_library(compdisp_core
   error.cpp memory.cpp image.cpp image_io.cpp quantize.cpp color.cpp config.cpp
-  cpu_dispatch.cpp limits.cpp parallel.cpp progress.cpp output_dir.cpp interrupt.cpp module_loader.cpp lightfield.cpp sequence.cpp test_patterns.cpp
+  cpu_dispatch.cpp limits.cpp parallel.cpp progress.cpp console.cpp output_dir.cpp interrupt.cpp module_loader.cpp lightfield.cpp sequence.cpp test_patterns.cpp
   hdr_scenes.cpp content_options.cpp video.cpp
   codecs/reader.cpp codecs/exr.cpp codecs/png.cpp codecs/oiio_loader.cpp codecs/video_loader.cpp)
 add_library(compdisp::core ALIAS compdisp_core)

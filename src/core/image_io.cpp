@@ -1,4 +1,6 @@
 #include "core/image_io.h"
+#include "core/console.h"
+#include "core/interrupt.h"
 
 
 #include <fcntl.h>
@@ -73,6 +75,7 @@ void write_checked(const fs::path& tmp, const std::string& bytes, const fs::path
 
 template <class WriteFn>
 void write_atomically(const fs::path& target, WriteFn&& write_to) {
+    const InterruptCleanup::Write in_flight;  // an interruption waits for the rename
     refuse_overwriting_input(target);
     require_writable_parent(target);
     const fs::path tmp = temporary_for(target);
@@ -94,12 +97,13 @@ void write_atomically(const fs::path& target, WriteFn&& write_to) {
 // sequence reader, parallel light-field views), so the silencing is counted:
 // the first reader saves and redirects, the last one restores. (Without the
 // count, two overlapping readers could leave fd 2 on /dev/null for good.)
-// Progress lines do not go through fd 2 (ProgressReporter writes to its own dup).
+// Messages for the user do not go through fd 2 but through console().
 class QuietStderr {
 public:
     QuietStderr() {
         std::lock_guard lock(mutex());
         if (depth()++ > 0) return;
+        (void)console();  // the user's messages keep the real fd 2 (core/console.h)
         std::fflush(stderr);
         saved() = ::dup(2);
         const int null_fd = ::open("/dev/null", O_WRONLY);

@@ -5,17 +5,19 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <condition_variable>
 #include <cstdio>
 #include <list>
 #include <mutex>
 #include <thread>
 
+#include "core/console.h"
+
 namespace compdisp {
 
 namespace {
 
-// recursive: a cleanup may itself take the lock (OutputDir's checks), and
-// uninterrupted() steps may construct or destroy registrations.
+// recursive: a cleanup may itself construct or destroy registrations.
 std::recursive_mutex& registry_mutex() {
     static std::recursive_mutex m;
     return m;
@@ -23,6 +25,27 @@ std::recursive_mutex& registry_mutex() {
 std::list<std::function<void()>>& registry() {
     static std::list<std::function<void()>> r;
     return r;
+}
+
+// Writes in flight, and whether the cleanup has begun (then no new one starts).
+struct WriteGate {
+    std::mutex m;
+    std::condition_variable idle;
+    int in_flight = 0;
+    bool closed = false;
+};
+WriteGate& write_gate() {
+    static WriteGate g;
+    return g;
+}
+thread_local int write_depth = 0;  // this thread's nested Writes
+
+// Waits until no write is in flight; from then on a new one never starts.
+void close_write_gate() {
+    WriteGate& g = write_gate();
+    std::unique_lock lock(g.m);
+    g.closed = true;
+    g.idle.wait(lock, [&] { return g.in_flight == 0; });
 }
 
 sigset_t interrupt_signals() {
@@ -39,10 +62,11 @@ void wait_for_interrupt() {
     int sig = 0;
     while (sigwait(&set, &sig) != 0) {
     }
+    (void)console();  // made before any cleanup could run image code (it is, in main; this is cheap)
+    close_write_gate();
     bool cleaned = false;
     {
-        // Held until the process ends: a commit in progress finishes first,
-        // and nothing can commit or register after the cleanups ran.
+        // Held until the process ends: nothing registers after the cleanups ran.
         registry_mutex().lock();
         cleaned = !registry().empty();
         for (auto it = registry().rbegin(); it != registry().rend(); ++it) {
@@ -53,9 +77,8 @@ void wait_for_interrupt() {
             }
         }
     }
-    std::fprintf(stderr, "\ncompdisp: interrupted (%s)%s\n", strsignal(sig),
+    std::fprintf(console(), "\ncompdisp: interrupted (%s)%s\n", strsignal(sig),
                  cleaned ? ": the unfinished output was removed, earlier output is untouched" : "");
-    std::fflush(stderr);
     _exit(128 + sig);
 }
 
@@ -66,6 +89,7 @@ void catch_interrupts() {
     std::call_once(once, [] {
         const sigset_t set = interrupt_signals();
         pthread_sigmask(SIG_BLOCK, &set, nullptr);
+        (void)console();  // fd 2 as the user gave it, before any read silences it
         std::thread(wait_for_interrupt).detach();
     });
 }
@@ -86,8 +110,24 @@ InterruptCleanup::~InterruptCleanup() {
         }
 }
 
+InterruptCleanup::Write::Write() {
+    if (write_depth++ > 0) return;
+    WriteGate& g = write_gate();
+    std::unique_lock lock(g.m);
+    // After an interruption's cleanup began: wait for the end of the process.
+    g.idle.wait(lock, [&] { return !g.closed; });
+    ++g.in_flight;
+}
+
+InterruptCleanup::Write::~Write() {
+    if (--write_depth > 0) return;
+    WriteGate& g = write_gate();
+    std::lock_guard lock(g.m);
+    if (--g.in_flight == 0) g.idle.notify_all();
+}
+
 void InterruptCleanup::uninterrupted(const std::function<void()>& step) {
-    std::lock_guard lock(registry_mutex());
+    Write write;
     step();
 }
 

@@ -7,7 +7,11 @@
 //
 // A cleanup is registered for as long as an InterruptCleanup lives: OutputDir
 // registers the removal of its staging folder (or, in place, of its
-// unfinished temporaries). Without catch_interrupts() (the test programs, a
+// unfinished temporaries). Writes in flight finish first: each file write and
+// each sequence frame runs as an InterruptCleanup::Write, the cleanup waits
+// until none is in flight, and a write that starts after the interruption
+// waits for the end of the process (so nothing unfinished appears after the
+// cleanup). Without catch_interrupts() (the test programs, a
 // library user) nothing changes: the signals keep their default action.
 #pragma once
 
@@ -25,9 +29,18 @@ public:
     InterruptCleanup(const InterruptCleanup&) = delete;
     InterruptCleanup& operator=(const InterruptCleanup&) = delete;
 
-    // Runs `step` (e.g. moving the output into place) so that no cleanup runs
-    // in its middle: an interruption waits for it, then cleans up what is
-    // still registered.
+    // A write that an interruption lets finish before it cleans up (nested
+    // ones count once: a frame's files inside the frame).
+    class Write {
+    public:
+        Write();
+        ~Write();
+        Write(const Write&) = delete;
+        Write& operator=(const Write&) = delete;
+    };
+
+    // Runs `step` (e.g. moving the output into place) as a Write: an
+    // interruption waits for it, then cleans up what is still registered.
     static void uninterrupted(const std::function<void()>& step);
 
 private:

@@ -1,6 +1,7 @@
 #include "core/progress.h"
 
 #include "core/config.h"
+#include "core/console.h"
 
 #include <unistd.h>
 
@@ -14,26 +15,12 @@ ProgressReporter::Style ProgressReporter::style_for(std::FILE* stream, bool quie
     return ::isatty(::fileno(stream)) ? Style::bar : Style::plain;
 }
 
-// The reporter writes to its own duplicate of the stream's descriptor: image
-// reads on other threads silence fd 2 for a moment (image_io.cpp), and a
-// progress line written then would be lost.
-ProgressReporter::ProgressReporter(Style style, std::FILE* stream) : style_(style), stream_(stream) {
-    if (style_ == Style::quiet) return;
-    std::fflush(stream);
-    const int fd = ::dup(::fileno(stream));
-    if (fd < 0) return;
-    if (std::FILE* own = ::fdopen(fd, "w")) {
-        std::setvbuf(own, nullptr, _IONBF, 0);
-        stream_ = own_ = own;
-    } else {
-        ::close(fd);
-    }
-}
+// Progress on stderr goes to the console (core/console.h): image reads on
+// other threads silence fd 2 for a moment, and a line written then would be lost.
+ProgressReporter::ProgressReporter(Style style, std::FILE* stream)
+    : style_(style), stream_(stream == stderr ? console() : stream) {}
 
-ProgressReporter::~ProgressReporter() {
-    finish();
-    if (own_) std::fclose(own_);
-}
+ProgressReporter::~ProgressReporter() { finish(); }
 
 void ProgressReporter::update(std::string_view stage, double fraction) {
     if (style_ == Style::quiet) return;

@@ -36,7 +36,6 @@ public:
 private:
     Style style_;
     std::FILE* stream_;
-    std::FILE* own_ = nullptr;  // our duplicate of the stream's descriptor (closed by the destructor)
     std::mutex mutex_;
     std::string stage_;
     int last_step_ = -1;  // last printed quarter (plain) or percent (bar, json)

@@ -1,4 +1,5 @@
 #include "framework/runner.h"
+#include "core/console.h"
 
 #include <algorithm>
 #include <cctype>
@@ -304,7 +305,7 @@ void finish_output(const Report& report, OutputDir& out, ProgressReporter& progr
     report.write(out.root());
     out.commit();
     progress.finish();
-    if (!quiet) fmt::print(stderr, "wrote {} (open report.html)\n", out.target().string());
+    if (!quiet) fmt::print(console(), "wrote {} (open report.html)\n", out.target().string());
 }
 }  // namespace
 

@@ -19,6 +19,7 @@
 
 #include "core/config.h"
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "framework/family.h"
 #include "framework/registry.h"
 
@@ -239,6 +240,8 @@ void run_sequence(const RunContext& ctx, const typename F::Params& params) {
         writing = std::async(std::launch::async, [&root, &params, index, s = std::move(signals),
                                                   q = std::move(perceived)]() {
             const auto w0 = clock::now();
+            // An interruption lets the frame finish: it is then complete or absent.
+            const InterruptCleanup::Write in_flight;
             Written w;
             try {
                 w.figures = F::write(s, q ? &*q : nullptr, params, RunFiles(root, detail::partial_frame_dir(index)));

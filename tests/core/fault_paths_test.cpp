@@ -6,13 +6,20 @@
 // full tmpfs (ENOSPC).
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <sys/mount.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <csignal>
 #include <string>
+#include <thread>
 
+#include "core/console.h"
 #include "core/image_io.h"
+#include "core/interrupt.h"
 #include "core/output_dir.h"
 #include "core/test_patterns.h"
 #include "test_util.h"
@@ -121,4 +128,63 @@ TEST(FaultPaths, FullFilesystemGivesOneErrorAndNoPartialOutput) {
     }
     EXPECT_FALSE(fs::exists(target));
     EXPECT_TRUE(fs::is_empty(dir / "disk"));
+}
+
+namespace {
+
+// Appends `line` to `file` (O_APPEND: one write per line, whole).
+void append_line(const fs::path& file, const std::string& line) {
+    const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    const std::string text = line + "\n";
+    (void)!::write(fd, text.data(), text.size());
+    ::close(fd);
+}
+
+}  // namespace
+
+// The interruption's order, in a child process that catches interrupts as the
+// program does: a write in flight finishes before the cleanup runs, a write
+// that starts after the signal never happens, and the notice reaches the
+// user's stderr even while an image read has fd 2 silenced.
+TEST(FaultPaths, InterruptionWaitsForWritesInFlightAndTheNoticeIsSeen) {
+    const auto dir = fresh_temp_dir();
+    const fs::path order = dir / "order.txt", log = dir / "stderr.txt";
+    int started[2];
+    ASSERT_EQ(::pipe(started), 0);
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        ::dup2(fd, 2);
+        catch_interrupts();
+        ::dup2(fd, ::fileno(console()));  // the console may have been made before the fork
+        InterruptCleanup cleanup([&] { append_line(order, "cleanup"); });
+        std::thread in_flight([&] {
+            const InterruptCleanup::Write w;
+            (void)!::write(started[1], "x", 1);
+            std::this_thread::sleep_for(std::chrono::milliseconds(400));
+            append_line(order, "write finished");
+        });
+        std::thread late([&] {
+            std::this_thread::sleep_for(std::chrono::milliseconds(200));  // after the signal
+            const InterruptCleanup::Write w;
+            append_line(order, "late write");
+        });
+        // fd 2 as an image read leaves it for a moment (image_io.cpp).
+        const int null_fd = ::open("/dev/null", O_WRONLY);
+        ::dup2(null_fd, 2);
+        for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+    }
+    char c = 0;
+    ASSERT_EQ(::read(started[0], &c, 1), 1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    ASSERT_EQ(::kill(pid, SIGTERM), 0);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+    EXPECT_EQ(read_bytes(order), "write finished\ncleanup\n");
+    EXPECT_NE(read_bytes(log).find("compdisp: interrupted (Terminated): the unfinished output was removed"),
+              std::string::npos)
+        << read_bytes(log);
+    fs::remove_all(dir);
 }

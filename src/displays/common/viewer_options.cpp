@@ -1,4 +1,5 @@
 #include "displays/common/viewer_options.h"
+#include "core/console.h"
 
 #include <cmath>
 #include <cstdio>
@@ -54,7 +55,7 @@ render::ViewerOverride viewer_override(const Json& extras) {
                              "a UDP head-tracking stream needs an end");
         std::vector<std::string> warnings;
         o.track = render::record_head_stream(track, {int(samples), duration, timeout, 2.0}, "--track", &warnings);
-        for (const auto& w : warnings) std::fprintf(stderr, "compdisp: warning: %s\n", w.c_str());
+        for (const auto& w : warnings) std::fprintf(console(), "compdisp: warning: %s\n", w.c_str());
     } else if (!track.empty()) {
         o.track = render::HeadTrack::load(track);
     }

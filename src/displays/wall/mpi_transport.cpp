@@ -1,4 +1,5 @@
 #include "displays/wall/mpi_transport.h"
+#include "core/console.h"
 
 #include <chrono>
 #include <cstdio>
@@ -159,7 +160,7 @@ int mpi_entry(int argc, char** argv) {
     try {
         (void)mpi_transport();
     } catch (const UserError& e) {
-        std::fprintf(stderr, "compdisp: error: %s\n", e.what());
+        std::fprintf(console(), "compdisp: error: %s\n", e.what());
         return 2;
     }
     return -1;
@@ -196,10 +197,10 @@ int mpi_client_main() {
         instance().reset();
         return 0;
     } catch (const UserError& e) {
-        std::fprintf(stderr, "compdisp: error: rank %d: %s\n", mpirun_rank(), e.what());
+        std::fprintf(console(), "compdisp: error: rank %d: %s\n", mpirun_rank(), e.what());
         return 2;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "compdisp: rank %d: %s\n", mpirun_rank(), e.what());
+        std::fprintf(console(), "compdisp: rank %d: %s\n", mpirun_rank(), e.what());
         return 3;
     }
 }
