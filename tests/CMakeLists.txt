@@ -43,7 +43,7 @@ compdisp_test(hdr_tests SOURCES hdr/hdr_test.cpp hdr/hdr_flip_test.cpp hdr/hdr_f
 target_compile_definitions(hdr_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 compdisp_test(tonemap_tests SOURCES tonemap/operators_test.cpp tonemap/display_adaptive_test.cpp tonemap/content_test.cpp
-  tonemap/family_test.cpp
+  tonemap/family_test.cpp tonemap/countershading_test.cpp
   LIBS compdisp::tonemap_family)
 target_include_directories(tonemap_tests PRIVATE ${PROJECT_SOURCE_DIR})
 

@@ -18,7 +18,7 @@ struct TableHead {
 
 }  // namespace
 
-const void* load_module(const ModuleSpec& spec, int abi) {
+const void* load_module(const ModuleSpec& spec, int abi, const void* (*call_entry)(void* entry)) {
     std::vector<std::string> candidates;
     if (const char* env = std::getenv(spec.env); env && *env) candidates.emplace_back(env);
     candidates.emplace_back(spec.build_path);
@@ -31,9 +31,8 @@ const void* load_module(const ModuleSpec& spec, int abi) {
             tried += (tried.empty() ? "" : "; ") + (why ? std::string(why) : path);
             continue;
         }
-        using Entry = const void* (*)();
-        auto entry = reinterpret_cast<Entry>(::dlsym(lib, spec.entry));
-        const void* table = entry ? entry() : nullptr;
+        void* entry = ::dlsym(lib, spec.entry);
+        const void* table = entry ? call_entry(entry) : nullptr;
         if (table && static_cast<const TableHead*>(table)->abi == abi) return table;  // kept loaded
         tried += (tried.empty() ? "" : "; ") + path + ": not a compdisp module of this version";
         ::dlclose(lib);

@@ -22,8 +22,10 @@ struct ModuleSpec {
 
 // The table of the first candidate ($env, build, install) whose entry point
 // returns a table of version `abi`; that library stays loaded. Otherwise a
-// file error naming each candidate and why it was refused.
-const void* load_module(const ModuleSpec& spec, int abi);
+// file error naming each candidate and why it was refused. `call_entry` calls
+// the resolved entry point through its exact type (UBSan's function check
+// refuses a call through another function type).
+const void* load_module(const ModuleSpec& spec, int abi, const void* (*call_entry)(void* entry));
 
 // load_module once per process for an API table type (a failure is retried
 // on the next call).
@@ -31,7 +33,11 @@ template <class Api>
 const Api& module_api(const ModuleSpec& spec, int abi) {
     static std::once_flag once;
     static const Api* api = nullptr;
-    std::call_once(once, [&] { api = static_cast<const Api*>(load_module(spec, abi)); });
+    std::call_once(once, [&] {
+        api = static_cast<const Api*>(load_module(spec, abi, [](void* entry) -> const void* {
+            return reinterpret_cast<const Api* (*)()>(entry)();
+        }));
+    });
     return *api;
 }
 

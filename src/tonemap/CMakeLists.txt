@@ -1,5 +1,5 @@
 # Tone mapping: display-adaptive (Mantiuk, Daly, Kerofsky 2008) and global operators (docs/tonemap.md).
-add_library(compdisp_tonemap display.cpp operators.cpp qp.cpp display_adaptive.cpp kernels.cpp tonemap.cpp glare.cpp)
+add_library(compdisp_tonemap display.cpp operators.cpp qp.cpp display_adaptive.cpp kernels.cpp tonemap.cpp glare.cpp countershading.cpp)
 add_library(compdisp::tonemap ALIAS compdisp_tonemap)
 target_link_libraries(compdisp_tonemap
   PUBLIC compdisp::core compdisp::perception compdisp::report Eigen3::Eigen

@@ -47,6 +47,11 @@ Operator operator_from_name(const std::string& name, const std::string& file, co
 }
 
 std::string OperatorParams::label() const {
+    if (countershading.enabled) {
+        OperatorParams plain = *this;
+        plain.countershading.enabled = false;
+        return plain.label() + (countershading.mode == CountershadingMode::adaptive ? " + countershading" : " + unsharp mask");
+    }
     if (glare.enabled) {
         OperatorParams plain = *this;
         plain.glare.enabled = false;
@@ -64,6 +69,7 @@ OperatorParams parse_operator(const ConfigNode& node) {
     OperatorParams p;
     p.op = operator_from_name(node.string("name", operator_name(p.op)), node.source(), node.path_of("name"));
     if (node.has("glare")) p.glare = parse_glare(node.child("glare"));
+    if (node.has("countershading")) p.countershading = parse_countershading(node.child("countershading"));
     // Only the chosen operator's keys are read, so another operator's key is
     // reported as unknown rather than silently ignored.
     switch (p.op) {
@@ -142,6 +148,7 @@ Json to_json(const OperatorParams& p) {
         default: break;
     }
     if (p.glare.enabled) j["glare"] = to_json(p.glare);
+    if (p.countershading.enabled) j["countershading"] = to_json(p.countershading);
     return j;
 }
 

@@ -12,6 +12,7 @@
 
 #include "core/config.h"
 #include "tonemap/display.h"
+#include "tonemap/countershading.h"
 #include "tonemap/glare.h"
 
 namespace compdisp::tonemap {
@@ -59,6 +60,9 @@ struct OperatorParams {
     // The glare illusion around highlights above the display's peak (glare.h);
     // off by default, and then nothing changes.
     GlareParams glare;
+    // Countershading of the contrast the operator removed (countershading.h);
+    // off by default.
+    CountershadingParams countershading;
 
     std::string label() const;  // "reinhard (extended)", "aces (hill)", "display_adaptive", ...
 };

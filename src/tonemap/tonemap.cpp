@@ -330,12 +330,16 @@ TonemapResult tonemap(const Image& scene_in, const OperatorParams& params, const
     r.codes = CodeImage(scene.width(), scene.height(), 3, display.bits);
     r.appearance = Image(scene.width(), scene.height(), 3);
     r.appearance.set_nits_per_unit(1.0f);
-    if (params.glare.enabled) {
-        // The glare illusion needs the whole relative image (the excess of every
-        // highlight spreads), so map, add the glare, then encode.
+    if (params.glare.enabled || params.countershading.enabled) {
+        // The glare illusion and countershading need the whole relative image
+        // (the excess of every highlight spreads; the bands span many pixels),
+        // so map, add them, then encode.
         Image rel;
         map_to_relative(r.op, scene, rel);
-        r.glare = add_glare(scene, rel, display.max_nits(), display.min_nits(), display.pixels_per_degree, params.glare);
+        if (params.countershading.enabled)
+            r.countershading = add_countershading(scene, rel, display, params.countershading);
+        if (params.glare.enabled)
+            r.glare = add_glare(scene, rel, display.max_nits(), display.min_nits(), display.pixels_per_degree, params.glare);
         encode_for_display(rel, display, r.codes, r.appearance);
         r.mapping_ms = ms_since(t0);
         return r;

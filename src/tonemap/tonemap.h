@@ -88,6 +88,7 @@ struct TonemapResult {
     double analysis_ms = 0;  // scene scan, statistics, tone curve
     double mapping_ms = 0;   // mapping, inverse EOTF, quantization and appearance (one pass)
     GlareStats glare;        // what the glare illusion added (params.glare.enabled)
+    CountershadingStats countershading;  // what countershading changed (params.countershading.enabled)
     double total_ms() const { return analysis_ms + mapping_ms; }
 };
 TonemapResult tonemap(const Image& scene_nits, const OperatorParams& params, const TonemapDisplay& display);

@@ -51,9 +51,15 @@ TEST(PerceptualCli, EveryExampleRunsAndWritesItsOutputs) {
             EXPECT_TRUE(fs::exists(out / "perceived/appearance.exr"));
             EXPECT_GT(m["brightness_gain"].get<double>(), 0.0) << entry.path();
         }
+        if (j["method"] == "countershading") {
+            EXPECT_TRUE(fs::exists(out / "signals/tonemapped.png"));
+            EXPECT_TRUE(fs::exists(out / "perceived/appearance.exr"));
+            EXPECT_LT(m["contrast_distortion"].get<double>(), m["contrast_distortion_tonemapped"].get<double>())
+                << entry.path();
+        }
         ++n;
     }
-    EXPECT_GE(n, 3);
+    EXPECT_GE(n, 4);
     fs::remove_all(dir);
 }
 
@@ -67,6 +73,22 @@ TEST(PerceptualCli, CompareAllRunsTheBaselines) {
     EXPECT_GT(cmp["apparent_resolution"]["metrics"]["tracking_psnr_db"].get<double>(),
               cmp["lanczos"]["metrics"]["tracking_psnr_db"].get<double>() + 1.5);
     EXPECT_TRUE(fs::exists(dir / "out/signals/compare/lanczos/subframe_2.png"));
+    fs::remove_all(dir);
+}
+
+// Countershading beside its baselines on the built-in HDR scene: it lowers the
+// visible contrast distortion of the tone mapping, unsharp masking raises it
+// (its halos are contrast the scene does not have).
+TEST(PerceptualCli, CountershadingBeatsUnsharpMasking) {
+    const fs::path dir = temp_dir("countershading");
+    const fs::path setup = write_text(dir, "cs.json", small(fs::path(COMPDISP_SOURCE_DIR) / "examples/perceptual/countershading.json").dump());
+    const auto r = run("perceptual -d " + setup.string() + " --compare-all --eval fast -o " + (dir / "out").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto cmp = first_section_data(dir / "out")["comparison"];
+    auto distortion = [&](const char* m) { return cmp[m]["metrics"]["contrast_distortion"].get<double>(); };
+    EXPECT_LT(distortion("countershading"), distortion("tonemapped"));
+    EXPECT_GT(distortion("unsharp"), distortion("tonemapped"));
+    EXPECT_TRUE(fs::exists(dir / "out/signals/compare/unsharp/tonemapped.png"));
     fs::remove_all(dir);
 }
 
@@ -113,6 +135,10 @@ TEST(PerceptualCli, BadInputIsOneClearLine) {
         {"run " + ratio.string(), "/panel/refresh_hz: sub-frames do not divide the frame"},
         {"perceptual " + (dir / "odd.pgm").string(), "target size does not fit the panel"},
         {"perceptual -m glaring", "unknown perceptual method"},
+        {"run " + write_text(dir, "mode.json", R"({"type": "perceptual", "method": "countershading",
+            "countershading": {"mode": "unsharp"}})").string(), "/countershading/mode: unknown key"},
+        {"run " + write_text(dir, "halo.json", R"({"type": "perceptual", "method": "countershading",
+            "countershading": {"halo_limit_jnd": 0}})").string(), "/countershading/halo_limit_jnd: value out of range"},
     };
     expect_bad_inputs(cases, out);
     fs::remove_all(dir);

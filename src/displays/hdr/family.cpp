@@ -121,6 +121,7 @@ Json map_content(std::vector<Image>& frames, const HdrDisplay& d) {
         const tonemap::PreparedOperator prepared = tonemap::prepare_operator(rgb, op, td);
         Image rel;
         tonemap::map_to_relative(prepared, rgb, rel);
+        if (op.countershading.enabled) tonemap::add_countershading(rgb, rel, td, op.countershading);
         if (op.glare.enabled) tonemap::add_glare(rgb, rel, peak, black, td.pixels_per_degree, op.glare);
         Image mapped(f.width(), f.height(), f.channels());
         const float lo = float(black), span = float(peak - black);

@@ -123,6 +123,13 @@ std::string glare_description(int width, int height) {
                        width, height);
 }
 
+std::string countershading_description(int width, int height) {
+    return fmt::format(R"({{"type": "perceptual", "method": "countershading",
+  "tonemap": {{"display": {{"preset": "lcd"}}, "operator": {{"name": "reinhard"}}, "width": {}, "height": {}}},
+  "countershading": {{"strength": 1.0, "halo_limit_jnd": 1.0, "lowest_cpd": 0.5}}}})",
+                       width, height);
+}
+
 namespace {
 
 double luma(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
@@ -193,15 +200,18 @@ const FamilyInfo& Family::info() {
     static const FamilyInfo info = [] {
         FamilyInfo i;
         i.type = "perceptual";
-        i.summary = "perceptual display tricks measured by the observer: apparent resolution under pursuit, the glare illusion";
+        i.summary = "perceptual display tricks measured by the observer: apparent resolution under pursuit, the glare "
+                    "illusion, countershading";
         i.input = "apparent_resolution: the high-resolution target (factor x the panel), default the built-in text chart; "
-                  "glare: an HDR image in cd/m², default the built-in HDR scene";
+                  "glare, countershading: an HDR image in cd/m², default the built-in HDR scene";
         i.display = "perceptual description (JSON, \"type\": \"perceptual\"); default: a 192x108 8-bit 120 Hz panel";
         i.default_display = R"({"type": "perceptual"})";
         i.methods = {{"apparent_resolution",
                       "Didyk et al. 2010: sub-frames solved for a tracking eye (baselines: lanczos, sharpened)"},
                      {"glare", "Yoshida 2008 / Ritschel 2009: the eye's glare painted around clipped highlights "
-                               "(baseline: tonemapped)"}};
+                               "(baseline: tonemapped)"},
+                     {"countershading", "Krawczyk et al. 2007: Cornsweet profiles restore the contrast tone mapping "
+                                        "removed, bounded by a visual detection model (baselines: unsharp, tonemapped)"}};
         i.flags = {{"--velocity", "content velocity [vx, vy] in panel px per content frame (shorthand for --set "
                                   "/apparent_resolution/velocity_px_per_frame=[VX,VY])",
                     "/apparent_resolution/velocity_px_per_frame"},
@@ -221,12 +231,14 @@ void Family::set_method(Params& p, const std::string& method) {
     p.method = m;
     p.panel = panel, p.viewer = viewer, p.source = source;
     p.glare.enabled = m == Method::glare;  // the glare method's own variant paints it (parse_job does the same)
+    p.countershading.enabled = m == Method::countershading;
 }
 
 std::string Family::label(const Params& p) {
     switch (p.method) {
         case Method::apparent_resolution: return variant_name(p.resolution.variant);
         case Method::glare: return p.glare_variant == GlareVariant::glare ? "glare" : "tonemapped";
+        case Method::countershading: return variant_name(p.countershading_variant);
     }
     return method_name(p.method);
 }
@@ -245,12 +257,19 @@ std::vector<Family::Params> Family::comparison(const Params& p) {
             q.glare_variant = v;
             set.push_back(std::move(q));
         }
+    if (p.method == Method::countershading)
+        for (CountershadingVariant v :
+             {CountershadingVariant::countershading, CountershadingVariant::unsharp, CountershadingVariant::tonemapped}) {
+            Params q = p;
+            q.countershading_variant = v;
+            set.push_back(std::move(q));
+        }
     return set;
 }
 
 Family::Content Family::load(const ContentRequest& request, const Params& p) {
     Content c;
-    if (p.method == Method::glare) {
+    if (maps_hdr(p.method)) {
         if (!request.path) {
             require_within_limit(Limit::image_values, std::uint64_t(p.mapping.width) * std::uint64_t(p.mapping.height) * 3,
                                  p.source, "/tonemap/width x /tonemap/height x 3 (the built-in HDR scene)");
@@ -310,16 +329,23 @@ Family::Signals Family::generate(const Content& content, const Params& p) {
     Signals s;
     s.method = p.method;
     s.label = label(p);
-    if (p.method == Method::glare) {
+    if (maps_hdr(p.method)) {
+        // The operator alone, then the variant's addition (if any) to it.
         tonemap::OperatorParams op = p.mapping.op;
         op.glare.enabled = false;
+        op.countershading.enabled = false;
         s.plain = tonemap::tonemap(content.scene, op, p.mapping.display);
-        if (p.glare_variant == GlareVariant::glare) {
-            op.glare = p.glare;
-            s.mapped = tonemap::tonemap(content.scene, op, p.mapping.display);
-        } else {
-            s.mapped = s.plain;
+        const bool glare = p.method == Method::glare && p.glare_variant == GlareVariant::glare;
+        const bool shading = p.method == Method::countershading &&
+                             p.countershading_variant != CountershadingVariant::tonemapped;
+        if (glare) op.glare = p.glare;
+        if (shading) {
+            op.countershading = p.countershading;
+            op.countershading.mode = p.countershading_variant == CountershadingVariant::unsharp
+                                         ? tonemap::CountershadingMode::unsharp
+                                         : tonemap::CountershadingMode::adaptive;
         }
+        s.mapped = glare || shading ? tonemap::tonemap(content.scene, op, p.mapping.display) : s.plain;
         s.generate_ms = ms_since(t0);
         return s;
     }
@@ -347,7 +373,7 @@ Family::Signals Family::generate(const Content& content, const Params& p) {
 }
 
 Family::Perceived Family::simulate(const Signals& s, const Params& p) {
-    if (p.method == Method::glare) {
+    if (maps_hdr(p.method)) {
         Perceived q;
         q.appearance = s.mapped.appearance;
         q.plain_appearance = s.plain.appearance;
@@ -392,6 +418,16 @@ Metrics Family::evaluate(const Perceived& q, const Content& content, const Param
         if (mode == EvalMode::full) m["pu21_ssim"] = pu21_ssim(content.scene, q.appearance);
         return m;
     }
+    if (p.method == Method::countershading) {
+        // The contrast the viewer sees against the scene's (the display-adaptive
+        // operator's visual model, about 1 per JND), and PU21 against the scene.
+        m["contrast_distortion"] = tonemap::contrast_distortion(content.scene, q.appearance, p.mapping.display);
+        m["contrast_distortion_tonemapped"] =
+            tonemap::contrast_distortion(content.scene, q.plain_appearance, p.mapping.display);
+        m["pu21_psnr"] = pu21_psnr(content.scene, q.appearance);
+        if (mode == EvalMode::full) m["pu21_ssim"] = pu21_ssim(content.scene, q.appearance);
+        return m;
+    }
     const PursuitSetup g = pursuit_setup(p, content.target.width(), content.target.height());
     const int margin = g.margin();
     // A tracking eye: the content is still on the retina; only the optics blur it.
@@ -426,7 +462,7 @@ Metrics Family::evaluate(const Perceived& q, const Content& content, const Param
 
 std::vector<Figure> Family::write(const Signals& s, const Perceived* q, const Params& p, const RunFiles& files) {
     std::vector<Figure> figs;
-    if (p.method == Method::glare) {
+    if (maps_hdr(p.method)) {
         const fs::path codes = files.signal("tonemapped.png");
         write_png(codes, s.mapped.codes);
         figs.push_back({files.relative(codes), "signals/tonemapped.png: display code values"});
@@ -468,6 +504,16 @@ Json Family::details(const Signals& s, const Params& p) {
                           {"added_energy", s.mapped.glare.added_energy}};
         return d;
     }
+    if (p.method == Method::countershading) {
+        const tonemap::CountershadingStats& c = s.mapped.countershading;
+        d["operator"] = s.mapped.op.params.label();
+        d["countershading"] = Json{{"bands", c.bands},
+                                   {"mean_abs_log10", c.mean_abs_log10},
+                                   {"max_abs_log10", c.max_abs_log10},
+                                   {"limited_fraction", c.limited_fraction},
+                                   {"clipped_fraction", c.clipped_fraction}};
+        return d;
+    }
     if (p.resolution.variant == ResolutionVariant::subframes)
         d["solve"] = Json{{"iterations", s.solve.iterations}, {"initial_residual_db", s.solve.initial_db},
                           {"final_residual_db", s.solve.final_db}, {"step", s.solve.step}};
@@ -476,26 +522,55 @@ Json Family::details(const Signals& s, const Params& p) {
 
 void Family::report(const Params& p, const Content& content, const RunSummary& summary, ReportSection& section) {
     const MethodRun& own = run_of(summary, label(p));
-    if (p.method == Method::glare) {
-        if (section.title() == "perceptual") section.set_title("Glare illusion: " + own.method + " on " + content.label);
-        section.paragraph(fmt::format(
-            "Scene {} ({}x{}) tone mapped by {} for a display of {:.4g} cd/m² at {} px/deg. Glare (Ritschel 2009 "
-            "aperture: {} mm pupil, {} lens fibres, {} particles, {}² FFT) around pixels above {} x the display's "
-            "maximum, strength {}. The brightness gain is a model's prediction (the painted over the eye's own "
-            "scattered light in the surround, through Stevens' exponent 1/3); Yoshida et al. 2008 measured 20–35 %.",
-            content.label, content.scene.width(), content.scene.height(), p.mapping.op.label(),
-            p.mapping.display.max_nits(), p.mapping.display.pixels_per_degree, p.glare.pupil_mm, p.glare.fibres,
-            p.glare.particles, p.glare.grid, p.glare.threshold, p.glare.strength));
-        if (!summary.comparison) section.figures(own.figures);
+    if (maps_hdr(p.method)) {
+        std::string title, text;
         Table t;
-        t.header = {"method", "PU21-PSNR (dB)", "brightness gain", "equivalent luminance ratio",
-                    "surround PU21 change", "surround changed > 1 JND", "generate (ms)"};
-        for (const auto& r : summary.runs)
-            t.rows.push_back({r.method, metric_cell(r.metrics, "pu21_psnr"), metric_cell(r.metrics, "brightness_gain"),
-                              metric_cell(r.metrics, "equivalent_luminance_ratio"),
-                              metric_cell(r.metrics, "surround_pu21_change"),
-                              metric_cell(r.metrics, "surround_changed_fraction"),
-                              format_number(r.details["generate_ms"].get<double>(), 3)});
+        if (p.method == Method::glare) {
+            title = "Glare illusion: " + own.method + " on " + content.label;
+            text = fmt::format(
+                "Scene {} ({}x{}) tone mapped by {} for a display of {:.4g} cd/m² at {} px/deg. Glare (Ritschel 2009 "
+                "aperture: {} mm pupil, {} lens fibres, {} particles, {}² FFT) around pixels above {} x the display's "
+                "maximum, strength {}. The brightness gain is a model's prediction (the painted over the eye's own "
+                "scattered light in the surround, through Stevens' exponent 1/3); Yoshida et al. 2008 measured 20–35 %.",
+                content.label, content.scene.width(), content.scene.height(), p.mapping.op.label(),
+                p.mapping.display.max_nits(), p.mapping.display.pixels_per_degree, p.glare.pupil_mm, p.glare.fibres,
+                p.glare.particles, p.glare.grid, p.glare.threshold, p.glare.strength);
+            t.header = {"method", "PU21-PSNR (dB)", "brightness gain", "equivalent luminance ratio",
+                        "surround PU21 change", "surround changed > 1 JND", "generate (ms)"};
+            for (const auto& r : summary.runs)
+                t.rows.push_back({r.method, metric_cell(r.metrics, "pu21_psnr"), metric_cell(r.metrics, "brightness_gain"),
+                                  metric_cell(r.metrics, "equivalent_luminance_ratio"),
+                                  metric_cell(r.metrics, "surround_pu21_change"),
+                                  metric_cell(r.metrics, "surround_changed_fraction"),
+                                  format_number(r.details["generate_ms"].get<double>(), 3)});
+        } else {
+            const tonemap::CountershadingParams& c = p.countershading;
+            title = "Countershading: " + own.method + " on " + content.label;
+            text = fmt::format(
+                "Scene {} ({}x{}) tone mapped by {} for a display of {:.4g} cd/m² at {} px/deg. Countershading "
+                "(Krawczyk 2007) adds, per band down to {} cpd, strength {} of the log contrast the operator removed, "
+                "each band's profile bounded so that it changes the band's transducer response by at most {} JND "
+                "(Daly's CSF at the shown background, masked by the shown band contrast). Unsharp masking: sigma {} "
+                "px, amount {}, on log luminance. Contrast distortion: the RMS difference of the scene's and the "
+                "viewer's band contrast responses (about 1 per JND; lower is better).",
+                content.label, content.scene.width(), content.scene.height(), p.mapping.op.label(),
+                p.mapping.display.max_nits(), p.mapping.display.pixels_per_degree, c.lowest_cpd, c.strength,
+                c.halo_limit_jnd, c.unsharp_sigma_px, c.unsharp_amount);
+            t.header = {"method", "contrast distortion", "PU21-PSNR (dB)", "PU21-SSIM", "mean |correction| (log10)",
+                        "halo limit active", "clipped", "generate (ms)"};
+            for (const auto& r : summary.runs) {
+                const Json* cs = r.details.contains("countershading") ? &r.details["countershading"] : nullptr;
+                t.rows.push_back({r.method, metric_cell(r.metrics, "contrast_distortion"),
+                                  metric_cell(r.metrics, "pu21_psnr"), metric_cell(r.metrics, "pu21_ssim"),
+                                  cs ? format_number((*cs)["mean_abs_log10"].get<double>(), 3) : "-",
+                                  cs ? format_number((*cs)["limited_fraction"].get<double>(), 3) : "-",
+                                  cs ? format_number((*cs)["clipped_fraction"].get<double>(), 3) : "-",
+                                  format_number(r.details["generate_ms"].get<double>(), 3)});
+            }
+        }
+        if (section.title() == "perceptual") section.set_title(title);
+        section.paragraph(text);
+        if (!summary.comparison) section.figures(own.figures);
         section.table(std::move(t));
         if (summary.comparison) {
             std::vector<Figure> figs;
@@ -566,6 +641,14 @@ std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
     glare.content = load(ContentRequest{}, glare.params);
     glare.eval = quick ? EvalMode::fast : EvalMode::full;
     cases.push_back(std::move(glare));
+    DemoCase shading;
+    shading.title = "Countershading: the contrast tone mapping removed, restored with Cornsweet profiles, beside unsharp masking";
+    shading.subdir = "perceptual/countershading";
+    const Config cs = Config::parse(countershading_description(quick ? 192 : 480, quick ? 108 : 270), "built-in countershading");
+    shading.params = parse_job(cs.root());
+    shading.content = load(ContentRequest{}, shading.params);
+    shading.eval = quick ? EvalMode::fast : EvalMode::full;
+    cases.push_back(std::move(shading));
     return cases;
 }
 

@@ -88,5 +88,7 @@ GlareMeasures measure_glare(const Image& scene, const Image& appearance, const I
 std::string resolution_description(const std::string& builtin, int width, int height);
 // The built-in description of examples/perceptual/glare.json with a scene of width x height.
 std::string glare_description(int width, int height);
+// The built-in description of examples/perceptual/countershading.json with a scene of width x height.
+std::string countershading_description(int width, int height);
 
 }  // namespace compdisp::perceptual

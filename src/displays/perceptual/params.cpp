@@ -12,14 +12,15 @@ std::string method_name(Method m) {
     switch (m) {
         case Method::apparent_resolution: return "apparent_resolution";
         case Method::glare: return "glare";
+        case Method::countershading: return "countershading";
     }
     return "?";
 }
 
-std::vector<std::string> method_names() { return {"apparent_resolution", "glare"}; }
+std::vector<std::string> method_names() { return {"apparent_resolution", "glare", "countershading"}; }
 
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field) {
-    for (Method m : {Method::apparent_resolution, Method::glare})
+    for (Method m : {Method::apparent_resolution, Method::glare, Method::countershading})
         if (method_name(m) == name) return m;
     throw_user_error(file, field, "one of " + fmt::format("{}", fmt::join(method_names(), ", ")), "\"" + name + "\"",
                      "unknown perceptual method");
@@ -30,6 +31,15 @@ std::string variant_name(ResolutionVariant v) {
         case ResolutionVariant::subframes: return "apparent_resolution";
         case ResolutionVariant::lanczos: return "lanczos";
         case ResolutionVariant::sharpened: return "sharpened";
+    }
+    return "?";
+}
+
+std::string variant_name(CountershadingVariant v) {
+    switch (v) {
+        case CountershadingVariant::countershading: return "countershading";
+        case CountershadingVariant::unsharp: return "unsharp";
+        case CountershadingVariant::tonemapped: return "tonemapped";
     }
     return "?";
 }
@@ -93,18 +103,32 @@ PerceptualJob parse_job(const ConfigNode& root) {
     job.viewer = parse_viewer(root.child("viewer"));
     // Only the chosen method's block is read: another method's block is an unknown key.
     if (job.method == Method::apparent_resolution) job.resolution = parse_resolution(root.child("apparent_resolution"));
-    if (job.method == Method::glare) {
+    if (maps_hdr(job.method)) {
         const ConfigNode m = root.child("tonemap");
         job.mapping.display = tonemap::parse_display(m.child("display"));
         job.mapping.op = tonemap::parse_operator(m.child("operator"));
         if (m.has("scale")) job.mapping.content_scale = m.number("scale", 1.0, {0.0, 1e9, true});
         job.mapping.width = m.integer("width", job.mapping.width, 16, 8192);
         job.mapping.height = m.integer("height", job.mapping.height, 16, 8192);
+    }
+    if (job.method == Method::glare) {
         job.glare = tonemap::parse_glare(root.child("glare"));
         job.glare.enabled = true;
         job.glare_variant = root.child("glare").string("variant", "glare", {"glare", "tonemapped"}) == "tonemapped"
                                 ? GlareVariant::tonemapped
                                 : GlareVariant::glare;
+    }
+    if (job.method == Method::countershading) {
+        const ConfigNode c = root.child("countershading");
+        if (c.has("mode"))  // the variant picks the mode here, and --compare-all runs both
+            c.fail("mode", "no \"mode\" here: \"variant\" is countershading, unsharp or tonemapped",
+                   c.raw("mode")->dump(), "unknown key");
+        job.countershading = tonemap::parse_countershading(c);
+        job.countershading.enabled = true;
+        const std::string v = c.string("variant", "countershading", {"countershading", "unsharp", "tonemapped"});
+        job.countershading_variant = v == "unsharp"      ? CountershadingVariant::unsharp
+                                     : v == "tonemapped" ? CountershadingVariant::tonemapped
+                                                         : CountershadingVariant::countershading;
     }
     return job;
 }
@@ -112,7 +136,7 @@ PerceptualJob parse_job(const ConfigNode& root) {
 void validate_job(const PerceptualJob& job) {
     const auto& r = job.resolution;
     const auto& p = job.panel;
-    if (job.method == Method::glare) tonemap::validate(job.mapping.display);
+    if (maps_hdr(job.method)) tonemap::validate(job.mapping.display);
     if (job.method == Method::apparent_resolution) {
         if (p.refresh_hz < r.content_hz)
             throw_user_error(job.source, "/panel/refresh_hz",
@@ -142,13 +166,20 @@ Json to_json(const PerceptualJob& job) {
                          {"black_nits", p.black_nits}, {"gamma", p.gamma}, {"refresh_hz", p.refresh_hz}}},
               {"viewer", {{"pixels_per_degree", job.viewer.pixels_per_degree},
                           {"psf_sigma_arcmin", job.viewer.psf_sigma_arcmin}, {"pursuit", job.viewer.pursuit}}}};
-    if (job.method == Method::glare) {
+    if (maps_hdr(job.method))
         j["tonemap"] = {{"display", {{"peak_nits", job.mapping.display.model.peak_nits},
                                      {"black_nits", job.mapping.display.model.black_nits},
                                      {"gamma", job.mapping.display.model.gamma},
                                      {"bits", job.mapping.display.bits},
                                      {"pixels_per_degree", job.mapping.display.pixels_per_degree}}},
                         {"operator", tonemap::to_json(job.mapping.op)}};
+    if (job.method == Method::countershading) {
+        j["countershading"] = tonemap::to_json(job.countershading);
+        j["countershading"].erase("enabled");
+        j["countershading"].erase("mode");
+        j["countershading"]["variant"] = variant_name(job.countershading_variant);
+    }
+    if (job.method == Method::glare) {
         j["glare"] = tonemap::to_json(job.glare);
         j["glare"]["variant"] = job.glare_variant == GlareVariant::glare ? "glare" : "tonemapped";
     }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "tonemap/countershading.h"
 #include "tonemap/display.h"
 #include "tonemap/operators.h"
 
@@ -16,7 +17,10 @@ namespace compdisp::perceptual {
 enum class Method {
     apparent_resolution,  // Didyk et al. 2010: sub-frames for a tracking eye
     glare,                // Yoshida et al. 2008 / Ritschel et al. 2009: glare around clipped highlights
+    countershading,       // Krawczyk et al. 2007: Cornsweet profiles restore contrast tone mapping removed
 };
+// The methods that tone map an HDR scene (MappingParams) and differ in what they add.
+inline bool maps_hdr(Method m) { return m == Method::glare || m == Method::countershading; }
 std::string method_name(Method m);
 Method method_from_name(const std::string& name, const std::string& file, const std::string& field);
 std::vector<std::string> method_names();
@@ -62,6 +66,10 @@ struct MappingParams {
 
 // glare: "glare" (the operator with the glare illusion) or "tonemapped" (the same operator without).
 enum class GlareVariant { glare, tonemapped };
+// countershading: "countershading" (adaptive, Krawczyk 2007), "unsharp" (unsharp
+// masking of log luminance, the baseline) or "tonemapped" (neither).
+enum class CountershadingVariant { countershading, unsharp, tonemapped };
+std::string variant_name(CountershadingVariant v);
 
 struct PerceptualJob {
     Method method = Method::apparent_resolution;
@@ -71,6 +79,8 @@ struct PerceptualJob {
     MappingParams mapping;
     tonemap::GlareParams glare;  // enabled by the glare method's "glare" variant
     GlareVariant glare_variant = GlareVariant::glare;
+    tonemap::CountershadingParams countershading;  // both of its modes; the variant picks one
+    CountershadingVariant countershading_variant = CountershadingVariant::countershading;
     std::string source;
 };
 
