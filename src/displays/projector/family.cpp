@@ -133,6 +133,43 @@ void generate_compensation(const Family::Content& content, const Family::Params&
                                    s.gamma);
 }
 
+// A calibration from an MPCDI file, played back as a media server does: the
+// content (linear) warped into each projector, times its blend map, encoded
+// with the gamma embedded in that map.
+void generate_playback(const Family::Content& content, const Family::Params& p, Family::Signals& s) {
+    const Setup& setup = p.setup;
+    const ImportedCalibration& c = *p.imported;
+    const std::size_t n = setup.projectors.size();
+    const Image white(setup.screen.width, setup.screen.height, 3, 1.0f);
+    std::vector<Image> in_content = fractions_in_projectors(setup, s.estimated, std::vector<Image>(n, content.image));
+    std::vector<Image> in_white = fractions_in_projectors(setup, s.estimated, std::vector<Image>(n, white));
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t v = 0; v < in_content[i].value_count(); ++v) {
+            in_content[i].data()[v] *= c.alpha[i].data()[v];
+            in_white[i].data()[v] *= c.alpha[i].data()[v];
+        }
+    s.drives = encode_drives(setup, in_content, c.gamma);
+    s.flat = encode_drives(setup, in_white, c.gamma);
+    s.projector_alpha = c.alpha;
+    s.alpha_gamma = c.gamma;
+}
+
+// What MPCDI carries of a structured-light calibration: the blend weights
+// (α_i · A for blending, 1 over the frame for calibration) in projector pixels,
+// and the gamma to embed (measured; 2.2 where nothing was measured).
+void export_blend_maps(const Family::Params& p, Family::Signals& s) {
+    const Setup& setup = p.setup;
+    std::vector<Image> weights;
+    if (p.method == Method::blending) {
+        for (const Image& a : s.alpha) weights.push_back(s.attenuation.empty() ? to_rgb3(a) : scaled(to_rgb3(a), s.attenuation));
+        s.alpha_gamma = s.gamma;
+    } else {
+        for (const Image& a : full_weights(setup, s.estimated)) weights.push_back(to_rgb3(a));
+        s.alpha_gamma.assign(setup.projectors.size(), 2.2);
+    }
+    s.projector_alpha = fractions_in_projectors(setup, s.estimated, weights);
+}
+
 }  // namespace
 
 Family::Params Family::parse(const ConfigNode& root) { return parse_job(root); }
@@ -207,7 +244,19 @@ Family::Signals Family::generate(const Content& content, const Params& p) {
     Signals s;
     s.method = p.method;
     std::uint64_t counter = 0;
-    calibrate_all(p, s, counter);
+    if (p.imported) {
+        s.imported = p.imported->source;
+        s.estimated = p.imported->to_canvas;
+        for (const Mat3& h : s.estimated) s.channel_estimated.push_back({h, h, h});
+        if (p.method == Method::calibration || p.method == Method::blending) {
+            const auto t0 = std::chrono::steady_clock::now();
+            generate_playback(content, p, s);
+            s.photometric_ms = ms_since(t0);
+            return s;
+        }
+    } else {
+        calibrate_all(p, s, counter);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     switch (p.method) {
         case Method::calibration: {
@@ -224,6 +273,7 @@ Family::Signals Family::generate(const Content& content, const Params& p) {
         case Method::compensation: generate_compensation(content, p, s, counter); break;
         case Method::convergence: generate_convergence(content, p, s, counter); break;
     }
+    if (p.method == Method::calibration || p.method == Method::blending) export_blend_maps(p, s);
     s.photometric_ms = ms_since(t0);
     return s;
 }
@@ -416,6 +466,12 @@ std::vector<Figure> Family::write(const Signals& s, const Perceived* q, const Pa
         if (!s.alpha.empty()) write_png(files.signal(fmt::format("blend_{}.png", i)), s.alpha[i], 16);
     }
     if (!s.attenuation.empty()) write_png(files.signal("attenuation.png"), s.attenuation, 16);
+    if (!s.projector_alpha.empty()) {
+        // VESA MPCDI, 2D-media profile: a folder, and the same files as a .mpcdi archive.
+        const MpcdiFiles mpcdi = encode_mpcdi(mpcdi_from_calibration(p.setup, s.estimated, s.projector_alpha, s.alpha_gamma));
+        for (const auto& [name, bytes] : mpcdi) write_text_file(files.signal("mpcdi/" + name), bytes);
+        write_text_file(files.signal("calibration.mpcdi"), zip_archive(mpcdi));
+    }
     write_text_file(files.signal("calibration.json"), details(s, p).dump(2) + "\n");
     if (q) {
         const double white = max_value(q->flat_viewer);
@@ -451,7 +507,15 @@ Json Family::details(const Signals& s, const Params& p) {
         if (i < s.gamma.size()) e["measured_gamma"] = s.gamma[i];
         pr.push_back(e);
     }
+    if (!s.imported.empty()) {
+        // No structured light: the geometry came from an MPCDI file.
+        for (std::size_t i = 0; i < s.estimated.size(); ++i)
+            pr.push_back({{"name", p.setup.projectors[i].name}, {"estimated_homography", matrix_json(s.estimated[i])},
+                          {"mpcdi_fit_rms_px", p.imported->fit_rms_px[i]}, {"alpha_gamma", p.imported->gamma[i]}});
+        d["imported_mpcdi"] = s.imported;
+    }
     d["projectors"] = pr;
+    if (!s.projector_alpha.empty()) d["mpcdi_written"] = true;
     d["captures"] = s.captures;
     if (s.method == Method::defocus)
         d["defocus"] = {{"iterations", s.defocus_iterations}, {"residual_psnr_db", s.defocus_residual_db}};

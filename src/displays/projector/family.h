@@ -43,6 +43,11 @@ struct Family {
         Adaptation adaptation;        // compensation
         std::vector<int> defocus_iterations;       // defocus: per projector
         std::vector<double> defocus_residual_db;  // ‖G x − b‖ as a PSNR (peak 1), per projector
+        // The calibration as MPCDI exports it (calibration and blending): each
+        // projector's blend map in its own pixels (linear) and the gamma embedded.
+        std::vector<Image> projector_alpha;
+        std::vector<double> alpha_gamma;
+        std::string imported;  // the MPCDI file the geometry came from ("": structured light)
         int captures = 0;
         double calibration_ms = 0, photometric_ms = 0;
     };

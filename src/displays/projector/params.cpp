@@ -9,6 +9,7 @@
 #include "core/color.h"
 #include "core/error.h"
 #include "core/image_io.h"
+#include "displays/projector/splash.h"
 
 namespace compdisp::projector {
 
@@ -188,16 +189,44 @@ bool overlaps_canvas(const ProjectorSpec& p, const ScreenSpec& s) {
     return false;
 }
 
-ProjectorSpec parse_projector(const ConfigNode& n, std::size_t index, const ScreenSpec& screen) {
+// A Splash camera as a projector: its size, and the homography of its pose
+// (Splash's world read as the screen frame: x right, y down, z towards the
+// screen, the screen the plane z = 0).
+void splash_mapping(const ConfigNode& n, const SplashCamera& c, const std::string& file, const ScreenSpec& screen,
+                    ProjectorSpec& p) {
+    p.name = c.name;
+    p.width = c.width, p.height = c.height;
+    if (!(screen.size_m[0] > 0 && screen.size_m[1] > 0))
+        n.fail("splash", "a Splash file with the screen's physical size (/screen/size_m)", "no /screen/size_m",
+               "the screen's size in metres is needed for a pose");
+    if (!(c.eye[2] < 0))
+        throw_user_error(file, c.path + "/eye", "z < 0 (the projector in front of the screen, which is the plane z = 0)",
+                         fmt::format("{}", c.eye[2]), "value out of range");
+    const Eigen::Vector3d view = Eigen::Vector3d(c.target[0] - c.eye[0], c.target[1] - c.eye[1], c.target[2] - c.eye[2]).normalized();
+    const Eigen::Vector3d up(c.up[0], c.up[1], c.up[2]);
+    if (view.cross(up.normalized()).norm() < 1e-6)
+        throw_user_error(file, c.path + "/up", "an up vector not parallel to target - eye", fmt::format("[{}, {}, {}]", c.up[0], c.up[1], c.up[2]),
+                         "degenerate pose");
+    p.to_canvas = pose_homography(splash_intrinsics(c), c.eye, c.target, c.up, screen.width, screen.height, screen.size_m);
+    require_regular(n, "splash", p.to_canvas, p.width, p.height);
+}
+
+ProjectorSpec parse_projector(const ConfigNode& n, std::size_t index, const ScreenSpec& screen,
+                              const SplashCamera* splash = nullptr, const std::string& splash_file = "") {
     ProjectorSpec p;
-    p.name = n.string("name", fmt::format("projector {}", index));
-    p.width = n.integer("width", 640, 16, 8192);
-    p.height = n.integer("height", 400, 16, 8192);
-    const std::string key = read_mapping(n, p.width, p.height, screen, p.to_canvas, false);
-    if (key.empty()) n.fail("", "a mapping onto the canvas: \"homography\", \"corners\" or \"pose\"", "none", "missing mapping");
+    std::string key = "splash";
+    if (splash) {
+        splash_mapping(n, *splash, splash_file, screen, p);
+    } else {
+        p.name = n.string("name", fmt::format("projector {}", index));
+        p.width = n.integer("width", 640, 16, 8192);
+        p.height = n.integer("height", 400, 16, 8192);
+        key = read_mapping(n, p.width, p.height, screen, p.to_canvas, false);
+        if (key.empty()) n.fail("", "a mapping onto the canvas: \"homography\", \"corners\" or \"pose\"", "none", "missing mapping");
+    }
     if (!overlaps_canvas(p, screen))
         n.fail(key, fmt::format("a mapping whose frame overlaps the {}x{} canvas", screen.width, screen.height),
-               fmt::format("centre at ({:.1f}, {:.1f})", apply(p.to_canvas, p.width / 2.0, p.height / 2.0).x,
+               fmt::format("{}centre at ({:.1f}, {:.1f})", splash ? p.name + ": " : "", apply(p.to_canvas, p.width / 2.0, p.height / 2.0).x,
                            apply(p.to_canvas, p.width / 2.0, p.height / 2.0).y),
                "projector does not overlap the canvas");
     p.peak_nits = n.number("peak_nits", 200.0, {0.0, 1e5, true});
@@ -335,14 +364,28 @@ ProjectorJob parse_job(const ConfigNode& root) {
     Setup& s = job.setup;
     s.source = job.source;
     s.screen = parse_screen(root.child("screen"));
-    const auto list = root.children("projectors");
-    if (list.empty() || list.size() > 16)
-        root.fail("projectors", "an array of 1 to 16 projector objects", fmt::format("{} projectors", list.size()),
-                  list.empty() ? "no projector" : "too many projectors");
-    for (std::size_t i = 0; i < list.size(); ++i) s.projectors.push_back(parse_projector(list[i], i, s.screen));
+    if (const Json* pr = root.raw("projectors"); pr && pr->is_object()) {
+        // {"splash": FILE, ...}: one projector per Splash camera, the other keys shared by all.
+        const ConfigNode n = root.child("projectors");
+        const fs::path file = n.file_path("splash");
+        const auto cameras = parse_splash(read_text_file(file), file.string());
+        for (std::size_t i = 0; i < cameras.size(); ++i)
+            s.projectors.push_back(parse_projector(n, i, s.screen, &cameras[i], file.string()));
+    } else {
+        const auto list = root.children("projectors");
+        if (list.empty() || list.size() > 16)
+            root.fail("projectors", "an array of 1 to 16 projector objects, or {\"splash\": FILE}",
+                      fmt::format("{} projectors", list.size()), list.empty() ? "no projector" : "too many projectors");
+        for (std::size_t i = 0; i < list.size(); ++i) s.projectors.push_back(parse_projector(list[i], i, s.screen));
+    }
     s.camera = parse_camera(root.child("camera"), s.screen);
     if (s.camera.white_nits <= 0) s.camera.white_nits = auto_camera_white(s);
     job.calibration = parse_calibration(root.child("calibration"));
+    if (root.child("calibration").has("mpcdi")) {
+        // A calibration from elsewhere: the homographies and blend maps of an MPCDI folder or archive.
+        const fs::path path = root.child("calibration").file_path("mpcdi");
+        job.imported = std::make_shared<const ImportedCalibration>(import_calibration(read_mpcdi(path), s, path.string()));
+    }
     job.blending = parse_blending(root.child("blending"));
     job.compensation = parse_compensation(root.child("compensation"));
     job.defocus = parse_defocus(root.child("defocus"));
@@ -380,7 +423,8 @@ Json to_json(const ProjectorJob& job) {
             {"calibration", {{"fit", to_string(job.calibration.fit)}, {"min_contrast", job.calibration.min_contrast},
                              {"mask_contrast", job.calibration.mask_contrast},
                              {"ransac_iterations", job.calibration.ransac_iterations},
-                             {"inlier_px", job.calibration.inlier_px}, {"irls_iterations", job.calibration.irls_iterations}}},
+                             {"inlier_px", job.calibration.inlier_px}, {"irls_iterations", job.calibration.irls_iterations},
+                             {"mpcdi", job.imported ? job.imported->source : ""}}},
             {"blending", {{"feather", job.blending.feather}, {"uniformity", job.blending.uniformity},
                           {"smoothness", job.blending.smoothness}, {"measure_blur", job.blending.measure_blur},
                           {"repeats", job.blending.repeats}}},

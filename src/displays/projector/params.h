@@ -3,12 +3,14 @@
 // method's parameters, read field by field with ranges.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/config.h"
 #include "displays/projector/defocus.h"
 #include "displays/projector/model.h"
+#include "displays/projector/mpcdi.h"
 #include "displays/projector/photometric.h"
 #include "displays/projector/structured_light.h"
 
@@ -34,6 +36,10 @@ struct ProjectorJob {
     BlendParams blending;
     CompensationParams compensation;
     DefocusParams defocus;
+    // "calibration": {"mpcdi": PATH}: every method takes its geometry from this
+    // file instead of structured light; calibration and blending also its blend
+    // maps and gamma (played back as a media server would).
+    std::shared_ptr<const ImportedCalibration> imported;
     std::string name;
     std::string source;
 };
