@@ -82,7 +82,7 @@ target_include_directories(curved_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 compdisp_test(filmic_tests SOURCES filmic/stages_test.cpp filmic/family_test.cpp LIBS compdisp::filmic)
 target_include_directories(filmic_tests PRIVATE ${PROJECT_SOURCE_DIR})
-compdisp_test(projector_tests SOURCES projector/model_test.cpp projector/calibration_test.cpp projector/family_test.cpp
+compdisp_test(projector_tests SOURCES projector/model_test.cpp projector/calibration_test.cpp projector/family_test.cpp projector/interop_test.cpp
   LIBS compdisp::projector)
 target_include_directories(projector_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(projector_tests PRIVATE COMPDISP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
