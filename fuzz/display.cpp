@@ -76,7 +76,10 @@ void copy_example_files() {
     namespace fs = std::filesystem;
     for (const auto& family : fs::directory_iterator(fs::path(COMPDISP_SOURCE_DIR) / "examples"))
         for (const auto& f : fs::directory_iterator(family.path()))
-            if (f.path().extension() != ".json")
+            if (f.is_directory())  // a folder of side files (projector/interop: Splash, MPCDI)
+                fs::copy(f.path(), compdisp::fuzz::scratch_dir() / f.path().filename(),
+                         fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+            else if (f.path().extension() != ".json")
                 fs::copy_file(f.path(), compdisp::fuzz::scratch_dir() / f.path().filename(),
                               fs::copy_options::overwrite_existing);
 }

@@ -491,6 +491,9 @@ Mpcdi parse_mpcdi(const MpcdiReadFn& read, const std::string& source) {
         if (r.y + r.ysize > 1 + 1e-6) x.fail(rn->path + "@ysize", fmt::format("y + ysize <= 1 (at most {:.6g})", 1 - r.y), fmt::format("{}", r.ysize), "region outside the buffer");
         r.width = x.attribute_integer(*rn, "xResolution", 1, 16384);
         r.height = x.attribute_integer(*rn, "yResolution", 1, 16384);
+        // Its blend map (and the imported RGB map) is allocated at this size.
+        require_within_limit(Limit::image_values, std::uint64_t(r.width) * std::uint64_t(r.height) * 3, x.file,
+                             rn->path + " xResolution x yResolution x 3");
         const XmlNode* set = nullptr;
         for (const XmlNode* f : files.all("fileset"))
             if (const std::string* id = f->attribute("region"); id && *id == r.id) set = f;
