@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 
 #include <expat.h>
@@ -106,7 +107,7 @@ std::unique_ptr<XmlNode> parse_xml(const std::string& text, const std::string& f
     XML_SetElementHandler(b.parser, on_start, on_end);
     XML_SetCharacterDataHandler(b.parser, on_text);
     if (text.size() > std::size_t(std::numeric_limits<int>::max()))
-        require_within_limit(Limit::text_bytes, text.size(), file, "XML size");
+        throw_user_error(file, "size", "at most 2147483647 bytes", fmt::format("{} bytes", text.size()), "XML too large");
     const XML_Status st = XML_Parse(b.parser, text.data(), int(text.size()), XML_TRUE);
     if (!b.error.empty())
         throw_user_error(file, fmt::format("line {}", XML_GetCurrentLineNumber(b.parser)),
@@ -383,6 +384,7 @@ MpcdiFiles unzip_archive(const std::string& bytes, const std::string& source) {
     if (!z) throw_user_error(source, "archive", "a zip archive (.mpcdi)", fmt::format("{} bytes", bytes.size()), "not a zip archive");
     std::unique_ptr<void, int (*)(unzFile)> guard(z, &unzClose);
     MpcdiFiles files;
+    std::uint64_t total = 0;
     int rc = unzGoToFirstFile(z);
     while (rc == UNZ_OK) {
         if (files.size() >= kMaxArchiveEntries)
@@ -397,6 +399,8 @@ MpcdiFiles unzip_archive(const std::string& bytes, const std::string& source) {
             // The claimed size is checked before anything is allocated for it, and the read
             // stops one byte past it: a damaged header may claim less than it holds.
             require_within_limit(Limit::text_bytes, info.uncompressed_size, source + ":" + entry, "archive entry size");
+            total += info.uncompressed_size;
+            require_within_limit(Limit::text_bytes, total, source, "archive's total uncompressed size");
             if (unzOpenCurrentFile(z) != UNZ_OK)
                 throw_user_error(source + ":" + entry, "archive", "a deflated or stored entry", "cannot open", "damaged zip archive");
             std::string data(std::size_t(info.uncompressed_size), '\0');
