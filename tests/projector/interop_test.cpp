@@ -206,6 +206,12 @@ TEST(ProjectorMpcdi, TheImportedCalibrationReproducesTheSimulatedResult) {
     ::testing::Test::RecordProperty("roundtrip_viewer_max_diff", std::to_string(worst));
     EXPECT_GT(psnr, 50.0);
     EXPECT_LT(worst, 0.02);
+    // The camera's view (codes in [0, 1], the same noise: the same capture number).
+    double cam = 0;
+    for (std::size_t k = 0; k < a.camera.value_count(); ++k) cam += std::abs(a.camera.data()[k] - b.camera.data()[k]);
+    cam /= double(a.camera.value_count());
+    ::testing::Test::RecordProperty("roundtrip_camera_mean_abs_code", std::to_string(cam));
+    EXPECT_LT(cam, 0.25 / 255);  // under a quarter of an 8-bit code on average
     // And the metrics of the evaluation agree.
     const Metrics ma = Family::evaluate(a, e.content, e.params, EvalMode::fast);
     const Metrics mb = Family::evaluate(b, e.content, imported, EvalMode::fast);
