@@ -80,7 +80,7 @@ target_include_directories(multiplanar_tests PRIVATE ${PROJECT_SOURCE_DIR})
 compdisp_test(curved_tests SOURCES curved/curved_test.cpp curved/family_test.cpp LIBS compdisp::curved)
 target_include_directories(curved_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
-compdisp_test(filmic_tests SOURCES filmic/stages_test.cpp filmic/family_test.cpp LIBS compdisp::filmic)
+compdisp_test(filmic_tests SOURCES filmic/stages_test.cpp filmic/family_test.cpp filmic/motion_blur_test.cpp LIBS compdisp::filmic)
 target_include_directories(filmic_tests PRIVATE ${PROJECT_SOURCE_DIR})
 compdisp_test(projector_tests SOURCES projector/model_test.cpp projector/calibration_test.cpp projector/family_test.cpp
   LIBS compdisp::projector)

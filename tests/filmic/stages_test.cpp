@@ -334,17 +334,17 @@ TEST(FilmicPipeline, NoneLookEncodesOnlyAndHalfBuffersRound) {
     FilmicParams p = look_preset("none");
     Image img(8, 4, 3, 0.5f);
     img.at(1, 1, 0) = 2.0f;
-    const PipelineResult r = run_pipeline(img, Image(), p, true);
+    const PipelineResult r = run_pipeline(img, Image(), Image(), p, true);
     EXPECT_EQ(r.codes.bits(), 8);
     EXPECT_EQ(r.codes.at(0, 0, 0), 188);  // sRGB(0.5) = 0.7354 -> 187.5 rounds up
     EXPECT_EQ(r.codes.at(1, 1, 0), 255);  // clamped
     EXPECT_EQ(r.stages.size(), 2u);       // input, tone_and_grade
     // Every buffer is half precision.
     Image odd(4, 4, 3, 1.0002f);
-    const PipelineResult h = run_pipeline(odd, Image(), p, true);
+    const PipelineResult h = run_pipeline(odd, Image(), Image(), p, true);
     EXPECT_EQ(h.stages.front().image.at(0, 0, 0), 1.0f);
     p.half_buffers = false;
-    EXPECT_EQ(run_pipeline(odd, Image(), p, true).stages.front().image.at(0, 0, 0), 1.0002f);
+    EXPECT_EQ(run_pipeline(odd, Image(), Image(), p, true).stages.front().image.at(0, 0, 0), 1.0002f);
 }
 
 TEST(FilmicLens, VignetteIsCosFourOfTheFieldAngle) {

@@ -11,6 +11,7 @@
 #include "core/image_io.h"
 #include "core/parallel.h"
 #include "displays/filmic/lens.h"
+#include "displays/filmic/motion_reference.h"
 #include "render/raycaster.h"
 
 namespace compdisp::filmic {
@@ -226,6 +227,46 @@ Image render_accumulation(const render::Scene& scene, const CameraParams& cam, c
     return out;
 }
 
+Image truck_motion(const Image& depth_m, const CameraParams& cam, double truck_m) {
+    // A pinhole moved by s along its own x axis sees a point at depth z move by
+    // -f_px·s/z pixels (z does not change), f_px = (w/2) / tan(fov/2).
+    const double f_px = 0.5 * depth_m.width() / std::tan(0.5 * horizontal_fov_rad(cam));
+    Image m(depth_m.width(), depth_m.height(), 3);
+    for (std::size_t i = 0; i < depth_m.pixel_count(); ++i) m.data()[3 * i] = float(-f_px * truck_m / depth_m.data()[i]);
+    return m;
+}
+
+Image render_truck_reference(const render::Scene& scene, const CameraParams& cam, int width, int height,
+                             double truck_m, const std::vector<double>& times) {
+    const render::WorldScene world = render::flatten(scene);
+    const render::RayCaster caster(world);
+    Image out(width, height, 3);
+    for (double t : times) {
+        render::PinholeCamera pc = lens_camera(cam, width, height);
+        const Vec3 shift(truck_m * t, 0, 0);
+        pc.eye += shift;
+        pc.target += shift;
+        const Image frame = caster.render_camera_depth(pc, kSkyDepth).color;
+        for (std::size_t i = 0; i < out.value_count(); ++i) out.data()[i] += frame.data()[i] / float(times.size());
+    }
+    return out;
+}
+
+const Image& FilmicContent::motion_reference(const CameraParams& cam, double truck_m, double extent,
+                                             int subframes) const {
+    CD_ASSERT(scene, "no scene: the temporal reference needs the built-in content");
+    const std::string key = fmt::format("{} {} {} {} {} {} {} {}x{}", cam.focal_length_mm, cam.f_number,
+                                        cam.focus_distance_m, cam.sensor_width_mm, truck_m, extent, subframes,
+                                        color.width(), color.height());
+    std::lock_guard lock(motion_cache_->mutex);
+    if (motion_cache_->key != key) {
+        motion_cache_->image = render_truck_reference(*scene, cam, color.width(), color.height(), truck_m,
+                                                      subframe_times(extent, subframes));
+        motion_cache_->key = key;
+    }
+    return motion_cache_->image;
+}
+
 const Image& FilmicContent::reference(const CameraParams& cam, const DofParams& dof, int samples) const {
     CD_ASSERT(scene, "no scene: the accumulation reference needs the built-in content");
     const std::string key = fmt::format("{} {} {} {} {} {} {} {}x{}", cam.focal_length_mm, cam.f_number,
@@ -245,8 +286,9 @@ FilmicContent builtin_content(const FilmicParams& p, bool night) {
     RenderedFrame f = render_pinhole(*c.scene, p.camera, p.content.width, p.content.height);
     c.color = std::move(f.color);
     c.depth = std::move(f.depth);
-    c.label = fmt::format("built-in {} scene ({}x{}, ray cast with depth)", c.scene->name, p.content.width,
-                          p.content.height);
+    c.motion = truck_motion(c.depth, p.camera, p.content.truck_m_per_frame);
+    c.label = fmt::format("built-in {} scene ({}x{}, ray cast with depth, camera trucking {} m per frame)",
+                          c.scene->name, p.content.width, p.content.height, p.content.truck_m_per_frame);
     return c;
 }
 
@@ -286,13 +328,14 @@ FilmicContent load_content_file(const fs::path& path, const FilmicParams& p) {
             clean_depth(c.depth, p.content.depth_scale, path.string());
         }
     }
-    const bool needs_depth = p.dof.enabled && p.dof.method != DofMethod::pinhole;
-    if (needs_depth && c.depth.empty())
+    const bool dof_needs_depth = p.dof.enabled && p.dof.method != DofMethod::pinhole;
+    if ((dof_needs_depth || p.motion.enabled) && c.depth.empty())
         throw_user_error(path.string(), "depth channel",
-                         "a depth channel (Z, depth.Z, ViewLayer.Depth.Z) or /content/depth_file; or /dof/enabled false",
+                         std::string("a depth channel (Z, depth.Z, ViewLayer.Depth.Z) or /content/depth_file; or ") +
+                             (dof_needs_depth ? "/dof/enabled false" : "/motion/enabled false"),
                          exr ? "channels " + exr->listing() : "a " + ext + " file without channels",
-                         "depth of field needs depth");
-    // Motion vectors: stored (the motion-blur stage is still to come) and checked.
+                         dof_needs_depth ? "depth of field needs depth" : "motion blur needs depth");
+    // Motion vectors (pixels per content frame): a separate file, else the input's own channels.
     if (p.content.motion_file) {
         const ChannelFile m = read_channels(*p.content.motion_file);
         const auto uv = find_motion(m);
@@ -308,8 +351,16 @@ FilmicContent load_content_file(const fs::path& path, const FilmicParams& p) {
     } else if (exr) {
         if (const auto uv = find_motion(*exr)) c.motion = exr->channels({(*uv)[0], (*uv)[1], (*uv)[1]});
     }
-    if (!c.motion.empty())
+    if (p.motion.enabled && c.motion.empty())
+        throw_user_error(path.string(), "motion vectors",
+                         "two motion channels (motion.u/v, forward.u/v, ViewLayer.Vector.X/Y) or /content/motion_file; "
+                         "or /motion/enabled false",
+                         exr ? "channels " + exr->listing() : "a " + ext + " file without channels",
+                         "motion blur needs motion vectors");
+    if (!c.motion.empty()) {
         for (std::size_t i = 0; i < c.motion.pixel_count(); ++i) c.motion.data()[3 * i + 2] = 0.0f;
+        require_finite(c.motion, p.content.motion_file ? p.content.motion_file->string() : path.string());
+    }
     return c;
 }
 

@@ -63,6 +63,14 @@ RenderedFrame render_pinhole(const render::Scene& scene, const CameraParams& cam
 Image render_accumulation(const render::Scene& scene, const CameraParams& cam, const DofParams& dof, int width,
                           int height, int samples);
 
+// The exact motion vectors of a camera trucking `truck_m` metres per frame to
+// its right over a scene of this depth: (-f_px·s/z, 0, 0) pixels per frame.
+Image truck_motion(const Image& depth_m, const CameraParams& cam, double truck_m);
+// The temporal-supersampling reference of that motion: the scene rendered
+// through the pinhole moved by truck_m·t for every sub-frame time t, averaged.
+Image render_truck_reference(const render::Scene& scene, const CameraParams& cam, int width, int height,
+                             double truck_m, const std::vector<double>& times);
+
 // The content of one run.
 struct FilmicContent {
     Image color;   // scene-linear RGB
@@ -74,6 +82,9 @@ struct FilmicContent {
     // The accumulation reference for (camera, aperture, samples), computed once and
     // shared by every method of a comparison.
     const Image& reference(const CameraParams& cam, const DofParams& dof, int samples) const;
+    // The temporal reference of the built-in camera truck for a shutter open for
+    // `extent` content frames, `subframes` renderings, computed once likewise.
+    const Image& motion_reference(const CameraParams& cam, double truck_m, double extent, int subframes) const;
 
 private:
     struct Cache {
@@ -82,6 +93,7 @@ private:
         Image image;
     };
     std::shared_ptr<Cache> cache_ = std::make_shared<Cache>();
+    std::shared_ptr<Cache> motion_cache_ = std::make_shared<Cache>();
 };
 
 // INPUT (an EXR with the channels above, or any image for colour only) with

@@ -11,6 +11,7 @@
 #include "core/parallel.h"
 #include "displays/filmic/grade.h"
 #include "displays/filmic/lens.h"
+#include "displays/filmic/motion_blur.h"
 #include "perception/flip.h"
 #include "perception/metrics.h"
 
@@ -24,6 +25,12 @@ namespace {
 int reference_samples(const FilmicParams& p, EvalMode mode) {
     if (p.content.reference_samples > 0) return p.content.reference_samples;
     return mode == EvalMode::full ? 128 : 48;
+}
+
+// Sub-frames of the temporal motion-blur reference by evaluation mode (content.reference_subframes overrides).
+int reference_subframes(const FilmicParams& p, EvalMode mode) {
+    if (p.content.reference_subframes > 0) return p.content.reference_subframes;
+    return mode == EvalMode::full ? 32 : 16;
 }
 
 double sum_of(const Image& img) {
@@ -131,7 +138,7 @@ Family::Content Family::load(const ContentRequest& request, const Params& p) {
 }
 
 Family::Signals Family::generate(const Content& content, const Params& p) {
-    return {run_pipeline(content.color, content.depth, p, p.output.stage_images)};
+    return {run_pipeline(content.color, content.depth, content.motion, p, p.output.stage_images)};
 }
 
 Family::Perceived Family::simulate(const Signals& s, const Params& p) {
@@ -149,6 +156,18 @@ Family::Perceived Family::simulate(const Signals& s, const Params& p) {
 
 Metrics Family::evaluate(const Perceived& q, const Content& content, const Params& p, EvalMode mode) {
     Metrics m = Json::object();
+    // Motion blur against temporal supersampling of the built-in camera truck:
+    // the stage on its own (on the pinhole frame, as the reference has no depth
+    // of field), beside the no-blur baseline (the frame as it is).
+    if (p.motion.enabled && content.scene && !content.motion.empty()) {
+        const int n = reference_subframes(p, mode);
+        const double extent = shutter_extent(p.motion, p.content.fps);
+        const Image ref = metric_view(content.motion_reference(p.camera, p.content.truck_m_per_frame, extent, n));
+        const Image blurred = motion_blur(content.color, content.depth, content.motion, p.content.fps, p.motion);
+        m["motion_psnr_db"] = psnr(ref, metric_view(blurred), 1.0);
+        m["motion_psnr_db_none"] = psnr(ref, metric_view(content.color), 1.0);
+        m["reference_subframes"] = n;
+    }
     // The stack moves light, it should not make or lose much: the lens image against the input.
     m["dof_energy_ratio"] = sum_of(q.optical) / std::max(sum_of(content.color), 1e-30);
     if (!content.scene) return m;  // no ground truth for a file's depth of field
@@ -196,6 +215,11 @@ Json Family::details(const Signals& s, const Params& p) {
     d["dof"] = {{"max_coc_px", s.result.dof.max_coc_px}, {"mean_coc_px", s.result.dof.mean_coc_px},
                 {"capped_fraction", s.result.dof.capped_fraction}};
     d["flare"] = {{"bright_energy", s.result.flare.bright_energy}};
+    if (p.motion.enabled)
+        d["motion"] = {{"exposure_s", exposure_seconds(p.motion)},
+                       {"shutter_extent_frames", shutter_extent(p.motion, p.content.fps)},
+                       {"max_blur_px", s.result.motion.max_blur_px}, {"mean_blur_px", s.result.motion.mean_blur_px},
+                       {"clamped_fraction", s.result.motion.clamped_fraction}};
     const int w = s.result.codes.width();
     d["lens"] = {{"coc_at_infinity_px", coc_radius_px(p.camera, 1e9, w)},
                  {"horizontal_fov_deg", horizontal_fov_rad(p.camera) * 180.0 / M_PI},
@@ -217,6 +241,17 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
         lens["horizontal_fov_deg"].get<double>(), std::fabs(lens["coc_at_infinity_px"].get<double>()),
         own.details["dof"]["max_coc_px"].get<double>(), p.dof.max_coc_px, label(p), p.dof.samples, p.dof.blades,
         p.half_buffers ? "fp16 between stages" : "float"));
+    if (p.motion.enabled && own.details.contains("motion")) {
+        const Json& mb = own.details["motion"];
+        section.paragraph(fmt::format(
+            "Shutter: {} fps, {}° (open 1/{:.0f} s, {:.3f} of a {} fps content frame). Motion blur (McGuire et al. "
+            "2012): {} samples, tiles of K = {} px; longest blur {:.1f} px, mean {:.2f} px.",
+            p.motion.fps, p.motion.shutter_angle_deg, 1.0 / mb["exposure_s"].get<double>(),
+            mb["shutter_extent_frames"].get<double>(), p.content.fps, p.motion.samples, p.motion.max_blur_px,
+            mb["max_blur_px"].get<double>(), mb["mean_blur_px"].get<double>()));
+    } else {
+        section.paragraph("Motion blur: off.");
+    }
     std::string stages;
     for (const auto& [k, v] : own.details["timing_ms"].items())
         stages += fmt::format("{}{} {:.1f} ms", stages.empty() ? "" : ", ", k, v.get<double>());
@@ -238,6 +273,17 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
         t.rows.push_back(std::move(row));
     }
     section.table(std::move(t));
+    if (own.metrics.contains("motion_psnr_db")) {
+        Table mt;
+        mt.header = {"motion blur", "PSNR (dB) against temporal supersampling"};
+        mt.rows.push_back({"McGuire 2012 reconstruction", cell(own.metrics, "motion_psnr_db")});
+        mt.rows.push_back({"none (the frame as rendered)", cell(own.metrics, "motion_psnr_db_none")});
+        section.table(std::move(mt));
+        section.paragraph(fmt::format("The temporal reference: the scene ray cast at {} sub-frame camera positions "
+                                      "across the open shutter, averaged; the stage runs on the pinhole frame with its "
+                                      "exact depth and motion vectors.",
+                                      own.metrics["reference_subframes"].get<int>()));
+    }
     if (summary.comparison) {
         std::vector<Figure> figs;
         for (const auto& r : summary.runs)
@@ -258,7 +304,9 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
     data["metrics_note"] =
         "depth of field against the accumulation reference (the scene ray cast through reference_lens_samples points "
         "of the aperture, averaged), both seen through x/(1+x) and sRGB: PSNR over all pixels and per |CoC| bin of the "
-        "pinhole depth, FLIP (full); dof_energy_ratio = Σ lens image / Σ input";
+        "pinhole depth, FLIP (full); dof_energy_ratio = Σ lens image / Σ input; motion_psnr_db (McGuire) and "
+        "motion_psnr_db_none (no blur) against the temporal reference (reference_subframes renderings across the "
+        "shutter), same view";
 }
 
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {

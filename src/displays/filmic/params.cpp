@@ -50,6 +50,20 @@ void parse_dof(const ConfigNode& n, DofParams& d) {
     d.blade_rotation_deg = n.number("blade_rotation_deg", d.blade_rotation_deg, {-360.0, 360.0});
 }
 
+void parse_motion(const ConfigNode& n, MotionParams& m) {
+    m.enabled = n.boolean("enabled", m.enabled);
+    m.fps = n.integer("fps", m.fps, 1, 1000);
+    const auto fps = motion_fps_values();
+    if (std::find(fps.begin(), fps.end(), m.fps) == fps.end())
+        n.fail("fps", fmt::format("one of {}", fmt::join(fps, ", ")), std::to_string(m.fps), "not a camera cadence");
+    m.shutter_angle_deg = n.number("shutter_angle_deg", m.shutter_angle_deg, {0.0, 360.0, true});
+    m.samples = n.integer("samples", m.samples, 3, 255);
+    if (m.samples % 2 == 0) n.fail("samples", "an odd number in [3, 255]", std::to_string(m.samples), "the centre sample needs an odd count");
+    m.max_blur_px = n.integer("max_blur_px", m.max_blur_px, 1, 128);
+    m.soft_z_m = n.number("soft_z_m", m.soft_z_m, {0.0, 1e4, true});
+    m.seed = std::uint32_t(n.integer("seed", int(m.seed), 0, 2147483647));
+}
+
 void parse_lens(const ConfigNode& n, LensParams& l) {
     l.chromatic = n.boolean("chromatic", l.chromatic);
     l.radial_scale = triple_of(n, "radial_scale", l.radial_scale, {0.9, 1.1});
@@ -125,6 +139,9 @@ void parse_content(const ConfigNode& n, ContentParams& c) {
     c.width = n.integer("width", c.width, 16, 8192);
     c.height = n.integer("height", c.height, 16, 8192);
     c.reference_samples = n.integer("reference_samples", c.reference_samples, 0, 4096);
+    c.fps = n.number("fps", c.fps, {0.0, 1000.0, true});
+    c.truck_m_per_frame = n.number("truck_m_per_frame", c.truck_m_per_frame, {-10.0, 10.0});
+    c.reference_subframes = n.integer("reference_subframes", c.reference_subframes, 0, 1024);
 }
 
 }  // namespace
@@ -137,6 +154,8 @@ std::vector<std::string> tone_curve_names() {
             "khronos_pbr_neutral"};
 }
 std::string tone_curve_name(ToneCurve c) { return name_of(c, tone_curve_names()); }
+
+std::vector<int> motion_fps_values() { return {24, 25, 30, 48, 60}; }
 
 std::vector<std::string> look_names() { return {"film_35mm", "game_default", "none"}; }
 
@@ -155,6 +174,8 @@ FilmicParams look_preset(const std::string& name, const std::string& file, const
         p.grade.curve = ToneCurve::hable;
         p.grain.intensity = 0.02;
         p.grain.size_px = 1.5;
+        p.motion.fps = 24;  // film's cadence with the classic 180° shutter: 1/48 s
+        p.motion.shutter_angle_deg = 180.0;
     } else if (name == "game_default") {
         // A real-time default: a 35 mm lens at f/4, 32 samples, a hexagonal aperture,
         // ACES (Narkowicz fit), light bloom, faint grain, no lens colour.
@@ -167,9 +188,15 @@ FilmicParams look_preset(const std::string& name, const std::string& file, const
         p.grade.curve = ToneCurve::aces_narkowicz;
         p.grain.intensity = 0.01;
         p.grain.size_px = 1.0;
+        // 60 fps with a short 90° shutter (1/240 s): a game keeps motion crisp, a
+        // hint of blur on fast pans only; fewer samples for the frame budget.
+        p.motion.fps = 60;
+        p.motion.shutter_angle_deg = 90.0;
+        p.motion.samples = 9;
     } else if (name == "none") {
         // No look: every stage off, values clamped to the display and encoded.
         p.dof.enabled = false;
+        p.motion.enabled = false;
         p.lens.chromatic = false;
         p.flare.enabled = false;
         p.grade.curve = ToneCurve::clamp;
@@ -190,6 +217,7 @@ FilmicParams parse_look(const ConfigNode& root) {
     p.half_buffers = root.string("buffers", p.half_buffers ? "half" : "float", {"half", "float"}) == "half";
     parse_camera(root.child("camera"), p.camera);
     parse_dof(root.child("dof"), p.dof);
+    parse_motion(root.child("motion"), p.motion);
     parse_lens(root.child("lens"), p.lens);
     parse_flare(root.child("flare"), p.flare);
     parse_grade(root.child("grade"), p.grade);
@@ -224,6 +252,9 @@ Json to_json(const FilmicParams& p) {
     const DofParams& d = p.dof;
     j["dof"] = {{"enabled", d.enabled}, {"method", dof_method_name(d.method)}, {"samples", d.samples},
                 {"max_coc_px", d.max_coc_px}, {"blades", d.blades}, {"blade_rotation_deg", d.blade_rotation_deg}};
+    const MotionParams& m = p.motion;
+    j["motion"] = {{"enabled", m.enabled}, {"fps", m.fps}, {"shutter_angle_deg", m.shutter_angle_deg},
+                   {"samples", m.samples}, {"max_blur_px", m.max_blur_px}, {"soft_z_m", m.soft_z_m}, {"seed", m.seed}};
     const LensParams& l = p.lens;
     j["lens"] = {{"chromatic", l.chromatic}, {"radial_scale", l.radial_scale}, {"lateral_r_px", l.lateral_r_px},
                  {"lateral_b_px", l.lateral_b_px}, {"vignette", l.vignette}};

@@ -1,6 +1,6 @@
 // The `filmic` look description: one params struct per stage of the
 // post-processing stack (docs/filmic.md), in production order
-// (DESIGN §2.6): depth of field -> lens (chromatic aberration, vignette) ->
+// (DESIGN §2.6): depth of field -> motion blur -> lens (chromatic aberration, vignette) ->
 // lens flare (bright-pass, bloom, streaks, ghosts, halo) -> tone curve and
 // grading (exposure, white balance, curve, 3D LUT) -> film grain -> output
 // encoding. Every stage has an `enabled` switch; a "look" preset
@@ -46,6 +46,22 @@ struct DofParams {
     int blades = 6;                  // aperture polygon: 0 = circular, else 3..16 blades
     double blade_rotation_deg = 0.0; // rotation of the polygon, [-360, 360]
 };
+
+// The camera's frame rate and shutter, and the motion blur they drive
+// (McGuire et al. 2012, motion_blur.h). The shutter is open for
+// exposure = shutter_angle_deg / 360 / fps seconds of every frame; a motion
+// vector of v pixels per content frame (content.fps) moves a point by
+// v · content.fps · exposure pixels while it is open.
+struct MotionParams {
+    bool enabled = true;
+    int fps = 24;                    // the camera's cadence: one of 24, 25, 30, 48, 60
+    double shutter_angle_deg = 180;  // (0, 360]: 180° is film's classic half-frame exposure
+    int samples = 15;                // S, gathered along the neighbourhood's velocity, [3, 255], odd
+    int max_blur_px = 20;            // K: the largest half-extent of a blur and the tile size, [1, 128]
+    double soft_z_m = 0.1;           // SOFT_Z_EXTENT: depth over which fore/background blend (metres), (0, 1e4]
+    std::uint32_t seed = 1;          // the per-pixel jitter of the sample positions
+};
+std::vector<int> motion_fps_values();
 
 // Per-channel lens aberration and the natural (cos^4) vignetting of the lens.
 struct LensParams {
@@ -125,6 +141,11 @@ struct ContentParams {
     std::string scene = "street";   // the built-in scene: "street" or "night_street"
     int width = 640, height = 360;  // the built-in scene's size, [16, 8192]
     int reference_samples = 0;  // lens samples of the accumulation reference; 0: by --eval (fast 48, full 128)
+    double fps = 24.0;          // the frame rate the motion vectors are measured at (pixels per frame), (0, 1000]
+    // The built-in scene's camera trucks sideways by this much per content frame
+    // (metres, to the right): exact motion vectors -f·s/z and a temporal reference.
+    double truck_m_per_frame = 0.02;  // [-10, 10]
+    int reference_subframes = 0;  // sub-frames of the temporal reference; 0: by --eval (fast 16, full 32)
 };
 
 struct FilmicParams {
@@ -132,6 +153,7 @@ struct FilmicParams {
     bool half_buffers = true;  // fp16 between stages, as a real-time engine's RGBA16F targets
     CameraParams camera;
     DofParams dof;
+    MotionParams motion;
     LensParams lens;
     FlareParams flare;
     GradeParams grade;

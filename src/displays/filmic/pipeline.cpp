@@ -49,7 +49,8 @@ private:
 
 }  // namespace
 
-PipelineResult run_pipeline(const Image& color, const Image& depth, const FilmicParams& p, bool keep_stages) {
+PipelineResult run_pipeline(const Image& color, const Image& depth, const Image& motion, const FilmicParams& p,
+                            bool keep_stages) {
     PipelineResult r;
     StageRunner stage(r, p.half_buffers, keep_stages);
     CD_ASSERT(color.channels() == 3, "the filmic stack works on RGB, got {} channels", color.channels());
@@ -58,6 +59,12 @@ PipelineResult run_pipeline(const Image& color, const Image& depth, const Filmic
     const bool dof = p.dof.enabled && p.dof.method != DofMethod::pinhole;
     if (dof) stage("depth_of_field", buf, false, [&] { buf = depth_of_field(buf, depth, p.camera, p.dof, &r.dof); });
     r.optical = buf;
+    // Motion blur after the lens blur (the shutter integrates the lens's image),
+    // before chromatic aberration moves the channels off the depth and motion
+    // they were rendered with, and before flare and the tone curve (it averages light).
+    if (p.motion.enabled)
+        stage("motion_blur", buf, false,
+              [&] { buf = motion_blur(buf, depth, motion, p.content.fps, p.motion, &r.motion); });
     if (p.lens.chromatic) stage("chromatic_aberration", buf, false, [&] { chromatic_aberration(buf, p.lens); });
     if (p.lens.vignette > 0) stage("vignette", buf, false, [&] { vignette(buf, p.lens, p.camera); });
     if (p.flare.enabled) stage("lens_flare", buf, false, [&] { lens_flare(buf, p.flare, &r.flare); });

@@ -2,6 +2,7 @@
 //
 //   input (scene-linear RGB + depth)
 //     -> depth of field            scene-linear
+//     -> motion blur               (McGuire 2012, by the shutter; needs depth + motion)
 //     -> lens: chromatic aberration, vignette
 //     -> lens flare: bright pass, bloom, streaks, ghosts, halo
 //     -> tone curve and grading    -> display-linear [0, 1]
@@ -21,6 +22,7 @@
 #include "core/quantize.h"
 #include "displays/filmic/dof.h"
 #include "displays/filmic/flare.h"
+#include "displays/filmic/motion_blur.h"
 #include "displays/filmic/params.h"
 
 namespace compdisp::filmic {
@@ -33,17 +35,21 @@ struct StageImage {
 };
 
 struct PipelineResult {
-    Image optical;   // after depth of field: what the lens images (scene-linear)
+    Image optical;   // after depth of field, before motion blur: what the lens images (scene-linear)
     Image display;   // display-linear after grain, [0, 1]
     CodeImage codes; // the encoded output
     std::vector<StageImage> stages;  // with keep_stages: the input and the buffer after each enabled stage
     DofStats dof;
+    MotionBlurStats motion;
     FlareStats flare;
     Json timing_ms = Json::object();  // per stage
 };
 
-// `depth_m` may be empty when depth of field is off (or its method is pinhole).
-PipelineResult run_pipeline(const Image& color, const Image& depth_m, const FilmicParams& p, bool keep_stages);
+// `depth_m` may be empty when depth of field and motion blur are off (or the
+// method is pinhole), `motion` ((u, v, ·) pixels per content frame) when
+// motion blur is off.
+PipelineResult run_pipeline(const Image& color, const Image& depth_m, const Image& motion, const FilmicParams& p,
+                            bool keep_stages);
 
 // The integer codes of display-linear RGB through the output transfer.
 CodeImage encode_codes(const Image& display_linear, const OutputParams& out);
