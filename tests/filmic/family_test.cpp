@@ -116,6 +116,7 @@ TEST(FilmicContent, ReadsBlenderNukeAndPlainChannelNames) {
     for (const Case& c : cases) {
         const fs::path file = dir / ("in" + std::to_string(k++) + ".exr");
         channel_file(file, c.names);
+        p.motion.enabled = c.motion;  // motion blur needs the vectors (refused below)
         const FilmicContent content = load_content_file(file, p);
         ASSERT_EQ(content.color.width(), 16) << file;
         ASSERT_FALSE(content.depth.empty()) << file;
@@ -141,7 +142,29 @@ TEST(FilmicContent, MissingDepthAndWrongSizedMotionAreRefused) {
         EXPECT_NE(std::string(e.what()).find("rgb.exr: depth channel: depth of field needs depth"), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("found: channels R, G, B"), std::string::npos) << e.what();
     }
-    p.dof.enabled = false;  // without depth of field the colour alone is enough
+    p.dof.enabled = false;  // motion blur needs depth too
+    try {
+        load_content_file(dir / "rgb.exr", p);
+        ADD_FAILURE() << "no error";
+    } catch (const UserError& e) {
+        EXPECT_NE(std::string(e.what()).find("rgb.exr: depth channel: motion blur needs depth; allowed: a depth channel "
+                                             "(Z, depth.Z, ViewLayer.Depth.Z) or /content/depth_file; or /motion/enabled false"),
+                  std::string::npos)
+            << e.what();
+    }
+    // Depth but no motion vectors, with motion blur on.
+    channel_file(dir / "rgbz.exr", {"R", "G", "B", "Z"});
+    try {
+        load_content_file(dir / "rgbz.exr", p);
+        ADD_FAILURE() << "no error";
+    } catch (const UserError& e) {
+        EXPECT_NE(std::string(e.what()).find("rgbz.exr: motion vectors: motion blur needs motion vectors; allowed: two "
+                                             "motion channels"),
+                  std::string::npos)
+            << e.what();
+        EXPECT_NE(std::string(e.what()).find("found: channels R, G, B, Z"), std::string::npos) << e.what();
+    }
+    p.motion.enabled = false;  // with both stages off the colour alone is enough
     EXPECT_NO_THROW(load_content_file(dir / "rgb.exr", p));
     channel_file(dir / "motion.exr", {"motion.u", "motion.v"}, 8, 8);
     p.content.motion_file = dir / "motion.exr";
@@ -207,6 +230,10 @@ TEST(FilmicFamily, GenerateSimulateEvaluateByName) {
     EXPECT_GT(gauss, pinhole);
     // In focus every method is close to the reference.
     EXPECT_GT(by_method["gather"]["dof_psnr_db_coc_0_1"].get<double>(), 30.0);
+    // Motion blur of the camera truck (0.05 m per frame: 2 to 7 px/frame over the
+    // street at this size) against its temporal reference beats no blur.
+    EXPECT_GT(by_method["gather"]["motion_psnr_db"].get<double>(),
+              by_method["gather"]["motion_psnr_db_none"].get<double>() + 0.5);  // measured: 30.7 against 29.6 dB
     const Json d = Family::details(Family::generate(content, p), p);
     EXPECT_GT(d["timing_ms"]["depth_of_field"].get<double>(), 0.0);
     EXPECT_NEAR(std::fabs(d["lens"]["coc_at_infinity_px"].get<double>()),
@@ -215,14 +242,17 @@ TEST(FilmicFamily, GenerateSimulateEvaluateByName) {
 
 TEST(FilmicFamily, FileInputHasNoGroundTruthButIsEvaluated) {
     const fs::path dir = temp_dir("file");
-    channel_file(dir / "shot.exr", {"R", "G", "B", "Z"});
+    channel_file(dir / "shot.exr", {"R", "G", "B", "Z", "motion.u", "motion.v"});
     FilmicParams p = look_preset("game_default");
     ContentRequest req;
     req.path = dir / "shot.exr";
     const FilmicContent c = Family::load(req, p);
-    const auto q = Family::simulate(Family::generate(c, p), p);
+    const Family::Signals s = Family::generate(c, p);
+    EXPECT_TRUE(s.result.timing_ms.contains("motion_blur"));  // the file's motion vectors drive the blur
+    const auto q = Family::simulate(s, p);
     const Metrics m = Family::evaluate(q, c, p, EvalMode::full);
     EXPECT_FALSE(m.contains("dof_psnr_db"));
+    EXPECT_FALSE(m.contains("motion_psnr_db"));  // no temporal reference for a file
     EXPECT_TRUE(m.contains("dof_energy_ratio"));
     fs::remove_all(dir);
 }

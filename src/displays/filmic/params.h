@@ -144,7 +144,7 @@ struct ContentParams {
     double fps = 24.0;          // the frame rate the motion vectors are measured at (pixels per frame), (0, 1000]
     // The built-in scene's camera trucks sideways by this much per content frame
     // (metres, to the right): exact motion vectors -f·s/z and a temporal reference.
-    double truck_m_per_frame = 0.02;  // [-10, 10]
+    double truck_m_per_frame = 0.05;  // [-10, 10]: 1.2 m/s at 24 fps, a walking-pace dolly
     int reference_subframes = 0;  // sub-frames of the temporal reference; 0: by --eval (fast 16, full 32)
 };
 
