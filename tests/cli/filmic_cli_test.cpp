@@ -47,7 +47,8 @@ TEST(FilmicCli, FileWithSeparateDepthWritesCodesAndLensImage) {
     write_depth(dir, "shot_depth.exr");
     const auto out = dir / "o";
     const Result r = run("filmic " + rgb.string() + " --set /content/depth_file=\"" + (dir / "shot_depth.exr").string() +
-                         "\" --f-number 2 --focus 1 --set /output/stage_images=true -o " + out.string());
+                         "\" --f-number 2 --focus 1 --set /motion/enabled=false --set /output/stage_images=true -o " +
+                         out.string());
     ASSERT_EQ(r.code, 0) << r.out;
     const CodeImage codes = read_codes(out / "signals" / "filmic.png");
     EXPECT_EQ(codes.width(), 48);
@@ -57,6 +58,41 @@ TEST(FilmicCli, FileWithSeparateDepthWritesCodesAndLensImage) {
     EXPECT_TRUE(data["metrics"].contains("dof_energy_ratio"));
     EXPECT_FALSE(data["metrics"].contains("dof_psnr_db"));  // no ground truth for a file
     EXPECT_TRUE(data["content"]["has_depth"].get<bool>());
+}
+
+TEST(FilmicCli, FileMotionVectorsDriveTheMotionBlur) {
+    // A bright vertical bar moving 16 px per frame (motion.u) at 24 fps, 360°:
+    // the stage smears it along x over about 16 px, and not along y.
+    const auto dir = fresh_temp_dir();
+    const fs::path bar = dir / "bar.exr";
+    ChannelImage f;
+    f.width = 64, f.height = 32;
+    f.names = {"R", "G", "B", "Z", "motion.u", "motion.v"};
+    f.values.assign(std::size_t(64 * 32) * 6, 0.0f);
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x) {
+            float* v = &f.values[(std::size_t(y) * 64 + std::size_t(x)) * 6];
+            const bool bar = x >= 30 && x < 34;
+            v[0] = v[1] = v[2] = bar ? 1.0f : 0.05f;
+            v[3] = bar ? 2.0f : 10.0f;
+            v[4] = bar ? 16.0f : 0.0f;
+        }
+    write_channels(bar, f);
+    const auto out = dir / "o";
+    const Result r = run("filmic " + bar.string() + " --look none --set /motion/enabled=true "
+                         "--set /motion/shutter_angle_deg=360 --set /output/stage_images=true -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    ASSERT_TRUE(fs::exists(out / "signals" / "stages" / "01_motion_blur.png"));
+    const CodeImage codes = read_codes(out / "signals" / "filmic.png");
+    // Input codes: the background 0.05 -> sRGB 63; the bar 255. Blurred: the bar's
+    // light spreads over ±8 px, so 6 px beside it is brighter than the background
+    // and the bar's centre darker than before; far away nothing changes.
+    EXPECT_GT(codes.at(26, 16, 1), 70);
+    EXPECT_GT(codes.at(38, 16, 1), 70);
+    EXPECT_LT(codes.at(31, 16, 1), 250);
+    EXPECT_EQ(codes.at(2, 16, 1), 63);
+    EXPECT_EQ(codes.at(26, 4, 1), codes.at(26, 28, 1));  // the same along y
+    EXPECT_NEAR(first_section_data(out)["details"]["motion"]["exposure_s"].get<double>(), 1.0 / 24.0, 1e-12);
 }
 
 TEST(FilmicCli, CompareAllRanksRejectionAboveTheNaiveBlur) {
@@ -76,12 +112,15 @@ TEST(FilmicCli, CompareAllRanksRejectionAboveTheNaiveBlur) {
 
 TEST(FilmicCli, ExamplesRunThroughRun) {
     const auto dir = fresh_temp_dir();
-    for (const char* name : {"film_35mm_24fps", "game_default", "portrait_shallow_focus", "night_flares"}) {
+    for (const char* name : {"film_35mm_24fps", "game_default", "portrait_shallow_focus", "night_flares", "motion_24fps"}) {
         const auto out = dir / name;
         const Result r = run("run " + kExamples + name + ".json --eval fast" + kSmall + " -o " + out.string());
         ASSERT_EQ(r.code, 0) << name << ": " << r.out;
         EXPECT_TRUE(fs::exists(out / "signals" / "filmic.png")) << name;
-        EXPECT_GT(first_section_data(out)["metrics"]["dof_psnr_db"].get<double>(), 10.0) << name;
+        const auto metrics = first_section_data(out)["metrics"];
+        EXPECT_GT(metrics["dof_psnr_db"].get<double>(), 10.0) << name;
+        // Every example has motion blur on against the built-in camera truck.
+        EXPECT_GE(metrics["motion_psnr_db"].get<double>(), metrics["motion_psnr_db_none"].get<double>()) << name;
     }
 }
 
@@ -103,6 +142,20 @@ TEST(FilmicCli, BadInputsAreOneClearLine) {
     expect_bad_input("-q filmic " + rgb.string() + depth + " --set /content/motion_file=\"" +
                          (dir / "motion_small.exr").string() + "\" -o " + out.string(),
                      out, {"motion_small.exr: size: motion vectors of another size; allowed: 48x32 (the colour's); found: 24x16"});
+    // Motion blur on (film_35mm) with depth but no motion vectors in the file.
+    expect_bad_input("-q filmic " + rgb.string() + depth + " -o " + out.string(), out,
+                     {"rgb.exr: motion vectors: motion blur needs motion vectors; allowed: two motion channels "
+                      "(motion.u/v, forward.u/v, ViewLayer.Vector.X/Y) or /content/motion_file; or /motion/enabled false",
+                      "found: channels R, G, B"});
+    // A shutter angle outside (0, 360], a frame rate that is no camera cadence, an even sample count.
+    expect_bad_input("-q filmic --set /motion/shutter_angle_deg=0 -o " + out.string(), out,
+                     {"/motion/shutter_angle_deg: value out of range; allowed: (0, 360]; found: 0"});
+    expect_bad_input("-q filmic --set /motion/shutter_angle_deg=361 -o " + out.string(), out,
+                     {"/motion/shutter_angle_deg: value out of range; allowed: (0, 360]; found: 361"});
+    expect_bad_input("-q filmic --set /motion/fps=23 -o " + out.string(), out,
+                     {"/motion/fps: not a camera cadence; allowed: one of 24, 25, 30, 48, 60; found: 23"});
+    expect_bad_input("-q filmic --set /motion/samples=16 -o " + out.string(), out,
+                     {"/motion/samples: the centre sample needs an odd count; allowed: an odd number in [3, 255]; found: 16"});
     // An f-number of zero or below, through the flag and through --set.
     expect_bad_input("-q filmic --f-number 0 -o " + out.string(), out,
                      {"(--set /camera/f_number): /camera/f_number: value out of range; allowed: (0, 256]; found: 0"});

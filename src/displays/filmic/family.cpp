@@ -316,6 +316,7 @@ std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
         const char* look;
         CameraParams cam;
         bool night;
+        double truck_m = 0.05;  // the camera's sideways motion per 24 fps frame
     };
     std::vector<Spec> specs = {{"35 mm film look: 50 mm f/2.8 focused at 4 m", "filmic/film_35mm", "film_35mm",
                                 {50, 2.8, 4.0, 36}, false}};
@@ -324,6 +325,8 @@ std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
                          {85, 1.4, 2.6, 36}, false});
         specs.push_back({"Game default: 35 mm f/4", "filmic/game_default", "game_default", {35, 4.0, 5.0, 36}, false});
         specs.push_back({"Night street with strong flares", "filmic/night", "game_default", {35, 2.0, 6.5, 36}, true});
+        specs.push_back({"Motion blur: the camera trucking 0.08 m per frame, 24 fps, 180° shutter", "filmic/motion_24fps",
+                         "film_35mm", {35, 5.6, 4.0, 36}, false, 0.08});
     }
     std::vector<DemoCase> cases;
     for (const Spec& s : specs) {
@@ -336,6 +339,7 @@ std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
         c.params.output.stage_images = true;
         c.params.content.width = quick ? 192 : 640;
         c.params.content.height = quick ? 108 : 360;
+        c.params.content.truck_m_per_frame = s.truck_m;
         if (s.night) {
             c.params.flare.streaks = 0.06;
             c.params.flare.ghosts = 0.01;
