@@ -26,3 +26,6 @@ target_link_libraries(bench_generate PRIVATE compdisp::tonemap_family compdisp::
 add_executable(bench_wall bench_wall.cpp)
 target_link_libraries(bench_wall PRIVATE compdisp::wall benchmark::benchmark compdisp::warnings)
 target_include_directories(bench_wall PRIVATE ${PROJECT_SOURCE_DIR}/src)
+
+add_executable(bench_filmic bench_filmic.cpp)
+target_link_libraries(bench_filmic PRIVATE compdisp::filmic benchmark::benchmark compdisp::warnings)
