@@ -77,6 +77,14 @@ TEST(FilmicParams, PresetsAndFieldOverrides) {
     EXPECT_FALSE(none.dof.enabled);
     EXPECT_FALSE(none.flare.enabled);
     EXPECT_FALSE(none.grain.enabled);
+    EXPECT_FALSE(none.motion.enabled);
+    // Frame rate and shutter: film at 24 fps 180°, the game at 60 fps with a 90° shutter.
+    EXPECT_TRUE(film.motion.enabled);
+    EXPECT_EQ(film.motion.fps, 24);
+    EXPECT_EQ(film.motion.shutter_angle_deg, 180.0);
+    EXPECT_EQ(game.motion.fps, 60);
+    EXPECT_EQ(game.motion.shutter_angle_deg, 90.0);
+    EXPECT_EQ(parse_text(R"({"type": "filmic", "motion": {"fps": 48, "shutter_angle_deg": 360}})").motion.fps, 48);
 }
 
 TEST(FilmicParams, BadFieldsNameFileFieldAndRange) {
@@ -94,6 +102,11 @@ TEST(FilmicParams, BadFieldsNameFileFieldAndRange) {
               std::string::npos);
     EXPECT_NE(error_of(R"({"type": "filmic", "grade": {"curve": "filmic"}})").find("/grade/curve: unknown value"),
               std::string::npos);
+    EXPECT_EQ(error_of(R"({"type": "filmic", "motion": {"shutter_angle_deg": 400}})"),
+              "look.json: /motion/shutter_angle_deg: value out of range; allowed: (0, 360]; found: 400");
+    EXPECT_EQ(error_of(R"({"type": "filmic", "motion": {"fps": 50}})"),
+              "look.json: /motion/fps: not a camera cadence; allowed: one of 24, 25, 30, 48, 60; found: 50");
+    EXPECT_NE(error_of(R"({"type": "filmic", "motion": {"max_blur_px": 0}})").find("/motion/max_blur_px"), std::string::npos);
 }
 
 TEST(FilmicContent, ReadsBlenderNukeAndPlainChannelNames) {
