@@ -621,34 +621,26 @@ void Family::report(const Params& p, const Content& content, const RunSummary& s
 }
 
 std::vector<Family::DemoCase> Family::demo_cases(bool quick) {
-    const int w = quick ? 96 : 256, h = quick ? 64 : 144;
     std::vector<DemoCase> cases;
-    for (const std::string builtin : {"text", "texture"}) {
+    auto add = [&](std::string title, std::string subdir, const std::string& description) {
         DemoCase c;
-        c.title = "Apparent resolution under pursuit (" + builtin + "): solved sub-frames vs Lanczos and sharpened";
-        c.subdir = "perceptual/apparent_resolution_" + builtin;
-        const Config cfg = Config::parse(resolution_description(builtin, w, h), "built-in apparent_resolution_" + builtin);
+        c.title = std::move(title);
+        c.subdir = "perceptual/" + subdir;
+        const Config cfg = Config::parse(description, "built-in " + subdir);
         c.params = parse_job(cfg.root());
         c.content = load(ContentRequest{}, c.params);
         c.eval = quick ? EvalMode::fast : EvalMode::full;
         cases.push_back(std::move(c));
-    }
-    DemoCase glare;
-    glare.title = "Glare illusion around clipped highlights: tone mapping with and without the eye's glare";
-    glare.subdir = "perceptual/glare";
-    const Config cfg = Config::parse(glare_description(quick ? 192 : 480, quick ? 108 : 270), "built-in glare");
-    glare.params = parse_job(cfg.root());
-    glare.content = load(ContentRequest{}, glare.params);
-    glare.eval = quick ? EvalMode::fast : EvalMode::full;
-    cases.push_back(std::move(glare));
-    DemoCase shading;
-    shading.title = "Countershading: the contrast tone mapping removed, restored with Cornsweet profiles, beside unsharp masking";
-    shading.subdir = "perceptual/countershading";
-    const Config cs = Config::parse(countershading_description(quick ? 192 : 480, quick ? 108 : 270), "built-in countershading");
-    shading.params = parse_job(cs.root());
-    shading.content = load(ContentRequest{}, shading.params);
-    shading.eval = quick ? EvalMode::fast : EvalMode::full;
-    cases.push_back(std::move(shading));
+    };
+    const int w = quick ? 96 : 256, h = quick ? 64 : 144;
+    for (const std::string builtin : {"text", "texture"})
+        add("Apparent resolution under pursuit (" + builtin + "): solved sub-frames vs Lanczos and sharpened",
+            "apparent_resolution_" + builtin, resolution_description(builtin, w, h));
+    const int sw = quick ? 192 : 480, sh = quick ? 108 : 270;
+    add("Glare illusion around clipped highlights: tone mapping with and without the eye's glare", "glare",
+        glare_description(sw, sh));
+    add("Countershading: the contrast tone mapping removed, restored with Cornsweet profiles, beside unsharp masking",
+        "countershading", countershading_description(sw, sh));
     return cases;
 }
 
