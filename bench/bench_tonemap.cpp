@@ -99,6 +99,26 @@ void BM_Encode(benchmark::State& state) {
 }
 BENCHMARK(BM_Encode)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Countershading of a Reinhard mapping at 1080p (countershading.h): arg 0 the
+// adaptive profiles (5 bands at 30 px/deg), arg 1 unsharp masking.
+void BM_Countershading(benchmark::State& state) {
+    const Image& s = scene(1920, 1080);
+    OperatorParams reinhard;
+    reinhard.op = Operator::reinhard;
+    const PreparedOperator op = prepare_operator(s, reinhard, preset_display("lcd"));
+    Image rel;
+    map_to_relative(op, s, rel);
+    CountershadingParams p;
+    p.enabled = true;
+    p.mode = state.range(0) == 0 ? CountershadingMode::adaptive : CountershadingMode::unsharp;
+    for (auto _ : state) {
+        Image work = rel;
+        const CountershadingStats st = add_countershading(s, work, op.display, p);
+        benchmark::DoNotOptimize(st.mean_abs_log10);
+    }
+}
+BENCHMARK(BM_Countershading)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 bool flag(const char* arg, const char* name, std::string& value) {
     const std::size_t n = std::strlen(name);
     if (std::strncmp(arg, name, n) != 0 || arg[n] != '=') return false;

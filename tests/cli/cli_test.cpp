@@ -209,6 +209,9 @@ TEST(Cli, DemoWritesTheOutputContract) {
     EXPECT_TRUE(contains(html, "data:image/png;base64,"));
     EXPECT_TRUE(contains(html, "<svg"));
     EXPECT_FALSE(contains(html, "http://"));
-    // --force replaces it.
-    EXPECT_EQ(run("-q demo --quick --force -o " + out.string()).code, 0);
+    // --force replaces it (one section is enough to show it: the whole demo
+    // again cost 170 s under the sanitizers).
+    EXPECT_EQ(run("-q demo --quick --only metrics --force -o " + out.string()).code, 0);
+    const auto again = nlohmann::json::parse(compdisp::test_util::read_bytes(out / "report.json"));
+    EXPECT_LT(again["sections"].size(), doc["sections"].size());
 }

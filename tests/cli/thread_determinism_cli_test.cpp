@@ -91,7 +91,12 @@ const std::vector<FamilyRun> kRuns = {
     {"tonemap", "tonemap"},
     {"lightfield", "lightfield -d " + kExamples + "lightfield/tensor.json"},
     {"multiplanar", "multiplanar -d " + kExamples + "multiplanar/cube.json", true},
-    {"curved", "curved -d " + kExamples + "curved/sphere_outside.json", true},
+    // A quarter of the example's texture: the tessellation and the per-texel
+    // reference still run in parallel (257 s under the sanitizers at full size).
+    {"curved",
+     "curved -d " + kExamples + "curved/sphere_outside.json --set /texture/width=256 --set /texture/height=128 "
+     "--set /simulate/image_size=128",
+     true},
     {"filmic", "filmic"},
     // Apparent resolution: the projected-gradient solve of 3 sub-frames on a 96x54 panel.
     {"perceptual",
