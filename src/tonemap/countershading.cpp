@@ -203,26 +203,34 @@ CountershadingStats add_countershading(const Image& scene_nits, Image& relative,
     // New shown luminance -> relative luminance; colour ratios kept, clamped.
     float* rgb = relative.data();
     const float* cy = corr.data();
-    std::size_t clipped = 0;
-    for (std::size_t i = 0; i < shown_y.pixel_count(); ++i) {
-        const double target = shown_y.data()[i] * std::pow(10.0, double(cy[i]));
-        const double r_new = (target - lo) / (hi - lo);
-        const double r_old = rel_y.data()[i];
-        bool clip = r_new < 0.0 || r_new > 1.0;
-        float* px = rgb + 3 * i;
-        if (r_old > 1e-6) {
-            const float ratio = float(std::max(r_new, 0.0) / r_old);
-            for (int ch = 0; ch < 3; ++ch) {
-                const float v = px[ch] * ratio;
-                clip = clip || v > 1.0f;
-                px[ch] = std::clamp(v, 0.0f, 1.0f);
+    const std::int64_t rows = relative.height(), w = relative.width();
+    std::vector<std::size_t> clipped_rows(std::size_t(rows), 0);
+    parallel_for(0, rows, [&](std::int64_t y) {
+        std::size_t clipped_here = 0;
+        for (std::int64_t x = 0; x < w; ++x) {
+            const std::size_t i = std::size_t(y * w + x);
+            const double target = shown_y.data()[i] * std::pow(10.0, double(cy[i]));
+            const double r_new = (target - lo) / (hi - lo);
+            const double r_old = rel_y.data()[i];
+            bool clip = r_new < 0.0 || r_new > 1.0;
+            float* px = rgb + 3 * i;
+            if (r_old > 1e-6) {
+                const float ratio = float(std::max(r_new, 0.0) / r_old);
+                for (int ch = 0; ch < 3; ++ch) {
+                    const float v = px[ch] * ratio;
+                    clip = clip || v > 1.0f;
+                    px[ch] = std::clamp(v, 0.0f, 1.0f);
+                }
+            } else {
+                const float grey = float(std::clamp(r_new, 0.0, 1.0));
+                for (int ch = 0; ch < 3; ++ch) px[ch] = grey;
             }
-        } else {
-            const float grey = float(std::clamp(r_new, 0.0, 1.0));
-            for (int ch = 0; ch < 3; ++ch) px[ch] = grey;
+            clipped_here += clip;
         }
-        if (clip) ++clipped;
-    }
+        clipped_rows[std::size_t(y)] = clipped_here;
+    });
+    std::size_t clipped = 0;
+    for (std::size_t c : clipped_rows) clipped += c;
     st.clipped_fraction = double(clipped) / double(std::max<std::size_t>(1, shown_y.pixel_count()));
     return st;
 }
