@@ -128,6 +128,25 @@ BENCHMARK(BM_SwapSkew_2x2_InProcess)->Iterations(1)->Unit(benchmark::kMillisecon
 // Frame time against tile count at a fixed total of 640 x 480 px (1x1, 2x2, 3x3, 5x4), rendered (llvmpipe).
 // In one process every tile renders on the one GL context in turn, so a client's render time includes
 // its wait for the others' draws; under mpirun each rank has its own.
+// The whole in-process session (GL tile renderers) once per benchmark
+// iteration; the last session's result, and the mean wall time per frame in
+// the "frame_ms" counter.
+SessionResult timed_sessions(benchmark::State& state, const WallJob& job, const render::Scene& city,
+                             const std::vector<FrameView>& frames) {
+    static auto gl = view::new_gl_context();
+    GlTileRenderer renderer(*gl);
+    const TileRenderFn render = [&](const render::Scene& s, const Mat4& vp, int w, int h) { return renderer.render(s, vp, w, h); };
+    SessionResult r;
+    double wall_ms = 0;
+    for (auto _ : state) {
+        const auto t0 = std::chrono::steady_clock::now();
+        r = run_in_process(job, city, frames, render);
+        wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+    state.counters["frame_ms"] = wall_ms / (double(r.frames.size()) * double(state.iterations()));
+    return r;
+}
+
 void BM_FrameTime_Tiles(benchmark::State& state) {
     const int cols = int(state.range(0)), rows = int(state.range(1));
     static const render::Scene city = city_scene(5000, 48, 3, 0.0);
@@ -142,16 +161,7 @@ void BM_FrameTime_Tiles(benchmark::State& state) {
     job.path.frames = 4;
     job.tiles = layout_tiles(job);
     const auto frames = camera_frames(job, Vec3(-140, 0, -140), Vec3(140, 14, 140));
-    static auto gl = view::new_gl_context();
-    GlTileRenderer renderer(*gl);
-    const TileRenderFn render = [&](const render::Scene& s, const Mat4& vp, int w, int h) { return renderer.render(s, vp, w, h); };
-    SessionResult r;
-    double wall_ms = 0;
-    for (auto _ : state) {
-        const auto t0 = std::chrono::steady_clock::now();
-        r = run_in_process(job, city, frames, render);
-        wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    }
+    const SessionResult r = timed_sessions(state, job, city, frames);
     double cull = 0, render_ms = 0, wait = 0;
     for (const auto& f : r.frames) {
         cull += f.server.cull_ms / double(r.frames.size());
@@ -160,7 +170,6 @@ void BM_FrameTime_Tiles(benchmark::State& state) {
         for (const auto& c : f.clients) slowest = std::max(slowest, c.render_ms);
         render_ms += slowest / double(r.frames.size());
     }
-    state.counters["frame_ms"] = wall_ms / (double(r.frames.size()) * double(state.iterations()));
     state.counters["cull_ms"] = cull;
     state.counters["slowest_render_ms"] = render_ms;
     state.counters["server_wait_ready_ms"] = wait;
@@ -178,23 +187,13 @@ void BM_FrameTime_Objects(benchmark::State& state) {
     for (const Obb& b : object_boxes(city, 0))
         for (const Vec3& q : b.corners()) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
     const auto frames = camera_frames(job, lo, hi);
-    static auto gl = view::new_gl_context();
-    GlTileRenderer renderer(*gl);
-    const TileRenderFn render = [&](const render::Scene& s, const Mat4& vp, int w, int h) { return renderer.render(s, vp, w, h); };
-    SessionResult r;
-    double wall_ms = 0;
-    for (auto _ : state) {
-        const auto t0 = std::chrono::steady_clock::now();
-        r = run_in_process(job, city, frames, render);
-        wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    }
+    const SessionResult r = timed_sessions(state, job, city, frames);
     double cull = 0, serialize = 0, send = 0;
     for (const auto& f : r.frames) {
         cull += f.server.cull_ms / double(r.frames.size());
         serialize += f.server.serialize_ms / double(r.frames.size());
         send += f.server.send_ms / double(r.frames.size());
     }
-    state.counters["frame_ms"] = wall_ms / (double(r.frames.size()) * double(state.iterations()));
     state.counters["cull_ms"] = cull;
     state.counters["serialize_ms"] = serialize;
     state.counters["send_ms"] = send;
